@@ -1,0 +1,178 @@
+"""HDF5 artefacts exchanged between stages (layout in ``docs/artifacts.md``).
+
+One file per stage.  Root attributes record provenance (version, stage, schema version, the
+resolved case as YAML, its hashes, the upstream artefacts' hashes); every dataset carries a
+``units`` attribute; scalar results live in the ``summary`` group.  Writes are atomic: the
+file is written under a temporary name in the target folder and renamed into place, so an
+interrupted or failed stage never leaves a partial file.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from . import __version__
+from .errors import ArtifactError
+
+SCHEMA_VERSION = 1
+
+
+@dataclass
+class Quantity:
+    """An array (or scalar) with its unit."""
+
+    value: Any
+    units: str
+    description: str = ""
+
+
+@dataclass
+class StageResult:
+    """What a stage computes: datasets (name -> Quantity, '/' makes groups), summary scalars and
+    the ``--json`` object (plain JSON-able dict)."""
+
+    datasets: dict[str, Quantity] = field(default_factory=dict)
+    summary: dict[str, Quantity] = field(default_factory=dict)
+    json: dict[str, Any] = field(default_factory=dict)
+    attrs: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class Artifact:
+    """An artefact read back from disk (datasets loaded into memory)."""
+
+    path: Path
+    stage: str
+    schema_version: int
+    input_hash: str
+    case_hash: str
+    case_yaml: str
+    upstream: dict[str, str]
+    datasets: dict[str, np.ndarray]
+    units: dict[str, str]
+    summary: dict[str, Any]
+    json: dict[str, Any]
+    attrs: dict[str, Any]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.datasets[name]
+
+
+def write_artifact(
+    target: Path,
+    *,
+    stage: str,
+    case_yaml: str,
+    case_hash: str,
+    input_hash: str,
+    upstream: dict[str, str],
+    result: StageResult,
+) -> Path:
+    """Write ``result`` atomically to ``target`` (temporary file + rename)."""
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
+    try:
+        with h5py.File(tmp, "w", track_order=True) as f:
+            f.attrs["adeptsim_version"] = __version__
+            f.attrs["stage"] = stage
+            f.attrs["schema_version"] = SCHEMA_VERSION
+            f.attrs["case_yaml"] = case_yaml
+            f.attrs["case_hash"] = case_hash
+            f.attrs["input_hash"] = input_hash
+            f.attrs["upstream_hashes"] = json.dumps(upstream, sort_keys=True)
+            f.attrs["json"] = json.dumps(result.json)
+            for k, v in result.attrs.items():
+                f.attrs[k] = v if not isinstance(v, (dict, list)) else json.dumps(v)
+            for name, q in result.datasets.items():
+                ds = f.create_dataset(name, data=np.asarray(q.value))
+                ds.attrs["units"] = q.units
+                if q.description:
+                    ds.attrs["description"] = q.description
+            grp = f.require_group("summary")
+            for name, q in result.summary.items():
+                ds = grp.create_dataset(name, data=np.asarray(q.value))
+                ds.attrs["units"] = q.units
+                if q.description:
+                    ds.attrs["description"] = q.description
+        os.replace(tmp, target)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return target
+
+
+def read_artifact(path: Path, stage: str | None = None) -> Artifact:
+    """Read an artefact; check that it is an adeptsim artefact of ``stage`` and this schema."""
+    path = Path(path)
+    if not path.is_file():
+        raise ArtifactError(f"{path}: artefact not found")
+    if not h5py.is_hdf5(path):
+        raise ArtifactError(f"{path}: not an HDF5 file (corrupt or wrong file)")
+    try:
+        with h5py.File(path, "r") as f:
+            attrs = dict(f.attrs)
+            for key in ("stage", "schema_version", "input_hash", "case_yaml"):
+                if key not in attrs:
+                    raise ArtifactError(f"{path}: not an adeptsim artefact (root attribute '{key}' missing)")
+            if stage is not None and attrs["stage"] != stage:
+                raise ArtifactError(
+                    f"{path}: artefact of stage '{attrs['stage']}', expected a '{stage}' artefact"
+                )
+            if int(attrs["schema_version"]) != SCHEMA_VERSION:
+                raise ArtifactError(
+                    f"{path}: artefact schema version {int(attrs['schema_version'])}, "
+                    f"this adeptsim reads version {SCHEMA_VERSION}; re-run the stage"
+                )
+            datasets: dict[str, np.ndarray] = {}
+            units: dict[str, str] = {}
+            summary: dict[str, Any] = {}
+
+            def visit(name: str, obj) -> None:
+                if isinstance(obj, h5py.Dataset):
+                    val = obj[()]
+                    if name.startswith("summary/"):
+                        summary[name[len("summary/"):]] = val
+                    else:
+                        datasets[name] = val
+                    units[name] = str(obj.attrs.get("units", ""))
+
+            f.visititems(visit)
+    except ArtifactError:
+        raise
+    except (OSError, KeyError, ValueError) as exc:
+        raise ArtifactError(f"{path}: cannot read artefact ({exc})") from None
+    known = {"adeptsim_version", "stage", "schema_version", "case_yaml", "case_hash",
+             "input_hash", "upstream_hashes", "json"}
+    return Artifact(
+        path=path,
+        stage=str(attrs["stage"]),
+        schema_version=int(attrs["schema_version"]),
+        input_hash=str(attrs["input_hash"]),
+        case_hash=str(attrs.get("case_hash", "")),
+        case_yaml=str(attrs["case_yaml"]),
+        upstream=json.loads(attrs.get("upstream_hashes", "{}")),
+        datasets=datasets,
+        units=units,
+        summary=summary,
+        json=json.loads(attrs.get("json", "{}")),
+        attrs={k: v for k, v in attrs.items() if k not in known},
+    )
+
+
+def peek_input_hash(path: Path, stage: str) -> str | None:
+    """The input hash of an existing artefact of ``stage``, or None if missing/unreadable."""
+    try:
+        with h5py.File(path, "r") as f:
+            if f.attrs.get("stage") != stage or int(f.attrs.get("schema_version", -1)) != SCHEMA_VERSION:
+                return None
+            return str(f.attrs.get("input_hash"))
+    except (OSError, KeyError, ValueError, TypeError):
+        return None

@@ -1,0 +1,151 @@
+"""The ``adeptsim`` command line (Typer).
+
+Each subcommand is a thin wrapper: it parses options, loads and validates the case, calls the
+stage through :mod:`adeptsim.pipeline` and maps typed errors to a one-line message on stderr
+with exit code 2.  Results go to stdout (``--json``: one JSON object); logs go to stderr.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated, Any, Iterator, Optional
+
+import typer
+
+from .. import __version__
+from ..artifacts import peek_input_hash
+from ..errors import AdeptError, ArtifactError, InputError
+from ..pipeline import STAGES, default_artifact, output_dir, produce
+from ..spec import load_case, schema_json
+from .. import stages as _stages  # noqa: F401  (registers the stages)
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="Vibration-aware trajectory design for an elastic five-bar pick-and-place robot.\n\n"
+    "Stages: path -> profile -> ik -> modal / simulate -> report.  Each stage writes one HDF5 "
+    "artefact (default outputs/<case name>/<stage>.h5) and re-runs missing or stale upstream stages.",
+)
+
+CaseArg = Annotated[Path, typer.Argument(help="case file (YAML); see `adeptsim schema`", show_default=False)]
+SetOpt = Annotated[
+    Optional[list[str]],
+    typer.Option("--set", help="override a case key: dotted.key=value (value parsed as YAML); repeatable"),
+]
+OutOpt = Annotated[Optional[Path], typer.Option("-o", "--output", help="artefact file to write [default: outputs/<case>/<stage>.h5]")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="print one JSON object with the stage's metrics on stdout")]
+
+
+def log(msg: str) -> None:
+    """A log line on stderr."""
+    typer.echo(f"adeptsim: {msg}", err=True)
+
+
+def fail(msg: str) -> None:
+    typer.echo(f"adeptsim: error: {msg}", err=True)
+    raise typer.Exit(2)
+
+
+@contextmanager
+def user_errors(source: Path | None = None) -> Iterator[None]:
+    """Map every user-facing error to a one-line message and exit code 2 (no traceback).
+
+    An :class:`InputError` raised by the core names a case field; the case file is prefixed."""
+    try:
+        yield
+    except InputError as exc:
+        fail(f"{source}: {exc}" if (exc.field and source is not None) else str(exc))
+    except AdeptError as exc:
+        fail(str(exc))
+    except KeyboardInterrupt:
+        typer.echo("adeptsim: interrupted; no artefact written", err=True)
+        raise typer.Exit(130)
+
+
+def _guard_target(target: Path, stage: str) -> None:
+    """Never overwrite a file that is not an adeptsim artefact (a user's file would be lost)."""
+    if target.exists():
+        if target.is_dir():
+            raise ArtifactError(f"{target}: output is a directory; give a file name with -o")
+        for st in STAGES:
+            if peek_input_hash(target, st) is not None:
+                return
+        raise ArtifactError(f"{target}: exists and is not an adeptsim artefact; refusing to overwrite it")
+
+
+def emit(result_json: dict[str, Any], as_json: bool, target: Path) -> None:
+    if as_json:
+        sys.stdout.write(json.dumps(result_json) + "\n")
+        return
+    typer.echo(f"wrote {target}")
+    for k, v in result_json.items():
+        typer.echo(f"  {k}: {v}")
+
+
+def run_stage_cli(stage: str, case_file: Path, sets: list[str] | None, output: Path | None,
+                  as_json: bool, explicit: dict[str, Path] | None = None, **options: Any) -> None:
+    """Shared body of every stage subcommand."""
+    sets = sets or []
+    with user_errors(case_file):
+        case = load_case(case_file, sets)
+        out_dir = output_dir(case, sets)
+        target = Path(output) if output else default_artifact(out_dir, stage)
+        _guard_target(target, stage)
+        explicit = {k: v for k, v in (explicit or {}).items() if v is not None}
+        art = produce(stage, case, target, out_dir, explicit, log=log, **options)
+    emit(art.json, as_json, target)
+
+
+@app.command("path")
+def path_cmd(case: CaseArg, set_: SetOpt = None, output: OutOpt = None, as_json: JsonOpt = False) -> None:
+    """Blend the Adept cycle (lift, traverse, lower) and store its arc-length parameterisation."""
+    run_stage_cli("path", case, set_, output, as_json)
+
+
+@app.command("profile")
+def profile_cmd(
+    case: CaseArg,
+    set_: SetOpt = None,
+    output: OutOpt = None,
+    as_json: JsonOpt = False,
+    path: Annotated[Optional[Path], typer.Option("--path", help="use this path artefact (checked against the case)")] = None,
+) -> None:
+    """Sample the motion law along the path: the task-space trajectory X(t), X'(t), X''(t)."""
+    run_stage_cli("profile", case, set_, output, as_json, {"path": path})
+
+
+@app.command("ik")
+def ik_cmd(
+    case: CaseArg,
+    set_: SetOpt = None,
+    output: OutOpt = None,
+    as_json: JsonOpt = False,
+    profile: Annotated[Optional[Path], typer.Option("--profile", help="use this profile artefact (checked against the case)")] = None,
+    workspace: Annotated[bool, typer.Option("--workspace", help="instead: map the reachable region and singularity loci on a grid (workspace.h5)")] = False,
+    grid: Annotated[int, typer.Option("--grid", min=11, max=2001, help="grid points per axis for --workspace")] = 201,
+) -> None:
+    """Rigid inverse kinematics of the trajectory: joint angles, rates, accelerations, conditioning, PSD."""
+    if workspace:
+        run_stage_cli("workspace", case, set_, output, as_json, grid=grid)
+    else:
+        run_stage_cli("ik", case, set_, output, as_json, {"profile": profile})
+
+
+@app.command("schema")
+def schema_cmd() -> None:
+    """Print the JSON schema of the case file."""
+    sys.stdout.write(schema_json() + "\n")
+
+
+@app.command("version")
+def version_cmd() -> None:
+    """Print the adeptsim version."""
+    typer.echo(__version__)
+
+
+def main() -> None:  # console-script entry point
+    app()
