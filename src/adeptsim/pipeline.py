@@ -91,10 +91,14 @@ def ensure(stage: str, case: Case, out_dir: Path, explicit: dict[str, Path] | No
 
 def produce(stage: str, case: Case, target: Path, out_dir: Path,
             explicit: dict[str, Path] | None = None, log: Callable[[str], None] | None = None,
-            **options: Any) -> Artifact:
-    """Run ``stage`` (after its upstream) and write its artefact to ``target``."""
+            extra_upstream: dict[str, Artifact] | None = None, **options: Any) -> Artifact:
+    """Run ``stage`` (after its upstream) and write its artefact to ``target``.
+
+    ``extra_upstream`` adds artefacts that an option of the stage reads (e.g. ``modal --along``
+    reads the ``ik`` artefact); they are recorded in ``upstream_hashes`` like the others."""
     st = STAGES[stage]
     upstream = {u: ensure(u, case, out_dir, explicit, log) for u in st.upstream}
+    upstream.update(extra_upstream or {})
     result = st.run(case, upstream, **options)
     path = write_artifact(
         target,

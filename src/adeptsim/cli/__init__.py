@@ -18,7 +18,7 @@ import typer
 from .. import __version__
 from ..artifacts import peek_input_hash
 from ..errors import AdeptError, ArtifactError, InputError
-from ..pipeline import STAGES, default_artifact, output_dir, produce
+from ..pipeline import STAGES, default_artifact, ensure, output_dir, produce
 from ..spec import load_case, schema_json
 from .. import stages as _stages  # noqa: F401  (registers the stages)
 
@@ -58,7 +58,8 @@ def user_errors(source: Path | None = None) -> Iterator[None]:
     try:
         yield
     except InputError as exc:
-        fail(f"{source}: {exc}" if (exc.field and source is not None) else str(exc))
+        from_case = exc.field and not exc.field.startswith("-") and source is not None
+        fail(f"{source}: {exc}" if from_case else str(exc))
     except AdeptError as exc:
         fail(str(exc))
     except KeyboardInterrupt:
@@ -133,6 +134,48 @@ def ik_cmd(
         run_stage_cli("workspace", case, set_, output, as_json, grid=grid)
     else:
         run_stage_cli("ik", case, set_, output, as_json, {"profile": profile})
+
+
+def _pair(text: str, option: str) -> tuple[float, float]:
+    try:
+        a, b = (float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError(option, f"'{text}' is not two comma-separated numbers, e.g. 0.35,0.3") from None
+    return a, b
+
+
+@app.command("modal")
+def modal_cmd(
+    case: CaseArg,
+    set_: SetOpt = None,
+    output: OutOpt = None,
+    as_json: JsonOpt = False,
+    point: Annotated[Optional[list[str]], typer.Option("--point", help="end-effector point X,Y [m]; repeatable (default: the pick point)")] = None,
+    tool_mass: Annotated[Optional[float], typer.Option("--tool-mass", help="lumped tool mass [kg] (default: the case payload)")] = None,
+    load: Annotated[Optional[str], typer.Option("--load", help="static end-effector load FX,FY [N]: also print the deflection")] = None,
+    grid: Annotated[Optional[int], typer.Option("--grid", min=2, max=1000, help="map the first three frequencies on an N x N workspace grid")] = None,
+    along: Annotated[bool, typer.Option("--along", help="map the frequencies along the trajectory of the ik artefact")] = False,
+    ik: Annotated[Optional[Path], typer.Option("--ik", help="with --along: use this ik artefact (checked against the case)")] = None,
+) -> None:
+    """Natural frequencies (and static deflection) of the elastic robot, eqs. 2.98-2.108."""
+    with user_errors(case):
+        if sum([bool(point), grid is not None, along]) > 1:
+            raise InputError("--point/--grid/--along", "give at most one of --point, --grid and --along")
+        if tool_mass is not None and tool_mass < 0:
+            raise InputError("--tool-mass", f"must be >= 0 kg, got {tool_mass:g}")
+        if load is not None and (grid is not None or along):
+            raise InputError("--load", "applies to --point only")
+        points = [_pair(p, "--point") for p in point] if point else None
+        F = _pair(load, "--load") if load else None
+    options = dict(points=points, tool_mass=tool_mass, load=F, grid=grid)
+    if along:
+        sets = set_ or []
+        with user_errors(case):
+            c = load_case(case, sets)
+            out_dir = output_dir(c, sets)
+            art = ensure("ik", c, out_dir, {"ik": ik} if ik else {}, log=log)
+        options.update(extra_upstream={"ik": art}, along=art)
+    run_stage_cli("modal", case, set_, output, as_json, **options)
 
 
 @app.command("schema")

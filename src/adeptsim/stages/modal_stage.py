@@ -1,0 +1,96 @@
+"""Stage ``modal``: natural frequencies of the elastic five-bar at points, on a workspace
+grid, or along the trajectory of the ``ik`` artefact (section 2.3; figures 2.10-2.13, 4.2, 4.9)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..artifacts import Quantity, StageResult
+from ..errors import ReachError
+from ..kinematics import igm, singularity_measures
+from ..model.modal import frequencies, static_deflection
+from ..pipeline import register
+from ..spec import Case
+
+N_FREQ = 3
+
+
+def check_points(robot, points: np.ndarray, margin: float) -> None:
+    """Refuse points out of reach or within ``margin`` of a serial/parallel singularity."""
+    for k, X in enumerate(points):
+        where = f"--point {X[0]:g},{X[1]:g}"
+        try:
+            q = igm(robot, X)
+        except ReachError as exc:
+            raise ReachError(f"{where}: outside the workspace ({exc})") from None
+        m = singularity_measures(robot, q)
+        if np.min(m["serial"]) < margin:
+            raise ReachError(f"{where}: at a serial singularity (type I, |sin(q_i2 - q_i1)| = "
+                             f"{np.min(m['serial']):.3g} < margin {margin:g}, ik.singularity_margin)")
+        if m["parallel"] < margin:
+            raise ReachError(f"{where}: at a parallel singularity (type II, |sin(q12 - q22)| = "
+                             f"{float(m['parallel']):.3g} < margin {margin:g}, ik.singularity_margin)")
+
+
+def _band(f: np.ndarray) -> list:
+    """[min, max, mean, half range] of each column, ignoring NaN."""
+    return [[float(np.nanmin(c)), float(np.nanmax(c)), float(np.nanmean(c)),
+             float(0.5 * (np.nanmax(c) - np.nanmin(c)))] for c in f.T]
+
+
+@register("modal", sections=("robot", "payload"))
+def run_modal(case: Case, upstream: dict, *, points=None, tool_mass=None, load=None,
+              grid: int | None = None, along=None, n_modes: int = N_FREQ) -> StageResult:
+    """``points`` (k, 2) [m], ``tool_mass`` [kg] (default: the case payload), ``load`` (2,) [N],
+    ``grid`` N for an N x N workspace map, ``along`` the ``ik`` artefact."""
+    robot = case.robot.to_core()
+    m_tool = case.payload if tool_mass is None else float(tool_mass)
+    ds: dict[str, Quantity] = {}
+    out: dict = {"tool_mass_kg": m_tool}
+    summary = {"tool_mass": Quantity(m_tool, "kg")}
+    if grid is not None:
+        reach = robot.proximal.length + robot.distal.length
+        xs = np.linspace(-reach, reach, grid)
+        ys = np.linspace(0.0, reach, grid)
+        XX, YY = np.meshgrid(xs, ys)
+        f = frequencies(robot, np.column_stack([XX.ravel(), YY.ravel()]), m_tool, n_modes,
+                        unreachable="nan").reshape(grid, grid, n_modes)
+        ds["grid/x"] = Quantity(xs, "m")
+        ds["grid/y"] = Quantity(ys, "m")
+        ds["grid/frequencies"] = Quantity(f, "Hz", "(ny, nx, k) lowest first; NaN out of reach or singular")
+        ok = np.isfinite(f[..., 0])
+        out.update({"grid": [grid, grid], "reachable_points": int(ok.sum()),
+                    "frequency_range_hz": [[float(np.nanmin(f[..., i])), float(np.nanmax(f[..., i]))]
+                                           for i in range(n_modes)],
+                    "median_frequencies_hz": [float(np.nanmedian(f[..., i])) for i in range(n_modes)]})
+    elif along is not None:
+        t = along["joints/t"]
+        q = along["joints/q"]
+        from ..kinematics import dgm  # the trajectory's points, from its joint angles
+
+        X = dgm(robot, q[:, 0], q[:, 2])
+        step = max(1, len(t) // 2000)  # frequencies vary slowly: <= ~2000 configurations
+        t, X = t[::step], X[::step]
+        f = frequencies(robot, X, m_tool, n_modes)
+        ds["along/t"] = Quantity(t, "s")
+        ds["along/position"] = Quantity(X, "m")
+        ds["along/frequencies"] = Quantity(f, "Hz", "(n, k) lowest first")
+        out["along_band_hz"] = _band(f)
+        out["along_band_columns"] = ["min", "max", "mean", "half_range"]
+    else:
+        pts = np.atleast_2d(np.asarray(points if points is not None else [case.path.pick], dtype=float))
+        check_points(robot, pts, case.ik.singularity_margin)
+        f = frequencies(robot, pts, m_tool, n_modes)
+        ds["points/position"] = Quantity(pts, "m")
+        ds["points/frequencies"] = Quantity(f, "Hz", "(npts, k) lowest first")
+        out["points"] = pts.tolist()
+        out["frequencies_hz"] = f.tolist()
+        if load is not None:
+            F = np.asarray(load, dtype=float)
+            dX, q_e = static_deflection(robot, pts, F, m_tool)
+            ds["points/load"] = Quantity(F, "N")
+            ds["points/deflection"] = Quantity(dX, "m", "static end-effector deflection, eqs. 2.105-2.108")
+            ds["points/q_e"] = Quantity(q_e, "m", "static elastic coordinates")
+            out["load_n"] = F.tolist()
+            out["deflection_m"] = dX.tolist()
+    return StageResult(datasets=ds, summary=summary, json=out)
