@@ -1,0 +1,180 @@
+"""Task-space trajectory: a geometric path traversed with a motion law (section 3.3).
+
+``sigma(t) = L_total s(t / t_f)`` (the law drives the whole one-way path, NOTES.md), so with
+``s', s'', s'''`` the eta-derivatives of the law::
+
+    sigma_dot = L s'/t_f,   sigma_ddot = L s''/t_f^2,   sigma_dddot = L s'''/t_f^3
+    X'  = T sigma_dot
+    X'' = T sigma_ddot + kappa N sigma_dot^2        (N = T rotated by +pi/2, left normal)
+
+all evaluated from the exact path (:meth:`adeptsim.path.CyclePath.evaluate`), no finite
+differences.  The speed is ``|sigma_dot|`` and the acceleration norm
+``sqrt(sigma_ddot^2 + kappa^2 sigma_dot^4)``, which are the quantities of Table 3.4.
+
+Impulses are not represented: the jerk of the trapezoid and bang-bang laws has Dirac parts
+at the jumps of ``s''`` (ignored, :mod:`adeptsim.profile`), and a ``sharp`` corner has a
+velocity jump whose impulsive acceleration is not in ``acceleration``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq, minimize_scalar
+
+from adeptsim.errors import InputError
+
+__all__ = ["Trajectory", "Peaks", "evaluate_trajectory", "sample_trajectory", "trajectory_peaks"]
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A task-space trajectory at times ``t``; time along axis 0, planar vectors ``(n, 2)``.
+
+    Units: t [s], eta [1], sigma [m], sigma_dot [m/s], sigma_ddot [m/s^2], sigma_dddot
+    [m/s^3], position [m], velocity [m/s], acceleration [m/s^2], speed [m/s], accel_norm
+    [m/s^2], curvature [1/m] (of the path at sigma(t), + = left turn).
+    """
+
+    t: np.ndarray
+    eta: np.ndarray
+    sigma: np.ndarray
+    sigma_dot: np.ndarray
+    sigma_ddot: np.ndarray
+    sigma_dddot: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    speed: np.ndarray
+    accel_norm: np.ndarray
+    curvature: np.ndarray
+
+
+@dataclass(frozen=True)
+class Peaks:
+    """Peak speed [m/s] and acceleration norm [m/s^2] of a trajectory and the (earliest)
+    times [s] where they occur.  At a jump of the acceleration the peak is the supremum
+    (one-sided limit) and its time is the time of the jump."""
+
+    max_speed: float
+    max_accel: float
+    t_max_speed: float
+    t_max_accel: float
+
+
+def _check_cycle_time(cycle_time) -> float:
+    try:
+        t_f = float(cycle_time)
+    except (TypeError, ValueError):
+        raise InputError("profile.cycle_time", f"cycle_time = {cycle_time!r} is not a number") from None
+    if not np.isfinite(t_f) or t_f <= 0.0:
+        raise InputError("profile.cycle_time", f"cycle_time = {t_f:g} s; a finite positive cycle time t_f [s] is required")
+    return t_f
+
+
+def evaluate_trajectory(path, law, cycle_time: float, t) -> Trajectory:
+    """Section 3.3: the trajectory of ``path`` (a :class:`~adeptsim.path.CyclePath`) under ``law`` (a
+    :class:`~adeptsim.profile.MotionLaw`) with cycle time ``cycle_time`` [s] at times ``t`` [s].
+
+    Times outside ``[0, t_f]`` are at rest at the pick (before) or place (after) point.
+    Velocity ``T sigma_dot`` and acceleration ``T sigma_ddot + kappa N sigma_dot^2`` (module doc).
+    """
+    t_f = _check_cycle_time(cycle_time)
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    eta = t / t_f
+    s, s1, s2, s3 = law.evaluate(eta)
+    L = path.length
+    sigma = np.clip(L * s, 0.0, L)
+    sigma_dot = L * s1 / t_f
+    sigma_ddot = L * s2 / t_f**2
+    sigma_dddot = L * s3 / t_f**3
+    position, tangent, curvature = path.evaluate(sigma)
+    normal = np.column_stack([-tangent[:, 1], tangent[:, 0]])
+    velocity = tangent * sigma_dot[:, None]
+    normal_accel = curvature * sigma_dot**2
+    acceleration = tangent * sigma_ddot[:, None] + normal * normal_accel[:, None]
+    return Trajectory(
+        t=t, eta=eta, sigma=sigma, sigma_dot=sigma_dot, sigma_ddot=sigma_ddot, sigma_dddot=sigma_dddot,
+        position=position, velocity=velocity, acceleration=acceleration, speed=np.abs(sigma_dot),
+        accel_norm=np.hypot(sigma_ddot, normal_accel), curvature=curvature,
+    )
+
+
+def sample_trajectory(path, law, cycle_time: float, rate: float) -> Trajectory:
+    """Sample the trajectory of section 3.3 at ``rate`` [Hz] over one cycle:
+    ``t = arange(n) / rate`` with ``n = round(t_f rate) + 1`` samples, so ``t = 0`` and ``t_f``
+    are included when ``t_f rate`` is an integer (otherwise the last sample is the grid time
+    nearest to t_f; a time past t_f is at rest at the place point).
+
+    Raises :class:`~adeptsim.errors.InputError` on ``profile.cycle_time`` or ``sampling.rate``.
+    """
+    t_f = _check_cycle_time(cycle_time)
+    try:
+        rate = float(rate)
+    except (TypeError, ValueError):
+        raise InputError("sampling.rate", f"rate = {rate!r} is not a number") from None
+    if not np.isfinite(rate) or rate <= 0.0:
+        raise InputError("sampling.rate", f"rate = {rate:g} Hz; a finite positive sampling rate [Hz] is required")
+    n = int(round(t_f * rate)) + 1
+    if n < 2:
+        raise InputError("sampling.rate", f"rate = {rate:g} Hz gives fewer than 2 samples in t_f = {t_f:g} s")
+    t = np.arange(n) / rate  # uniform grid; a last time past t_f is at rest at the place point
+    return evaluate_trajectory(path, law, t_f, t)
+
+
+def _eta_of_sigma(law, path_length: float, sigma: float) -> float:
+    """Invert ``L s(eta) = sigma`` (s is continuous and non-decreasing) with brentq."""
+    target = sigma / path_length
+    return brentq(lambda x: float(law.evaluate(x)[0][0]) - target, 0.0, 1.0, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+
+
+def trajectory_peaks(path, law, cycle_time: float) -> Peaks:
+    """Peak speed and acceleration norm (the quantities of Table 3.4), independent of any sampling.
+
+    Speed: ``L max s' / t_f`` from :meth:`~adeptsim.profile.MotionLaw.peak_rate` (exact).
+    Acceleration: ``[0, 1]`` in eta is cut at the law's breakpoints and at the times where
+    ``sigma(t)`` crosses a path breakpoint (``path.breakpoints``: line/blend junctions and the
+    clothoid meeting point); on each piece the acceleration norm is smooth and is evaluated
+    with that piece's formulas (so piece ends give one-sided limits) on 129 points, and the
+    three best local maxima are refined with bounded Brent minimisation
+    (:func:`scipy.optimize.minimize_scalar`, ``xatol = 1e-13``).
+    """
+    t_f = _check_cycle_time(cycle_time)
+    L = path.length
+    eta_v, s1_max = law.peak_rate()
+
+    cuts = [0.0, 1.0, *law.breakpoints]
+    cuts += [_eta_of_sigma(law, L, sb) for sb in path.breakpoints[1:-1]]
+    cuts = np.unique(np.clip(cuts, 0.0, 1.0))
+
+    found: list[tuple[float, float]] = []  # (acceleration norm * t_f^2, eta)
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        if b - a <= 1e-14:
+            continue
+        mid = 0.5 * (a + b)
+        k = int(law.piece_index(mid))
+        seg = int(path.segment_index(L * law.evaluate(mid)[0][0]))
+
+        def norm(eta, k=k, seg=seg):
+            eta = np.atleast_1d(eta)
+            s, s1, s2, _ = law.evaluate(eta, piece=k)
+            _, _, kappa = path.evaluate(np.clip(L * s, 0.0, L), segment=seg)
+            return np.hypot(L * s2, kappa * (L * s1) ** 2)
+
+        grid = np.linspace(a, b, 129)
+        val = norm(grid)
+        cand = [(float(val[i]), float(grid[i])) for i in (0, len(grid) - 1)]
+        inner = np.flatnonzero((val[1:-1] >= val[:-2]) & (val[1:-1] >= val[2:])) + 1
+        for i in inner[np.argsort(val[inner])[::-1][:3]]:
+            res = minimize_scalar(lambda x, f=norm: -float(f(x)[0]), bounds=(grid[i - 1], grid[i + 1]),
+                                  method="bounded", options={"xatol": 1e-13})
+            cand.append((float(val[i]), float(grid[i])))
+            cand.append((-float(res.fun), float(res.x)))
+        found.extend(cand)
+
+    values = np.array([v for v, _ in found])
+    best_val = float(values.max())
+    best_eta = min(x for v, x in found if v >= best_val * (1.0 - 1e-12))  # earliest of equal peaks
+    return Peaks(max_speed=L * s1_max / t_f, max_accel=best_val / t_f**2,
+                 t_max_speed=eta_v * t_f, t_max_accel=best_eta * t_f)
