@@ -178,6 +178,86 @@ def modal_cmd(
     run_stage_cli("modal", case, set_, output, as_json, **options)
 
 
+@app.command("report")
+def report_cmd(
+    inputs: Annotated[list[Path], typer.Argument(help="artefact files or folders (searched for *.h5), or case files (their outputs/<name> folder)", show_default=False)],
+    out: Annotated[Path, typer.Option("--out", help="folder for REPORT.md, tables/*.csv and figures/*.png")] = Path("outputs/report"),
+    figures: Annotated[bool, typer.Option("--figures/--no-figures", help="draw the figures (matplotlib)")] = True,
+    as_json: JsonOpt = False,
+) -> None:
+    """Thesis tables (ours / thesis / deviation, a verdict per table) and figures over artefacts."""
+    from ..report.build import write_report
+
+    with user_errors():
+        resolved = []
+        for p in inputs:
+            if p.suffix in (".yaml", ".yml"):
+                resolved.append(output_dir(load_case(p), []))
+            else:
+                resolved.append(p)
+        summary = write_report(resolved, out, figures=figures, log=log)
+    if as_json:
+        sys.stdout.write(json.dumps(summary) + "\n")
+    else:
+        typer.echo(f"wrote {summary['report']}")
+        for tid, status in summary["tables"].items():
+            typer.echo(f"  Table {tid}: {status}")
+
+
+@app.command("collect")
+def collect_cmd(
+    inputs: Annotated[list[Path], typer.Argument(help="artefact files or folders (searched for *.h5)", show_default=False)],
+    csv_out: Annotated[Optional[Path], typer.Option("--csv", help="write the table here (default: stdout)")] = None,
+    stage: Annotated[Optional[str], typer.Option("--stage", help="keep only artefacts of this stage")] = None,
+) -> None:
+    """Gather the --json metrics of many runs into one CSV, one row per artefact."""
+    from ..report.collect import collect_rows, to_csv
+    from ..report.render import write_atomic
+
+    with user_errors():
+        if stage is not None and stage not in STAGES:
+            raise InputError("--stage", f"unknown stage '{stage}'; allowed: {', '.join(STAGES)}")
+        columns, rows = collect_rows(inputs, stage)
+        text = to_csv(columns, rows)
+        if csv_out is None:
+            sys.stdout.write(text)
+        else:
+            if csv_out.exists() and csv_out.suffix.lower() != ".csv":
+                raise ArtifactError(f"{csv_out}: exists and is not a .csv file; refusing to overwrite it")
+            write_atomic(csv_out, text)
+            log(f"wrote {csv_out}: {len(rows)} rows")
+
+
+@app.command("reproduce")
+def reproduce_cmd(
+    out: Annotated[Path, typer.Option("--out", help="folder for the artefacts and REPORT.md")] = Path("outputs/thesis"),
+    cases_dir: Annotated[Path, typer.Option("--cases", help="folder of the thesis base cases")] = Path("cases/thesis"),
+    figures: Annotated[bool, typer.Option("--figures/--no-figures")] = True,
+) -> None:
+    """Run every case of chapters 2-4 and write OUT/REPORT.md (make thesis)."""
+    import time
+
+    from ..report.build import write_report
+    from ..report.reproduce import execute, thesis_runs
+    from .progress import ProgressBar
+
+    t0 = time.monotonic()
+    with user_errors():
+        runs = thesis_runs()
+        root = out / "artefacts"
+        with ProgressBar("reproduce") as bar:
+            for i, run in enumerate(runs):
+                execute(run, cases_dir, root)
+                bar((i + 1) / len(runs))
+        log(f"{len(runs)} runs done in {time.monotonic() - t0:.1f} s; writing the report")
+        summary = write_report([root], out, figures=figures, title="adeptsim: reproduction of the thesis",
+                               log=log, wall_time_s=time.monotonic() - t0)
+    typer.echo(f"wrote {summary['report']}")
+    for tid, status in summary["tables"].items():
+        typer.echo(f"  Table {tid}: {status}")
+    typer.echo(f"wall time: {time.monotonic() - t0:.1f} s")
+
+
 @app.command("schema")
 def schema_cmd() -> None:
     """Print the JSON schema of the case file."""
