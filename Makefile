@@ -2,7 +2,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test demo install clean
+.PHONY: test demo thesis bench install clean
 
 $(PY):
 	python3 -m venv $(VENV)
@@ -19,6 +19,12 @@ test: $(STAMP)
 
 demo: $(STAMP)
 	bash cases/demo.sh $(VENV)/bin/adeptsim
+
+thesis: $(STAMP)
+	$(VENV)/bin/adeptsim reproduce --out outputs/thesis
+
+bench: $(STAMP)
+	for b in bench/bench_*.py; do $(PY) $$b; done
 
 clean:
 	rm -rf $(VENV) outputs/*/
