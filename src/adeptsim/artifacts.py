@@ -24,6 +24,25 @@ from .errors import ArtifactError
 SCHEMA_VERSION = 1
 
 
+def jsonable(obj: Any) -> Any:
+    """``obj`` with numpy scalars/arrays made plain and non-finite floats made ``None``, so that
+    ``--json`` output is strict JSON (no ``NaN``/``Infinity``) that any parser reads."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if np.isfinite(v) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
 @dataclass
 class Quantity:
     """An array (or scalar) with its unit."""
@@ -88,7 +107,7 @@ def write_artifact(
             f.attrs["case_hash"] = case_hash
             f.attrs["input_hash"] = input_hash
             f.attrs["upstream_hashes"] = json.dumps(upstream, sort_keys=True)
-            f.attrs["json"] = json.dumps(result.json)
+            f.attrs["json"] = json.dumps(jsonable(result.json), allow_nan=False)
             for k, v in result.attrs.items():
                 f.attrs[k] = v if not isinstance(v, (dict, list)) else json.dumps(v)
             for name, q in result.datasets.items():

@@ -136,6 +136,27 @@ def ik_cmd(
         run_stage_cli("ik", case, set_, output, as_json, {"profile": profile})
 
 
+@app.command("simulate")
+def simulate_cmd(
+    case: CaseArg,
+    set_: SetOpt = None,
+    output: OutOpt = None,
+    as_json: JsonOpt = False,
+    direct: Annotated[bool, typer.Option("--direct", help="also feed the torques into the direct dynamic model (eq. 2.46)")] = False,
+    torques: Annotated[Optional[Path], typer.Option("--torques", help="with --direct: torques to apply (CSV/NPY t,tau_l,tau_r or a simulate artefact) instead of the IDM's")] = None,
+    nonlinear: Annotated[bool, typer.Option("--nonlinear", help="full nonlinear elastic terms instead of the linearisation about the rigid motion")] = False,
+) -> None:
+    """Inverse elastodynamic simulation of the cycle: torques, deflections, residual vibration."""
+    from .progress import ProgressBar
+
+    if torques is not None and not direct:
+        with user_errors():
+            raise InputError("--torques", "applies only with --direct")
+    with ProgressBar("simulate") as bar:
+        run_stage_cli("simulate", case, set_, output, as_json, direct=direct, torques=torques,
+                      nonlinear=nonlinear, progress=bar)
+
+
 def _pair(text: str, option: str) -> tuple[float, float]:
     try:
         a, b = (float(v) for v in text.split(","))

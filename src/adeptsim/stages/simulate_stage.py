@@ -1,0 +1,120 @@
+"""Stage ``simulate``: the pick-and-place cycle through the elastodynamic model (chapter 4):
+inverse dynamics with a perfect joint controller, optionally fed back into the direct model
+(``--direct``), metrics of the thesis and the settling time."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..artifacts import Quantity, StageResult
+from ..dynamics.ddm import direct_dynamics
+from ..dynamics.simulate import psd_peaks, simulate_cycle
+from ..errors import InputError
+from ..pipeline import register
+from ..spec import Case
+from .ik_stage import _Traj
+
+SECTIONS = ("robot", "gravity", "payload", "path", "profile", "sampling", "ik", "simulation")
+
+
+def load_torques(path: Path, n: int) -> tuple[np.ndarray | None, np.ndarray]:
+    """Torques for ``--direct --torques FILE``: CSV/TXT with columns (t, tau_left, tau_right) or
+    (tau_left, tau_right), ``.npy`` (n, 2) or (n, 3), or a ``simulate`` artefact."""
+    from ..artifacts import read_artifact
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError("--torques", f"{p}: file not found")
+    try:
+        if p.suffix == ".h5":
+            art = read_artifact(p, "simulate")
+            arr = np.column_stack([art["sim/t"], art["sim/tau"]])
+        elif p.suffix == ".npy":
+            arr = np.load(p)
+        else:
+            arr = np.loadtxt(p, delimiter="," if p.suffix == ".csv" else None, ndmin=2, comments="#")
+    except (ValueError, OSError) as exc:
+        raise InputError("--torques", f"{p}: cannot read torques ({exc})") from None
+    arr = np.asarray(arr, dtype=float)
+    if arr.ndim != 2 or arr.shape[1] not in (2, 3):
+        raise InputError("--torques", f"{p}: expected columns (t, tau_left, tau_right) or (tau_left, tau_right) "
+                                      f"[s, N m], got shape {arr.shape}")
+    if arr.shape[0] != n:
+        raise InputError("--torques", f"{p}: {arr.shape[0]} samples, the simulation of this case has {n} "
+                                      f"time nodes (write them from `adeptsim simulate` or match its time grid)")
+    if not np.all(np.isfinite(arr)):
+        raise InputError("--torques", f"{p}: non-finite values")
+    return (arr[:, 0], arr[:, 1:]) if arr.shape[1] == 3 else (None, arr)
+
+
+@register("simulate", sections=SECTIONS, upstream=("profile", "ik"))
+def run_simulate(case: Case, upstream: dict, *, direct: bool = False, torques: Path | None = None,
+                 nonlinear: bool = False, progress=None) -> StageResult:
+    robot = case.robot.to_core()
+    traj = _Traj(upstream["profile"])
+    sim = case.simulation
+    res = simulate_cycle(robot, traj, payload=case.payload, gravity=case.gravity,
+                         settle_time=sim.settle_time, damping_ratio=sim.damping_ratio,
+                         settle_band=sim.settle_band, nonlinear=nonlinear,
+                         progress=None if progress is None else (lambda x: progress(x * (0.5 if direct else 1.0))))
+    m = dict(res.metrics)
+    ds = {
+        "sim/t": Quantity(res.t, "s", "time nodes (a repeated time marks a jump of the acceleration)"),
+        "sim/q_a": Quantity(res.q_a, "rad", "actuated coordinates (q11, q21)"),
+        "sim/qd_a": Quantity(res.qd_a, "rad/s"),
+        "sim/qdd_a": Quantity(res.qdd_a, "rad/s^2"),
+        "sim/q_e": Quantity(res.q_e, "m", "elastic coordinates (q_e11, q_e12, q_e21, q_e22 blocks)"),
+        "sim/qd_e": Quantity(res.qd_e, "m/s"),
+        "sim/qdd_e": Quantity(res.qdd_e, "m/s^2"),
+        "sim/q_p": Quantity(res.q_p, "m|rad", "passive coordinates (x12, y12, q12, x22, y22, q22, x, y)"),
+        "sim/tau": Quantity(res.tau, "N m", "actuator torques (left, right), eq. 2.50"),
+        "sim/X_desired": Quantity(res.X_desired, "m"),
+        "sim/V_desired": Quantity(res.V_desired, "m/s"),
+        "sim/A_desired": Quantity(res.A_desired, "m/s^2"),
+        "sim/X_actual": Quantity(res.X_actual, "m", "elastic geometric model, eqs. 2.66-2.79"),
+        "sim/V_actual": Quantity(res.V_actual, "m/s"),
+        "sim/A_actual": Quantity(res.A_actual, "m/s^2"),
+        "sim/position_error": Quantity(res.position_error, "m", "actual - desired"),
+        "sim/velocity_error": Quantity(res.velocity_error, "m/s"),
+        "sim/accel_error": Quantity(res.accel_error, "m/s^2"),
+        "sim/X_static": Quantity(res.X_static, "m", "static equilibrium at the place point"),
+        "sim/uniform": Quantity(res.uniform.astype(np.uint8), "1", "1 on the uniform time grid (spectra)"),
+    }
+    h = float(m["dt_s"])
+    peaks, f, P = psd_peaks(res.q_e[res.uniform], 1.0 / h)
+    ds["spectrum/f"] = Quantity(f, "Hz")
+    ds["spectrum/psd_q_e"] = Quantity(P, "m^2/Hz", "Welch PSD of q_e summed over the coordinates")
+    attrs = {"formulation": res.info["formulation"], "cycle_time_s": res.cycle_time, "i_f": int(res.i_f),
+             "settle_time_s": res.settle_time}
+    if direct:
+        if torques is not None:
+            t_file, tau = load_torques(torques, res.t.size)
+            if t_file is not None and np.max(np.abs(t_file - res.t)) > 1e-9:
+                raise InputError("--torques", f"{torques}: its time column does not match this case's time nodes")
+        else:
+            tau = res.tau
+        d = direct_dynamics(robot, res.t, tau, res.initial_state(), payload=case.payload, gravity=case.gravity,
+                            damping_ratio=sim.damping_ratio, nonlinear=nonlinear,
+                            progress=None if progress is None else (lambda x: progress(0.5 + 0.5 * x)))
+        ds.update({
+            "direct/q_a": Quantity(d.q_a, "rad"), "direct/qd_a": Quantity(d.qd_a, "rad/s"),
+            "direct/q_e": Quantity(d.q_e, "m"), "direct/X": Quantity(d.X, "m"),
+            "direct/V": Quantity(d.V, "m/s"), "direct/A": Quantity(d.A, "m/s^2"),
+            "direct/tau": Quantity(tau, "N m", "torques that drove the direct model"),
+        })
+        cyc = slice(0, res.i_f + 1)
+        m["direct_max_q_a_deviation_rad"] = float(np.max(np.abs(d.q_a[cyc] - res.q_a[cyc])))
+        m["direct_max_position_deviation_m"] = float(np.max(np.linalg.norm(d.X[cyc] - res.X_actual[cyc], axis=1)))
+        attrs["direct_torques"] = str(torques) if torques is not None else "IDM"
+    summary = {
+        "max_torque": Quantity(np.asarray(m["max_torque_nm"]), "N m"),
+        "rms_accel_error": Quantity(m["rms_accel_error_m_s2"], "m/s^2", "eq. 4.1 over 0..t_f"),
+        "max_deflection": Quantity(m["max_deflection_m"], "m", "max |q_e|"),
+        "max_position_error": Quantity(m["max_position_error_m"], "m"),
+        "settling_time": Quantity(m["settling_time_s"], "s", "after t_f, until |X - X_static| stays in the band"),
+        "max_speed": Quantity(m["max_speed_m_s"], "m/s"),
+        "max_accel": Quantity(m["max_accel_m_s2"], "m/s^2"),
+    }
+    return StageResult(datasets=ds, summary=summary, json=m, attrs=attrs)
