@@ -232,4 +232,198 @@ def table_3_5(idx: Index) -> Table:
 CH2_CH3 = [table_2_3, table_2_5, table_2_6, table_3_1, table_3_4, table_3_5]
 
 
-ALL_TABLES = CH2_CH3
+# ----------------------------------------------------------------------------- chapter 4
+SET_PATHS = {"set1": ["lame", "clothoid", "polar"], "set2": ["lame", "clothoid", "polar"],
+             "set3": ["lame", "clothoid", "polar"], "set4": ["lame", "clothoid", "lame_ext", "clothoid_ext"]}
+SET_TITLES = {"set1": "set 1 (0.1 kg, t_f = 0.3 s)", "set2": "set 2 (6 kg, t_f = 0.43 s)",
+              "set3": "set 3 (6 kg, t_f = 0.215 s)", "set4": "set 4 (6 kg, t_f = 0.43 s, extended blends)"}
+
+
+def _sim(idx: Index, study: str, key, scale: float = 1.0):
+    paths = SET_PATHS[study]
+
+    def get(e):
+        v = e.art.json.get(key) if isinstance(key, str) else key(e.art.json)
+        return None if v is None else float(v) * scale
+
+    return _matrix(idx, "simulate", study, paths, get)
+
+
+def _have(m) -> bool:
+    return any(v is not None for r in m for v in r)
+
+
+def _spearman(x, y) -> float:
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    rx, ry = np.argsort(np.argsort(x[ok])), np.argsort(np.argsort(y[ok]))
+    return float(np.corrcoef(rx, ry)[0, 1]) if ok.sum() > 2 else float("nan")
+
+
+def _big_deviations(block: Block, limit: float) -> list[str]:
+    out = []
+    for r, row in zip(block.rows, block.cells):
+        for col, c in zip(block.cols, row):
+            if c.deviation is not None and abs(c.deviation) > limit:
+                out.append(f"{r} / {col}: {c.deviation:+.0f} %")
+    return out
+
+
+TORQUE_CAUSES = (
+    "Likely causes of torque deviations (inputs held at NOTES.md's values, not tuned): the "
+    "placement of the cycle (figure 4.1 is missing; NOTES.md's placement reproduces the frequency "
+    "bands of 4.1.1/4.2.1), the gravity direction and the payload's inertia model (a point mass "
+    "here), and the thesis's 10 MHz fixed-step integration of a model whose printed matrices contain "
+    "errata. The peak torque includes the vibration torques, so it is sensitive to the excitation "
+    "at the law's discontinuities.")
+
+
+def table_terminal(idx: Index, tid: str, study: str) -> Table:
+    ref = reference()[f"table_4_{tid.split('.')[1]}"]
+    title = f"Terminal end-effector state at t_f, averaged over the paths, {SET_TITLES[study]}"
+    cols = ["x_rel [mm]", "y_rel [mm]", "xdot [m/s]", "ydot [m/s]", "xddot [m/s^2]", "yddot [m/s^2]"]
+    rows, cells, found = [], [], False
+    for i, law in enumerate(PROFILES):
+        es = [idx.one("simulate", study=study, path=p, law=law) for p in SET_PATHS[study]]
+        es = [e for e in es if e is not None]
+        found |= bool(es)
+        vals = [None] * 6
+        if es:
+            j = [e.art.json for e in es]
+            pos = np.mean([x["terminal_position_error_m"] for x in j], axis=0) * MM
+            vel = np.mean([x["terminal_velocity_error_m_s"] for x in j], axis=0)
+            acc = np.mean([x["terminal_accel_error_m_s2"] for x in j], axis=0)
+            vals = [*pos, *vel, *acc]
+        rows.append(PROFILE_NAMES[law])
+        cells.append([Cell(None if v is None else float(v), ref["rows"][i][k]) for k, v in enumerate(vals)])
+    if not found:
+        return _missing(tid, title, f"{study} simulate")
+    block = Block("terminal state (actual - desired)", "see columns", rows, cols, cells)
+    pos = [c for row in cells for c in row[:2] if c.ours is not None]
+    order = [abs(c.ours) < 10 * max(abs(c.thesis), 1e-3) and abs(c.thesis) < 10 * max(abs(c.ours), 1e-3)
+             for c in pos]
+    notes = ["The terminal state samples the residual vibration at one instant, so its sign and size depend "
+             "on the phase of the vibration at t_f (a fraction of a period of f1 changes it completely); "
+             "only the order of magnitude is comparable.",
+             f"Position errors within a factor 10 of the thesis's (or both below 1 um): {sum(order)} of {len(order)}."]
+    return Table(tid, title, [block], None, "qualitative: micrometre-level terminal position errors in both, "
+                 "phase-sensitive details differ", "", notes)
+
+
+def table_peaks(idx: Index, tid: str, study: str) -> Table:
+    ref = reference()[f"table_4_{tid.split('.')[1]}"]
+    paths = SET_PATHS[study]
+    title = f"Peak speed and acceleration of the simulated (elastic) motion, {SET_TITLES[study]}"
+    speed = _sim(idx, study, "max_speed_m_s")
+    acc = _sim(idx, study, "max_accel_m_s2")
+    acc_des = _sim(idx, study, "max_accel_desired_m_s2")
+    if not _have(speed):
+        return _missing(tid, title, f"{study} simulate")
+    bs = _block("peak speed", "m/s", paths, speed, ref["speed"])
+    ba = _block("peak acceleration", "m/s^2", paths, acc, ref["accel"])
+    ok_speed = _within(_flat(bs), 0.5)
+    excess = [100 * (a / d - 1) for ra, rd in zip(acc, acc_des) for a, d in zip(ra, rd) if a and d]
+    thesis_des = reference()["table_3_4"]["accel"]
+    notes = [f"Our actual peak accelerations exceed the desired trajectory's by {min(excess):.0f} to "
+             f"{max(excess):.0f} % (vibration adds to them); the thesis's exceed theirs by 2-16 %.",
+             "Acceleration cells deviating from the thesis by more than 5 %: "
+             + ("; ".join(_big_deviations(ba, 5.0)) or "none") + ". The acceleration peak is the sum of "
+             "the desired peak and the vibration at that instant, so it depends on the phase and amplitude "
+             "of the excited modes (placement, payload model and step size of the thesis; NOTES.md).",
+             "The speeds are those of the desired trajectory (vibration velocities are small), as NOTES.md found."]
+    del thesis_des
+    effect = bool(excess) and min(excess) > 0
+    return Table(tid, title, [bs, ba], ok_speed and effect,
+                 f"peak speeds within 0.5 %: {'yes' if ok_speed else 'no'}; actual accelerations above the "
+                 f"desired ones on every run: {'yes' if effect else 'no'}", "0.5 % on speeds", notes,
+                 ["fig_4_3"] if study == "set1" else ["fig_4_10"])
+
+
+def _torque_block(idx, study, paths, ref):
+    torque = _sim(idx, study, lambda j: max(j["max_torque_nm"]))
+    return torque, _block("peak torque (max over joints)", "N m", paths, torque, ref["torque"])
+
+
+def table_results(idx: Index, tid: str, study: str) -> Table:
+    ref = reference()[f"table_4_{tid.split('.')[1]}"]
+    paths = SET_PATHS[study]
+    title = f"Peak torque, RMS acceleration error (eq. 4.1), max deflection, {SET_TITLES[study]}"
+    torque, bt = _torque_block(idx, study, paths, ref)
+    if not _have(torque):
+        return _missing(tid, title, f"{study} simulate")
+    rms = _sim(idx, study, "rms_accel_error_m_s2")
+    defl = _sim(idx, study, "max_deflection_m", MM)
+    blocks = [bt, _block("RMS acceleration error", "m/s^2", paths, rms, ref["rms_accel_error"]),
+              _block("max elastic deflection max|q_e|", "mm", paths, defl, ref["max_deflection"])]
+    if "total_path_length" in ref:
+        lengths = [e.art.json.get("total_length_m") if (e := idx.one("profile", path=p)) else None for p in paths]
+        blocks.insert(0, Block("total path length", "m", ["(all laws)"], [PATH_NAMES[p] for p in paths],
+                               [[Cell(v, t) for v, t in zip(lengths, ref["total_path_length"])]]))
+    rank_ok = []
+    for j in range(len(paths)):
+        ours = [torque[i][j] for i in range(4)]
+        th = [ref["torque"][i][j] for i in range(4)]
+        if None not in ours:
+            rank_ok.append(list(np.argsort(ours)) == list(np.argsort(th)))
+    t_flat = [v for r in torque for v in r if v is not None]
+    d_flat = [v for r in defl for v in r if v is not None]
+    rho = _spearman(t_flat, d_flat)
+    notes = [f"Profile ranking of the peak torque equal to the thesis's on {sum(rank_ok)} of {len(rank_ok)} paths.",
+             f"Peak deflection rises with peak torque: Spearman rank correlation {rho:.2f} over the "
+             f"{len(t_flat)} runs (the thesis's deflection/torque ratio is nearly constant).",
+             "Torque cells deviating by more than 25 %: " + ("; ".join(_big_deviations(bt, 25.0)) or "none") + ".",
+             TORQUE_CAUSES,
+             "RMS acceleration error: eq. 4.1 over 0..t_f on our time grid (uniform 50 us plus both limits at "
+             "each jump of the desired acceleration); the thesis's sampling (10 MHz) and its treatment of "
+             "the jumps are not stated, and the error is dominated by the vibration excited at the jumps."]
+    if study == "set1":
+        better = [rms[0][j] < rms[3][j] for j in range(3) if rms[0][j] is not None and rms[3][j] is not None]
+        notes.insert(2, f"7th-degree polynomial below the 1/8 trapezoid in RMS acceleration error on "
+                        f"{sum(better)} of {len(better)} paths (thesis: on every path).")
+    good = all(rank_ok) and rho > 0.8
+    return Table(tid, title, blocks, None,
+                 f"qualitative: torque ranking across profiles {'reproduced' if all(rank_ok) else 'partly reproduced'}"
+                 f", deflection rises with torque (rho = {rho:.2f}); magnitudes differ (see notes)"
+                 if good else "qualitative: see notes", "", notes,
+                 {"set1": ["fig_4_4", "fig_4_5", "fig_4_6", "fig_4_7"], "set2": ["fig_4_11", "fig_4_12", "fig_4_14"],
+                  "set3": ["fig_4_16", "fig_4_17"], "set4": ["fig_4_18"]}[study])
+
+
+def table_residual(idx: Index, tid: str, study: str) -> Table:
+    ref = reference()[f"table_4_{tid.split('.')[1]}"]
+    paths = SET_PATHS[study]
+    title = f"Residual error norms over the settle window, {SET_TITLES[study]}"
+    pos = _sim(idx, study, "residual_position_m", MM)
+    if not _have(pos):
+        return _missing(tid, title, f"{study} simulate")
+    vel = _sim(idx, study, "residual_velocity_m_s")
+    acc = _sim(idx, study, "residual_accel_m_s2")
+    blocks = [_block("residual position", "mm", paths, pos, ref["position"]),
+              _block("residual velocity", "m/s", paths, vel, ref["velocity"]),
+              _block("residual acceleration", "m/s^2", paths, acc, ref["acceleration"])]
+    notes = ["Ours: the largest norm of (actual - place point), of the actual velocity and of the actual "
+             "acceleration over the settle window after t_f (simulation.settle_time), no damping. The thesis "
+             "does not define its residual norms.",
+             "Known defects of the printed tables: Table 4.9 repeats most of Table 4.5's clothoid and polar "
+             "columns; Table 4.5 repeats cells internally and its polar positions exceed the maximum "
+             "deflections of Table 4.4 tenfold (NOTES.md, thesis_reference.yaml)."]
+    return Table(tid, title, blocks, False, "differs: undefined in the thesis and its printed tables are "
+                 "internally inconsistent; ours are given for reference", "", notes,
+                 {"set1": ["fig_4_8"], "set2": ["fig_4_13", "fig_4_15"], "set3": [], "set4": []}[study])
+
+
+def _ch4():
+    out = []
+    for study, (term, peaks, res, resid) in {"set1": ("4.2", "4.3", "4.4", "4.5"),
+                                             "set2": ("4.6", "4.7", "4.8", "4.9")}.items():
+        out += [lambda idx, t=term, s=study: table_terminal(idx, t, s),
+                lambda idx, t=peaks, s=study: table_peaks(idx, t, s),
+                lambda idx, t=res, s=study: table_results(idx, t, s),
+                lambda idx, t=resid, s=study: table_residual(idx, t, s)]
+    out += [lambda idx: table_results(idx, "4.10", "set3"), lambda idx: table_residual(idx, "4.11", "set3"),
+            lambda idx: table_results(idx, "4.12", "set4"), lambda idx: table_residual(idx, "4.13", "set4")]
+    return out
+
+
+CH4 = _ch4()
+ALL_TABLES = CH2_CH3 + CH4
