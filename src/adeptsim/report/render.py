@@ -31,7 +31,7 @@ def cell_md(c: Cell) -> str:
 
 def table_md(t: Table, figure_dir: str | None = None, figures: dict[str, str] | None = None) -> str:
     out = [f"### Table {t.id}: {t.title}", ""]
-    badge = {"reproduced": "REPRODUCED", "differs": "DIFFERS", "qualitative": "QUALITATIVE"}[t.status]
+    badge = t.status.upper()
     out.append(f"**Verdict: {badge}.** {t.verdict}" + (f" (tolerance: {t.tolerance})" if t.tolerance else ""))
     out.append("")
     for b in t.blocks:

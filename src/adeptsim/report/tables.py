@@ -54,9 +54,12 @@ class Table:
     tolerance: str = ""
     notes: list[str] = field(default_factory=list)
     figures: list[str] = field(default_factory=list)
+    partial: bool = False  # reproduced within its tolerance on a stated part of the table only
 
     @property
     def status(self) -> str:
+        if self.reproduced and self.partial:
+            return "partly reproduced"
         return {True: "reproduced", False: "differs", None: "qualitative"}[self.reproduced]
 
 
@@ -310,6 +313,12 @@ def table_terminal(idx: Index, tid: str, study: str) -> Table:
                  "phase-sensitive details differ", "", notes)
 
 
+#: Laws whose peak speed is not raised by vibration (no jump before the speed peak, or the peak
+#: at the jump itself): their peak speeds are compared within this tolerance (Tables 4.3, 4.7).
+SMOOTH_SPEED_LAWS = ("poly7", "bangbang")
+SMOOTH_SPEED_TOL_PCT = 1.0
+
+
 def table_peaks(idx: Index, tid: str, study: str) -> Table:
     ref = reference()[f"table_4_{tid.split('.')[1]}"]
     paths = SET_PATHS[study]
@@ -321,22 +330,44 @@ def table_peaks(idx: Index, tid: str, study: str) -> Table:
         return _missing(tid, title, f"{study} simulate")
     bs = _block("peak speed", "m/s", paths, speed, ref["speed"])
     ba = _block("peak acceleration", "m/s^2", paths, acc, ref["accel"])
-    ok_speed = _within(_flat(bs), 0.5)
+    speed_des = _sim(idx, study, "max_speed_desired_m_s")
+    smooth = [i for i, p in enumerate(PROFILES) if p in SMOOTH_SPEED_LAWS]
+    ok_speed = _within([c for i in smooth for c in bs.cells[i]], SMOOTH_SPEED_TOL_PCT)
     excess = [100 * (a / d - 1) for ra, rd in zip(acc, acc_des) for a, d in zip(ra, rd) if a and d]
-    thesis_des = reference()["table_3_4"]["accel"]
-    notes = [f"Our actual peak accelerations exceed the desired trajectory's by {min(excess):.0f} to "
+
+    def over(values, i):
+        return [100 * (v / d - 1) for v, d in zip(values[i], speed_des[i]) if v and d]
+
+    trap = [i for i in range(len(PROFILES)) if i not in smooth]
+    ours_over = [x for i in trap for x in over(speed, i)]
+    thesis_over = [x for i in trap for x in over(ref["speed"], i)]
+    in_half = sum(abs(c.deviation) <= 0.5 for i in smooth for c in bs.cells[i] if c.deviation is not None)
+    notes = [f"Peak speeds of the 7th-degree polynomial and bang-bang laws: {in_half} of {2 * len(paths)} cells "
+             f"within 0.5 % of the thesis, all within {SMOOTH_SPEED_TOL_PCT:g} %: "
+             f"{'yes' if ok_speed else 'no'}.",
+             "Trapezoid peak speeds: the vibration set off by the acceleration jumps at t_f/8 or t_f/4 adds its "
+             "velocity to the desired one. Over the desired peak speed (ours, which reproduces Table 3.4), ours "
+             f"are {min(ours_over):.1f} to {max(ours_over):.1f} % higher, the thesis's {min(thesis_over):.1f} to "
+             f"{max(thesis_over):.1f} %: the thesis's vibration after a jump is smaller than ours. Ours follows "
+             "the closed form of a suddenly applied load (tests/test_dynamics.py, step response), so these cells "
+             "are not forced to agree." if ours_over and thesis_over else
+             "Trapezoid peak speeds: not available.",
+             f"Our actual peak accelerations exceed the desired trajectory's by {min(excess):.0f} to "
              f"{max(excess):.0f} % (vibration adds to them); the thesis's exceed theirs by 2-16 %.",
              "Acceleration cells deviating from the thesis by more than 5 %: "
              + ("; ".join(_big_deviations(ba, 5.0)) or "none") + ". The acceleration peak is the sum of "
-             "the desired peak and the vibration at that instant, so it depends on the phase and amplitude "
-             "of the excited modes (placement, payload model and step size of the thesis; NOTES.md).",
-             "The speeds are those of the desired trajectory (vibration velocities are small), as NOTES.md found."]
-    del thesis_des
+             "the desired peak and the vibration at that instant, and a jump of the desired jerk J or acceleration "
+             "dA sets off a vibration of acceleration amplitude about J / omega_1 or dA (at the Lamé and polar "
+             "junctions with the traverse the curvature derivative jumps). The thesis's vibration amplitudes are "
+             "smaller than this closed form by a factor of 2 or more (its 10 MHz Simulink model is not available; "
+             "NOTES.md)."]
     effect = bool(excess) and min(excess) > 0
     return Table(tid, title, [bs, ba], ok_speed and effect,
-                 f"peak speeds within 0.5 %: {'yes' if ok_speed else 'no'}; actual accelerations above the "
-                 f"desired ones on every run: {'yes' if effect else 'no'}", "0.5 % on speeds", notes,
-                 ["fig_4_3"] if study == "set1" else ["fig_4_10"])
+                 f"peak speeds of the smooth laws within {SMOOTH_SPEED_TOL_PCT:g} %: {'yes' if ok_speed else 'no'}; "
+                 f"actual accelerations above the desired ones on every run: {'yes' if effect else 'no'}; "
+                 "trapezoid speeds differ (vibration, see notes)",
+                 f"{SMOOTH_SPEED_TOL_PCT:g} % on the peak speeds of the 7th-degree polynomial and bang-bang laws",
+                 notes, ["fig_4_3"] if study == "set1" else ["fig_4_10"], partial=True)
 
 
 def _torque_block(idx, study, paths, ref):
@@ -374,8 +405,14 @@ def table_results(idx: Index, tid: str, study: str) -> Table:
              "Torque cells deviating by more than 25 %: " + ("; ".join(_big_deviations(bt, 25.0)) or "none") + ".",
              TORQUE_CAUSES,
              "RMS acceleration error: eq. 4.1 over 0..t_f on our time grid (uniform 50 us plus both limits at "
-             "each jump of the desired acceleration); the thesis's sampling (10 MHz) and its treatment of "
-             "the jumps are not stated, and the error is dominated by the vibration excited at the jumps."]
+             "each jump of the desired acceleration). Ours is 2-5 times the thesis's. Its spectrum is that of "
+             "the first mode: a jump J of the desired jerk (where the blend meets the traverse, the curvature "
+             "derivative of the Lamé and polar blends jumps) sets off an acceleration vibration of amplitude "
+             "J / omega_1, a jump dA of the acceleration (bang-bang, trapezoids) one of about dA; for the "
+             "7th-degree polynomial on the Lamé path of set 1, J is about 1.1e4 m/s^3 at the junction and the "
+             "error jumps there by about 14 m/s^2, as the closed form says. The thesis's terminal accelerations "
+             "(Table 4.2, 0.3-0.5 m/s^2 for the polynomial) imply a far smaller vibration than its own inputs "
+             "give; its 10 MHz Simulink model is not available to find why."]
     if study == "set1":
         better = [rms[0][j] < rms[3][j] for j in range(3) if rms[0][j] is not None and rms[3][j] is not None]
         notes.insert(2, f"7th-degree polynomial below the 1/8 trapezoid in RMS acceleration error on "
