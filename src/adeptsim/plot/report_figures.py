@@ -1,6 +1,11 @@
 """Pick the artefacts of each thesis figure out of a report's index and draw them.
 
 Only figures whose artefacts are all present are drawn; each is drawn from artefacts only.
+Chapter 2-3 figures and figures 4.2, 4.9 come from :data:`~.figures.FIGURES`; the
+simulation figures 4.3-4.8 and 4.10-4.18 from :data:`~.sim_figures.SIM_FIGURES`, each over
+the 12 ``simulate`` runs of its set (3 paths x 4 motion laws; figure 4.18: the poly7 runs of
+set 4's four paths).  The ``modal --along`` runs of sets 1 and 2, when present, shade the
+natural-frequency bands in the spectra (figures 4.7, 4.14, 4.18).
 """
 
 from __future__ import annotations
@@ -9,7 +14,22 @@ from pathlib import Path
 from typing import Callable
 
 from ..report.index import PROFILES, Index
+from ..report.tables import SET_PATHS
 from .figures import FIGURES
+from .sim_figures import SIM_FIGURES
+
+#: Chapter-4 figure id -> (simulation set, which runs): "all" = the set's paths x 4 laws,
+#: "poly7" = the 7th-degree polynomial on each of the set's paths (figure 4.18, section 4.4).
+SIM_SELECTION = {
+    "fig_4_3": ("set1", "all"), "fig_4_4": ("set1", "all"), "fig_4_5": ("set1", "all"),
+    "fig_4_6": ("set1", "all"), "fig_4_7": ("set1", "all"), "fig_4_8": ("set1", "all"),
+    "fig_4_10": ("set2", "all"), "fig_4_11": ("set2", "all"), "fig_4_12": ("set2", "all"),
+    "fig_4_13": ("set2", "all"), "fig_4_14": ("set2", "all"), "fig_4_15": ("set2", "all"),
+    "fig_4_16": ("set3", "all"), "fig_4_17": ("set3", "all"), "fig_4_18": ("set4", "poly7"),
+}
+#: Figures that shade the natural-frequency bands along the cycle: payload [kg] of the
+#: ``modal --along`` runs to use (set 4 shares set 2's payload and cycle time).
+_ALONG_PAYLOAD = {"fig_4_7": 0.1, "fig_4_14": 6.0, "fig_4_18": 6.0}
 
 
 def _close(a, b) -> bool:
@@ -18,6 +38,32 @@ def _close(a, b) -> bool:
 
 def _first(entries):
     return entries[0].art if entries else None
+
+
+def _along(idx: Index, payload: float) -> list:
+    """The ``modal --along`` artefacts (lame, clothoid, polar) at ``payload`` [kg] that are present."""
+    out = []
+    for p in ("lame", "clothoid", "polar"):
+        found = [e for e in idx.find("modal", path=p) if "along_band_hz" in e.art.json
+                 and _close(e.case["payload"], payload)]
+        if found:
+            out.append(found[-1].art)
+    return out
+
+
+def _select_sim(idx: Index) -> dict[str, tuple[list, dict]]:
+    """Chapter-4 figure id -> (simulate artefacts, kwargs) for every set whose runs are all present."""
+    sel: dict[str, tuple] = {}
+    for fid, (study, which) in SIM_SELECTION.items():
+        laws = PROFILES if which == "all" else (which,)
+        entries = [idx.one("simulate", study=study, path=p, law=law) for p in SET_PATHS[study] for law in laws]
+        if not all(entries):
+            continue
+        kw: dict = {}
+        if fid in _ALONG_PAYLOAD and (along := _along(idx, _ALONG_PAYLOAD[fid])):
+            kw["modal"] = along
+        sel[fid] = ([e.art for e in entries], kw)
+    return sel
 
 
 def _select(idx: Index) -> dict[str, tuple[list, dict]]:
@@ -78,6 +124,7 @@ def _select(idx: Index) -> dict[str, tuple[list, dict]]:
             along.append(_first(found))
         if all(along):
             sel[fid] = (along, {"labels": None})
+    sel.update(_select_sim(idx))
     return sel
 
 
@@ -89,7 +136,9 @@ def draw_report_figures(idx: Index, out_dir: Path, log: Callable[[str], None] | 
     for fid, (arts, kw) in sorted(_select(idx).items()):
         target = out_dir / f"{fid}.png"
         kw = dict(kw)
-        if "labels" in kw:
+        if fid in SIM_FIGURES:
+            done[fid] = SIM_FIGURES[fid](arts, target, **kw)
+        elif "labels" in kw:
             done[fid] = FIGURES[fid](arts, kw.pop("labels"), target, **kw)
         else:
             done[fid] = FIGURES[fid](arts, target, **kw)

@@ -396,6 +396,19 @@ def table_results(idx: Index, tid: str, study: str) -> Table:
         th = [ref["torque"][i][j] for i in range(4)]
         if None not in ours:
             rank_ok.append(list(np.argsort(ours)) == list(np.argsort(th)))
+    swaps = []
+    for j, p in enumerate(paths):
+        ours = [torque[i][j] for i in range(4)]
+        th = [ref["torque"][i][j] for i in range(4)]
+        if None in ours:
+            continue
+        for a in range(4):
+            for b in range(a + 1, 4):
+                if (ours[a] - ours[b]) * (th[a] - th[b]) < 0:
+                    swaps.append(f"{PATH_NAMES[p]}: {PROFILE_NAMES[PROFILES[a]]} / {PROFILE_NAMES[PROFILES[b]]} "
+                                 f"(ours {ours[a]:.1f} / {ours[b]:.1f}, thesis {th[a]:.1f} / {th[b]:.1f} N m)")
+    top = all(torque[3][j] is not None and torque[3][j] == max(torque[i][j] for i in range(4))
+              for j in range(len(paths)))
     t_flat = [v for r in torque for v in r if v is not None]
     d_flat = [v for r in defl for v in r if v is not None]
     rho = _spearman(t_flat, d_flat)
@@ -403,6 +416,11 @@ def table_results(idx: Index, tid: str, study: str) -> Table:
              f"Peak deflection rises with peak torque: Spearman rank correlation {rho:.2f} over the "
              f"{len(t_flat)} runs (the thesis's deflection/torque ratio is nearly constant).",
              "Torque cells deviating by more than 25 %: " + ("; ".join(_big_deviations(bt, 25.0)) or "none") + ".",
+             f"The 1/8 trapezoid needs the highest torque on every path: {'yes' if top else 'no'} (thesis: yes)."
+             + (" Pairs of laws ranked the other way round: " + "; ".join(swaps) + ". The peak torque is the "
+                "rigid-body torque plus the vibration torque set off at the law's jumps; where two laws are "
+                "within a few tens of percent of each other, the larger vibration after a jump in our model "
+                "(Tables 4.3/4.7 notes, test_dynamics step response) reorders them." if swaps else ""),
              TORQUE_CAUSES,
              "RMS acceleration error: eq. 4.1 over 0..t_f on our time grid (uniform 50 us plus both limits at "
              "each jump of the desired acceleration). Ours is 2-5 times the thesis's. Its spectrum is that of "
@@ -422,7 +440,7 @@ def table_results(idx: Index, tid: str, study: str) -> Table:
                  f"qualitative: torque ranking across profiles {'reproduced' if all(rank_ok) else 'partly reproduced'}"
                  f", deflection rises with torque (rho = {rho:.2f}); magnitudes differ (see notes)"
                  if good else "qualitative: see notes", "", notes,
-                 {"set1": ["fig_4_4", "fig_4_5", "fig_4_6", "fig_4_7"], "set2": ["fig_4_11", "fig_4_12", "fig_4_14"],
+                 {"set1": ["fig_4_4", "fig_4_5", "fig_4_6", "fig_4_7"], "set2": ["fig_4_11", "fig_4_12", "fig_4_13", "fig_4_14"],
                   "set3": ["fig_4_16", "fig_4_17"], "set4": ["fig_4_18"]}[study])
 
 
@@ -446,7 +464,7 @@ def table_residual(idx: Index, tid: str, study: str) -> Table:
              "deflections of Table 4.4 tenfold (NOTES.md, thesis_reference.yaml)."]
     return Table(tid, title, blocks, False, "differs: undefined in the thesis and its printed tables are "
                  "internally inconsistent; ours are given for reference", "", notes,
-                 {"set1": ["fig_4_8"], "set2": ["fig_4_13", "fig_4_15"], "set3": [], "set4": []}[study])
+                 {"set1": ["fig_4_8"], "set2": ["fig_4_15"], "set3": [], "set4": []}[study])
 
 
 def _ch4():
