@@ -80,9 +80,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from adeptsim.errors import InputError, ReachError
+from adeptsim.errors import InputError
 from adeptsim.model import mechanism as mm
-from adeptsim.model.links import rotation
 from adeptsim.model.mechanism import DEFAULT_SINGULAR_TOL, LINK_NAMES, N_A, N_P, Mechanism
 
 __all__ = [
@@ -174,15 +173,7 @@ def convective_closure(mech: Mechanism, q_a, q_e, q_p, qd_a, qd_e, qd_p) -> np.n
 
 def _jacobians(mech, q_a, q_e, q_p, singular_tol):
     A, B, C = mm.closure_jacobians(mech, q_a, q_e, q_p)
-    s = mm.parallel_measure(A)
-    bad = ~(s >= singular_tol)
-    if bad.any():
-        k = int(np.argmax(bad))
-        raise ReachError(
-            f"configuration {k}, X = ({q_p[k, 6]:.4f}, {q_p[k, 7]:.4f}) m: parallel (type II) singularity, "
-            f"the distal links are aligned (|sin(q12 - q22)| = {s[k]:.3g} < {singular_tol:.3g}); "
-            "the loop-closure matrix A of eq. 2.93 is singular"
-        )
+    mm.check_singular(A, singular_tol, q_p)
     J = -np.linalg.solve(A, np.concatenate([C, B], axis=2))
     return A, J
 

@@ -239,7 +239,6 @@ def _one_sided(t, V, A):
     reproduces the sampled velocity increment exactly, and for a jump at a node (the thesis
     cases, where a breakpoint is sampled with the piece before it) the limit is exact to O(h^2).
     """
-    n = t.shape[0]
     Am, Ap = A.copy(), A.copy()
     peak = max(float(np.max(np.linalg.norm(A, axis=1))), 1e-300)
     h = np.diff(t)[:, None]
@@ -264,13 +263,7 @@ def desired_motion(traj, *, settle_time: float = DEFAULT_SETTLE_TIME, dt: float 
     left limit), ``h`` (step [s]), ``jump_times`` and ``uniform`` (bool mask, one node per time).
     """
     ts, Xs, Vs, As = _traj_arrays(traj)
-    step = DEFAULT_DT if dt is None else dt
-    try:
-        step = float(step)
-    except (TypeError, ValueError):
-        raise InputError("simulation.dt", f"dt = {dt!r} is not a number") from None
-    if not (step > 0 and math.isfinite(step)):
-        raise InputError("simulation.dt", f"dt = {step!r} s; a positive time step is required")
+    step = _finite(DEFAULT_DT if dt is None else dt, "simulation.dt", "dt", "s", "a positive time step is required")
     settle = float(settle_time)
     if not (settle >= 0 and math.isfinite(settle)):
         raise InputError("simulation.settle_time", f"settle_time = {settle_time!r} s; must be >= 0")
@@ -332,14 +325,19 @@ def desired_motion(traj, *, settle_time: float = DEFAULT_SETTLE_TIME, dt: float 
 
 
 # ----------------------------------------------------------------------------- helpers
-def _check_payload(payload) -> float:
+def _finite(value, field: str, name: str, unit: str, allowed: str, *, zero_ok: bool = False) -> float:
+    """``value`` as a finite float ``> 0`` (``>= 0`` with ``zero_ok``), else :class:`InputError`."""
     try:
-        m = float(payload)
+        x = float(value)
     except (TypeError, ValueError):
-        raise InputError("payload", f"payload = {payload!r} is not a number") from None
-    if not (m >= 0 and math.isfinite(m)):
-        raise InputError("payload", f"payload = {payload!r} kg; a lumped mass >= 0 kg is required")
-    return m
+        raise InputError(field, f"{name} = {value!r} is not a number") from None
+    if not (math.isfinite(x) and (x >= 0 if zero_ok else x > 0)):
+        raise InputError(field, f"{name} = {value!r} {unit}; {allowed}")
+    return x
+
+
+def _check_payload(payload) -> float:
+    return _finite(payload, "payload", "payload", "kg", "a lumped mass >= 0 kg is required", zero_ok=True)
 
 
 def _check_gravity(gravity) -> np.ndarray:
@@ -488,12 +486,7 @@ def simulate_cycle(
     """
     m = _check_payload(payload)
     g = _check_gravity(gravity)
-    try:
-        band = float(settle_band)
-    except (TypeError, ValueError):
-        raise InputError("simulation.settle_band", f"settle_band = {settle_band!r} is not a number") from None
-    if not (band > 0 and math.isfinite(band)):
-        raise InputError("simulation.settle_band", f"settle_band = {settle_band!r} m; a positive band is required")
+    band = _finite(settle_band, "simulation.settle_band", "settle_band", "m", "a positive band is required")
     z = float(damping_ratio)
     if not 0.0 <= z < 1.0:
         raise InputError("simulation.damping_ratio", f"damping_ratio = {damping_ratio!r}; allowed: 0 <= zeta < 1")

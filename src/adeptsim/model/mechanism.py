@@ -64,6 +64,7 @@ from adeptsim.robot import Robot
 
 __all__ = [
     "N_A",
+    "check_singular",
     "N_P",
     "PASSIVE_NAMES",
     "LINK_NAMES",
@@ -415,7 +416,7 @@ def parallel_measure(A: np.ndarray) -> np.ndarray:
     return np.abs(cross) / (np.linalg.norm(v1, axis=1) * np.linalg.norm(v2, axis=1))
 
 
-def _check_singular(A: np.ndarray, tol: float, qp: np.ndarray) -> None:
+def check_singular(A: np.ndarray, tol: float, qp: np.ndarray) -> None:
     s = parallel_measure(A)
     bad = ~(s >= tol)
     if bad.any():
@@ -437,7 +438,7 @@ def dependent_jacobians(
     """
     qa, qe, qp = _coords(mech, q_a, q_e, q_p)
     A, B, C = closure_jacobians(mech, qa, qe, qp)
-    _check_singular(A, singular_tol, qp)
+    check_singular(A, singular_tol, qp)
     J = -np.linalg.solve(A, np.concatenate([C, B], axis=2))
     return J[:, :, :N_A], J[:, :, N_A:]
 
@@ -462,7 +463,7 @@ def solve_passive(
         if np.all(err <= tol):
             return qp
         A, _, _ = closure_jacobians(mech, qa, qe, qp)
-        _check_singular(A, singular_tol, qp)
+        check_singular(A, singular_tol, qp)
         qp -= np.linalg.solve(A, res[:, :, None])[:, :, 0]
     k = int(np.argmax(err))
     raise ReachError(
