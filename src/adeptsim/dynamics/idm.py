@@ -69,8 +69,10 @@ elastic rows (eq. 2.49)::
   nonlinear equation at every node, i.e. it is the Newmark solution with Newton iterations;
   the iteration stops when ``q_e`` changes by less than ``NONLINEAR_TOL`` relative.
 
-The tests show that the two differ by about 1e-4 relative in torque and deflection on the
-thesis cases (see ``tests/test_dynamics_model.py``), so the linearised model is the default.
+On the thesis sets the two differ by about 0.1 % in peak torque and peak deflection and by
+up to 2 % in the residual vibration amplitude (``tests/test_dynamics.py`` holds them to 0.5 %,
+0.5 % and 5 %), far below the deviations from the thesis, so the linearised model (ten times
+faster) is the default.
 """
 
 from __future__ import annotations
@@ -87,8 +89,6 @@ from adeptsim.model.mechanism import DEFAULT_SINGULAR_TOL, LINK_NAMES, N_A, N_P,
 __all__ = [
     "ReducedTerms",
     "reduced_dynamics",
-    "velocity_coupling",
-    "linear_terms",
     "convective_closure",
     "rigid_passive",
     "static_equilibrium",
@@ -330,52 +330,6 @@ def reduced_dynamics(
         Hv, qd_p, gamma = _velocity_forces(mech, cfg, qd_i)
         parts.append((cfg.M, Hv[:, 0] + cfg.Hg, cfg.J, gamma[:, 0], qd_p[:, 0]))
     return ReducedTerms(*(np.concatenate(p, axis=0) for p in zip(*parts)))
-
-
-def velocity_coupling(
-    mech: Mechanism, q_a, q_p, qd_a, *, q_e=None, tool_mass: float = 0.0,
-    singular_tol: float = DEFAULT_SINGULAR_TOL, chunk: int = CHUNK // 8,
-) -> np.ndarray:
-    """``D = dH*/dqd_e`` at ``qd_e = 0``, shape ``(n, n_i, n_e)`` [kg/s, kg m/s].
-
-    The Coriolis/gyroscopic coupling of the elastic rates with the rigid motion (and the
-    convective passive accelerations ``2 thetad S Phi(1) qd_e``, eq. 2.97), linear in ``qd_a``.
-    ``H*`` is quadratic in the rates, so by polarisation
-    ``D e_i = (H*(qd_a, +e_i) - H*(qd_a, -e_i)) / 2`` exactly (unit rates ``e_i``).
-    """
-    qa, qe, qp, qda, _, m = _prep(mech, q_a, q_e, q_p, qd_a, None, tool_mass)
-    n, ne = qa.shape[0], mech.n_e
-    ni = N_A + ne
-    D = np.empty((n, ni, ne))
-    E = np.zeros((2 * ne, ni))
-    E[np.arange(ne), N_A + np.arange(ne)] = 1.0
-    E[ne + np.arange(ne), N_A + np.arange(ne)] = -1.0
-    for s in range(0, n, chunk):
-        sl = slice(s, s + chunk)
-        cfg = _configuration(mech, qa[sl], qe[sl], qp[sl], m, None, singular_tol)
-        x0 = np.concatenate([qda[sl], np.zeros((qda[sl].shape[0], ne))], axis=1)
-        Hv, _, _ = _velocity_forces(mech, cfg, x0[:, None, :] + E[None, :, :])
-        D[sl] = 0.5 * np.swapaxes(Hv[:, :ne] - Hv[:, ne:], 1, 2)
-    return D
-
-
-def linear_terms(
-    mech: Mechanism, q_a, q_p, qd_a, qd_e, *, tool_mass: float = 0.0, gravity=None,
-    singular_tol: float = DEFAULT_SINGULAR_TOL,
-) -> tuple[np.ndarray, np.ndarray]:
-    """``M*`` and the linearised ``H* = H*(qd_a, 0) + D qd_e`` of the undeformed mechanism.
-
-    The model of the linearised inverse and direct dynamics (module docstring): configuration
-    at ``q_e = 0``, velocity forces to first order in ``qd_e`` (``D`` of
-    :func:`velocity_coupling`, here as ``(H*(qd_a, qd_e) - H*(qd_a, -qd_e)) / 2``).
-    Returns ``M (n, n_i, n_i)`` and ``H (n, n_i)`` (without ``K q_e``).
-    """
-    qa, qe, qp, qda, qde, m = _prep(mech, q_a, None, q_p, qd_a, qd_e, tool_mass)
-    cfg = _configuration(mech, qa, qe, qp, m, gravity, singular_tol)
-    z = np.zeros_like(qde)
-    V = np.stack([np.concatenate([qda, z], 1), np.concatenate([qda, qde], 1), np.concatenate([qda, -qde], 1)], 1)
-    Hv, _, _ = _velocity_forces(mech, cfg, V)
-    return cfg.M, Hv[:, 0] + 0.5 * (Hv[:, 1] - Hv[:, 2]) + cfg.Hg
 
 
 def rigid_passive(robot, q_a, q_p_guess=None) -> np.ndarray:

@@ -27,7 +27,7 @@ velocity and acceleration.  The hold window uses the same step; its length is ro
 whole number of steps.  ``DEFAULT_DT = 50 us`` (20 kHz, the case default sampling rate) is
 converged: halving it changes the peak torque by < 0.1 %, the peak deflection by < 0.5 % and
 the residual amplitude by < 1 % on the four thesis simulation sets
-(``tests/test_dynamics_simulate.py``).  The thesis ran at 10 MHz.
+(``tests/test_dynamics.py``).  The thesis ran at 10 MHz.
 
 Acceleration jumps (trapezoid and bang-bang laws, and the end of the cycle) are carried as
 a repeated time node holding the left and the right limit
