@@ -9,24 +9,11 @@ import h5py
 import numpy as np
 import pytest
 
-from adeptsim.cli import app
+from cli_helpers import failed_cleanly, run
 
 CASE = "cases/thesis/set1.yaml"
 KEYS = ("max_torque_nm", "rms_accel_error_m_s2", "max_deflection_m", "terminal_position_error_m",
         "residual_position_m", "settling_time_s", "max_speed_m_s", "max_accel_m_s2", "psd_peaks_hz")
-
-
-def run(runner, *args):
-    return runner.invoke(app, [str(a) for a in args])
-
-
-def failed_cleanly(res, *needles):
-    assert res.exit_code == 2, (res.exit_code, res.stdout, res.stderr)
-    lines = res.stderr.strip().splitlines()
-    errors = [ln for ln in lines if "error:" in ln]
-    assert len(errors) == 1 and "Traceback" not in res.stderr, lines
-    for n in needles:
-        assert n in errors[0], (n, errors[0])
 
 
 def test_simulate_on_a_fresh_tree_runs_its_upstream_stages_and_prints_the_metrics(workdir, runner):

@@ -3,31 +3,15 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
 
-from adeptsim.cli import app
+from cli_helpers import failed_cleanly, run
 from adeptsim.reference import load as reference
 
 SET1 = "cases/thesis/set1.yaml"
-
-
-def run(runner, *args):
-    return runner.invoke(app, [str(a) for a in args])
-
-
-def failed_cleanly(res, *needles):
-    assert res.exit_code == 2, (res.exit_code, res.stdout, res.stderr)
-    lines = res.stderr.strip().splitlines()
-    errors = [ln for ln in lines if "error:" in ln]
-    assert len(errors) == 1 and lines[-1] == errors[0] and "Traceback" not in res.stderr, lines
-    err = errors[0]
-    for n in needles:
-        assert n in err, (n, err)
-    return True
 
 
 def test_ik_json(workdir, runner):

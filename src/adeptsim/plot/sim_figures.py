@@ -127,6 +127,13 @@ def _sorted(arts, cases):
     return [arts[i] for i in idx], [cases[i] for i in idx]
 
 
+def _runs(sim_artifacts):
+    """The ``simulate`` artefacts in draw order with their cases and path / law keys."""
+    arts = _load_all(sim_artifacts, "simulate")
+    arts, cases = _sorted(arts, _cases(arts))
+    return arts, cases, _paths(cases), _laws(cases)
+
+
 def _invisible() -> Line2D:
     return Line2D([], [], color="none", lw=0)
 
@@ -276,9 +283,7 @@ _TASK_FIG = {1: "4.3", 2: "4.10", 3: "4.17"}
 
 @_styled
 def _draw_task_space(sim_artifacts, *, figure: str | None = None, title: str | None = None) -> Figure:
-    arts = _load_all(sim_artifacts, "simulate")
-    arts, cases = _sorted(arts, _cases(arts))
-    paths, laws = _paths(cases), _laws(cases)
+    arts, cases, paths, laws = _runs(sim_artifacts)
     figure = _auto_figure(cases, _TASK_FIG) if figure is None else figure
     fig = Figure(figsize=(9.0, 7.6), layout="constrained")
     ax_v, ax_a = fig.subplots(2, 1, sharex=True)
@@ -325,9 +330,7 @@ _POSITION_FIG = {3: "4.16"}
 @_styled
 def _draw_position(sim_artifacts, *, window: float | None = None, figure: str | None = None,
                    title: str | None = None) -> Figure:
-    arts = _load_all(sim_artifacts, "simulate")
-    arts, cases = _sorted(arts, _cases(arts))
-    paths, laws = _paths(cases), _laws(cases)
+    arts, cases, paths, laws = _runs(sim_artifacts)
     figure = _auto_figure(cases, _POSITION_FIG) if figure is None else figure
     fig = Figure(figsize=(10.0, 7.4), layout="constrained")
     gs = fig.add_gridspec(2, 2, width_ratios=[1.0, 1.5])
@@ -399,9 +402,7 @@ _ACT = ("11", "21")
 
 @_styled
 def _draw_torques(sim_artifacts, *, figure: str | None = None, title: str | None = None) -> Figure:
-    arts = _load_all(sim_artifacts, "simulate")
-    arts, cases = _sorted(arts, _cases(arts))
-    paths, laws = _paths(cases), _laws(cases)
+    arts, cases, paths, laws = _runs(sim_artifacts)
     figure = _auto_figure(cases, _TORQUE_FIG) if figure is None else figure
     fig = Figure(figsize=(9.0, 7.6), layout="constrained")
     axs = fig.subplots(2, 1, sharex=True, sharey=True)
@@ -442,9 +443,7 @@ def _draw_elastic(sim_artifacts, *, kind: str = "both", modes: Sequence[int] = (
                   title: str | None = None) -> Figure:
     if kind not in ("bending", "axial", "both"):
         raise ValueError(f"kind = {kind!r}; expected 'bending', 'axial' or 'both'")
-    arts = _load_all(sim_artifacts, "simulate")
-    arts, cases = _sorted(arts, _cases(arts))
-    paths, laws = _paths(cases), _laws(cases)
+    arts, cases, paths, laws = _runs(sim_artifacts)
     kinds = ["bending", "axial"] if kind == "both" else [kind]
     if figure is None and kind != "both":
         figure = _ELASTIC_FIG.get((kind, _set_of(cases)))
@@ -551,9 +550,7 @@ def _spectrum(ax, arts, cases, paths, laws, fmax, *, peaks: int, colour_by_path:
 @_styled
 def _draw_spectra(sim_artifacts, *, modal=None, mark_hz: Sequence[float] | None = None, fmax: float = 700.0,
                   peaks: int = 2, figure: str | None = None, title: str | None = None) -> Figure:
-    arts = _load_all(sim_artifacts, "simulate")
-    arts, cases = _sorted(arts, _cases(arts))
-    paths, laws = _paths(cases), _laws(cases)
+    arts, cases, paths, laws = _runs(sim_artifacts)
     figure = _auto_figure(cases, _SPECTRA_FIG) if figure is None else figure
     fig = Figure(figsize=(9.0, 6.4), layout="constrained")
     ax = fig.add_subplot()
@@ -596,9 +593,7 @@ _ERROR_FIG = {1: "4.8", 2: "4.15"}
 
 @_styled
 def _draw_error_norms(sim_artifacts, *, figure: str | None = None, title: str | None = None) -> Figure:
-    arts = _load_all(sim_artifacts, "simulate")
-    arts, cases = _sorted(arts, _cases(arts))
-    paths, laws = _paths(cases), _laws(cases)
+    arts, cases, paths, laws = _runs(sim_artifacts)
     figure = _auto_figure(cases, _ERROR_FIG) if figure is None else figure
     fig = Figure(figsize=(11.0, 7.8), layout="constrained")
     axs = fig.subplots(2, 2)
