@@ -27,7 +27,6 @@ import math
 from typing import Any
 
 import numpy as np
-from scipy import signal as _signal
 
 from adeptsim.errors import InputError
 
@@ -81,6 +80,8 @@ def psd(x: Any, rate: float, resolution_hz: float | None = None) -> tuple[np.nda
     nperseg = min(wanted, n)
     nfft = max(wanted, nperseg)  # zero-pad a too-short signal to the wanted bin spacing
     noverlap = nperseg // 2
+    from scipy import signal as _signal  # heavy import (about 3 s with scipy 1.17): only when a spectrum is computed
+
     f, P = _signal.welch(
         arr,
         fs=rate,

@@ -98,7 +98,6 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
-from scipy import signal as _signal
 
 from adeptsim import kinematics
 from adeptsim.dynamics import idm
@@ -373,6 +372,8 @@ def psd_peaks(q_e: np.ndarray, rate: float) -> tuple[list[float], np.ndarray, np
     fs, Ps = f[sel], total[sel]
     if Ps.size < 3 or not np.any(Ps > 0):
         return [], f, total
+    from scipy import signal as _signal  # heavy import: only when a spectrum is computed
+
     idx, _ = _signal.find_peaks(Ps, prominence=PSD_PROMINENCE * float(Ps.max()))
     idx = idx[np.argsort(Ps[idx])[::-1]][:PSD_MAX_PEAKS]
     return [float(x) for x in fs[idx]], f, total
