@@ -31,3 +31,15 @@ class ReachError(AdeptError):
 
 class ArtifactError(AdeptError):
     """An HDF5 artefact is missing, corrupt, of the wrong stage or made from other inputs."""
+
+
+class ClosureError(ReachError):
+    """The deformed mechanism cannot close its loops at time ``t`` [s] (the elastic
+    deformation is too large, e.g. torques or a cycle far beyond what the robot can follow).
+
+    ``t`` is the time on the simulated trajectory, ``None`` if unknown; the stage layer names
+    the case field or option that produced the motion."""
+
+    def __init__(self, message: str, t: float | None = None):
+        self.t = t
+        super().__init__(message)
