@@ -28,7 +28,57 @@ class Stage:
     run: StageFn
 
 
-STAGES: dict[str, Stage] = {}
+class _StageRegistry(dict):
+    """The stage registry, filled on first use so that a command imports only the stages it
+    runs (a lean start): looking up ``name`` imports ``adeptsim.stages.<name>_stage``, which
+    registers itself; listing or testing membership imports every stage module."""
+
+    def _load_all(self) -> None:
+        from . import stages
+
+        stages.load_all()
+
+    def __missing__(self, name: str) -> Stage:
+        import importlib
+
+        module = f"{__package__}.stages.{name}_stage"
+        try:
+            importlib.import_module(module)
+        except ModuleNotFoundError as exc:
+            if exc.name != module:
+                raise
+        if not dict.__contains__(self, name):
+            self._load_all()
+        if not dict.__contains__(self, name):
+            raise KeyError(name)
+        return dict.get(self, name)
+
+    def __contains__(self, name: object) -> bool:
+        self._load_all()
+        return dict.__contains__(self, name)
+
+    def __iter__(self):
+        self._load_all()
+        return dict.__iter__(self)
+
+    def __len__(self) -> int:
+        self._load_all()
+        return dict.__len__(self)
+
+    def keys(self):
+        self._load_all()
+        return dict.keys(self)
+
+    def values(self):
+        self._load_all()
+        return dict.values(self)
+
+    def items(self):
+        self._load_all()
+        return dict.items(self)
+
+
+STAGES: dict[str, Stage] = _StageRegistry()
 
 
 def register(name: str, sections: tuple[str, ...], upstream: tuple[str, ...] = ()):

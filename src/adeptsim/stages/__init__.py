@@ -1,4 +1,14 @@
-"""The stages of the toolchain.  Importing this package registers every stage in
-:data:`adeptsim.pipeline.STAGES`; each module holds one stage's ``run_<stage>`` function."""
+"""The stages of the toolchain; each module ``<name>_stage.py`` holds one stage's ``run_<stage>``
+function and registers it in :data:`adeptsim.pipeline.STAGES` when imported.  The registry
+imports a stage's module on first lookup (so a command loads only the stages it runs);
+:func:`load_all` imports every ``*_stage`` module of this package."""
 
-from . import ik_stage, modal_stage, path_stage, profile_stage, simulate_stage  # noqa: F401  (registration side effect)
+import importlib
+import pkgutil
+
+
+def load_all() -> None:
+    """Import (and so register) every stage module of this package."""
+    for info in pkgutil.iter_modules(__path__):
+        if info.name.endswith("_stage"):
+            importlib.import_module(f"{__name__}.{info.name}")
