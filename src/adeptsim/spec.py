@@ -36,6 +36,11 @@ class LinkSpec(_Model):
     length: float = Field(gt=0, description="link length l_i [m]")
     diameter: float = Field(gt=0, description="diameter D_i of the circular section [m]")
     modes: int = Field(3, ge=1, le=8, description="number of assumed modes on this link")
+    bending_modes: int = Field(
+        0, ge=0, le=8,
+        description="distal link only: pinned-pinned bending modes next to the axial ones "
+        "(0 = the thesis's rigid-in-bending distal link; docs/distal_bending.md)",
+    )
 
 
 class RobotSpec(_Model):
@@ -50,11 +55,19 @@ class RobotSpec(_Model):
         (1, -1), description="eps of the left and right leg in eqs. 2.61/2.63 (NOTES.md: (+1, -1))"
     )
 
+    @model_validator(mode="after")
+    def _proximal_bending(self):
+        if self.proximal.bending_modes:
+            raise ValueError("proximal.bending_modes: must be 0 (the proximal links already bend: "
+                             "their `modes` are bending modes); bending_modes is for the distal links")
+        return self
+
     def to_core(self) -> Robot:
         return Robot(
             base_offset=self.base_offset,
             proximal=Link(self.proximal.length, self.proximal.diameter, self.proximal.modes),
-            distal=Link(self.distal.length, self.distal.diameter, self.distal.modes),
+            distal=Link(self.distal.length, self.distal.diameter, self.distal.modes,
+                        self.distal.bending_modes),
             density=self.density,
             youngs_modulus=self.youngs_modulus,
             working_mode=tuple(int(e) for e in self.working_mode),

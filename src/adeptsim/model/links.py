@@ -49,7 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from adeptsim.errors import InputError
-from adeptsim.model.shapes import AxialModes, BendingModes
+from adeptsim.model.shapes import AxialModes, BendingModes, PinnedModes
 from adeptsim.robot import Link, Robot
 
 __all__ = [
@@ -207,7 +207,7 @@ def link_model(
     n_axial: int = 0,
     n_bending: int = 0,
     n_quad: int = DEFAULT_QUADRATURE,
-    bending: BendingModes | None = None,
+    bending: BendingModes | PinnedModes | None = None,
 ) -> LinkModel:
     """Integrate the mass and stiffness data of a uniform circular link.
 
@@ -220,8 +220,9 @@ def link_model(
     n_quad:
         Gauss-Legendre nodes on [0, 1].
     bending:
-        Optional explicit bending family (e.g. with the rounded Table 2.1 parameters);
-        its ``n_modes`` overrides ``n_bending``.
+        Optional explicit bending family: :class:`BendingModes` with the rounded Table 2.1
+        parameters, or :class:`PinnedModes` for a distal link that bends (default: clamped-free
+        :class:`BendingModes`); its ``n_modes`` overrides ``n_bending``.
     """
     if bending is not None:
         n_bending = bending.n_modes
@@ -292,5 +293,14 @@ def proximal_model(robot: Robot, *, n_quad: int = DEFAULT_QUADRATURE) -> LinkMod
 
 
 def distal_model(robot: Robot, *, n_quad: int = DEFAULT_QUADRATURE) -> LinkModel:
-    """Distal (pin-connected) link in tension-compression, ``robot.distal.modes`` modes (eqs. 2.12, 2.18)."""
-    return _from_link(robot, robot.distal, n_axial=robot.distal.modes, n_quad=n_quad)
+    """Distal (pin-connected) link: ``robot.distal.modes`` axial modes (eqs. 2.12, 2.18) and
+    ``robot.distal.bending_modes`` pinned-pinned bending modes (:class:`PinnedModes`).
+
+    With ``bending_modes = 0`` (the default) this is the thesis's model, rigid in bending.
+    Otherwise ``q_e = (q_ex, q_ey)`` and the mass matrix is the general one of the module
+    docstring (eq. 2.14 completed), the stiffness ``blockdiag(EA/l int Phi_x'^T Phi_x',
+    EI/l^3 int Phi_y''^T Phi_y'')`` (eq. 2.19 with both families); see ``docs/distal_bending.md``.
+    """
+    nb = int(getattr(robot.distal, "bending_modes", 0))
+    bending = PinnedModes(nb) if nb else None
+    return _from_link(robot, robot.distal, n_axial=robot.distal.modes, bending=bending, n_quad=n_quad)

@@ -22,7 +22,12 @@ Two families, both functions of the dimensionless abscissa ``xi = x / l`` in ``[
 
       phi_k(xi) = sin((2k - 1) pi xi / 2),   int_0^1 phi_k^2 dxi = 1/2.
 
-Both classes evaluate values and derivatives with respect to ``xi`` (not ``x``) at an array
+* :class:`PinnedModes`: pinned-pinned (simply supported) bending modes of the distal links, an
+  extension beyond the thesis (``robot.distal.bending_modes``, see ``docs/distal_bending.md``)::
+
+      phi_k(xi) = sin(k pi xi),   int_0^1 phi_k^2 dxi = 1/2.
+
+All three classes evaluate values and derivatives with respect to ``xi`` (not ``x``) at an array
 of points, vectorised, returning ``(n_points, n_modes)``.
 
 Numerics of eq. (2.4): for the higher modes ``sinh + a cosh`` is a difference of two numbers of
@@ -52,6 +57,7 @@ __all__ = [
     "clamped_free_coefficients",
     "BendingModes",
     "AxialModes",
+    "PinnedModes",
     "TABLE_2_1",
 ]
 
@@ -183,6 +189,62 @@ class AxialModes:
         x = _as_xi(xi)[:, None]
         g = self.wavenumbers
         return g**d * np.sin(g * x + d * np.pi / 2)
+
+    def __call__(self, xi, derivative: int = 0) -> np.ndarray:
+        return self.values(xi, derivative)
+
+
+@dataclass(frozen=True)
+class PinnedModes:
+    """Pinned-pinned bending shape functions of a distal link: ``phi_k(xi) = sin(k pi xi)``.
+
+    Not in the thesis, whose distal links are rigid in bending.  Why this family: inside the
+    closed loop a distal link is held by a pin at each end (the elbow and the end effector),
+    so its transverse displacement relative to the chord joining the two pins vanishes at both
+    ends, and so does the bending moment (frictionless pins).  Taking the floating frame of the
+    link as that chord (its ``x`` axis from pin to pin, the frame the loop closure of eqs.
+    2.87/2.89 already uses), admissible functions satisfy ``phi(0) = phi(1) = 0`` and
+    ``phi_xixi(0) = phi_xixi(1) = 0``.  The Euler-Bernoulli eigenproblem
+    ``EI w_xxxx = rho A omega^2 w`` with these conditions has the exact modes ``sin(k pi xi)``
+    and the frequencies ``omega_k = (k pi)^2 sqrt(EI / (rho A l^4))`` (a simply supported
+    beam).  As exact modes of the isolated pinned link they are orthogonal in mass and
+    stiffness, and their zero end values mean that bending does not move the pins: the loop
+    closure and the end-effector position do not depend on ``q_ey`` (to first order; the
+    second-order foreshortening ``-1/2 int w_x^2`` is neglected, as it is for the proximal
+    links).  The coupling with the rigid motion comes through the inertia only (``int phi``,
+    ``int xi phi`` in the mass matrix, eq. 2.14 in its general form) and through gravity.
+
+    The clamped-free modes of eq. (2.4) would fit badly: they describe a link clamped at its
+    base and free at its tip, whereas the loop holds the tip of a distal link transversely and
+    the pin leaves its base free to turn; the loop closure would have to cancel their tip
+    motion, and a series of them converges slowly to the pinned link's modes.
+    """
+
+    n_modes: int
+
+    def __post_init__(self) -> None:
+        _check_count(self.n_modes)
+
+    kind = "pinned"
+
+    @property
+    def wavenumbers(self) -> np.ndarray:
+        """``k pi`` for k = 1..n_modes [-]."""
+        return np.arange(1, self.n_modes + 1) * np.pi
+
+    def values(self, xi, derivative: int = 0) -> np.ndarray:
+        """``d^derivative phi_k / d xi^derivative`` at ``xi``; shape ``(n_points, n_modes)``.
+
+        Even derivatives are set to exactly 0 at ``xi = 0`` and ``xi = 1`` (the pins), where
+        floating point would leave ``sin(k pi) ~ 1e-16``.
+        """
+        d = _check_derivative(derivative)
+        x = _as_xi(xi)[:, None]
+        g = self.wavenumbers
+        out = g**d * np.sin(g * x + d * np.pi / 2)
+        if d % 2 == 0:
+            out[(x[:, 0] == 0.0) | (x[:, 0] == 1.0)] = 0.0
+        return out
 
     def __call__(self, xi, derivative: int = 0) -> np.ndarray:
         return self.values(xi, derivative)
