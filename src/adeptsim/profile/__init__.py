@@ -1,0 +1,18 @@
+"""Motion laws and input shapers (section 3.2 and issue 10).
+
+One module per law (:mod:`.poly7`, :mod:`.trapezoid`, :mod:`.bangbang`, :mod:`.jerk_limited`
+with Ruckig, :mod:`.time_optimal` with TOPP-RA) and the input shapers (:mod:`.shapers`, applied
+by :mod:`.shaped`); :mod:`.registry` holds the name -> class maps the case schema reads.
+Ruckig and TOPP-RA are imported only when their law is built.
+"""
+
+from .registry import LAWS, SHAPERS, law_names, register_law, register_shaper, shaper_names
+from .base import Law, MotionLaw, get_law, numeric_peak_rate
+from .poly7 import Poly7
+from .trapezoid import Trapezoid
+from .bangbang import BangBang
+
+__all__ = [
+    "LAWS", "SHAPERS", "law_names", "shaper_names", "register_law", "register_shaper",
+    "Law", "MotionLaw", "get_law", "numeric_peak_rate", "Poly7", "Trapezoid", "BangBang",
+]
