@@ -23,7 +23,7 @@ import pytest
 import scipy.linalg
 from scipy import signal
 
-from adeptsim.dynamics import idm
+from adeptsim.dynamics import closed_loop, idm
 from adeptsim.dynamics.ddm import direct_dynamics
 from adeptsim.dynamics.rigid import rigid_inverse_dynamics
 from adeptsim.dynamics.simulate import desired_motion, rigid_motion, simulate_cycle
@@ -103,7 +103,7 @@ def test_free_vibration_rings_at_the_modal_first_frequency_and_conserves_energy(
     f_peak = float(f[np.argmax(P.sum(axis=1))])
     assert abs(f_peak - f1) < 0.01 * f1, (f_peak, f1)
     # energy: 1/2 qd^T M*_ee qd + 1/2 q^T K q, M*_ee of the held configuration
-    red = idm.reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], np.zeros((1, 2)), tool_mass=m)
+    red = closed_loop.reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], np.zeros((1, 2)), tool_mass=m)
     M, K = red.M[0, 2:, 2:], np.asarray(mech.stiffness)
     E = 0.5 * np.einsum("ni,ij,nj->n", res.qd_e, M, res.qd_e) + 0.5 * np.einsum("ni,ij,nj->n", res.q_e, K, res.q_e)
     assert E[0] > 0
@@ -121,7 +121,7 @@ def test_slow_cycle_follows_the_static_deflection_under_the_same_loads():
     mech = mm.build_mechanism(robot)
     des = desired_motion(traj, settle_time=0.0, dt=1e-3)
     rig = rigid_motion(robot, des["t"], des["X"], des["V"], des["A"])
-    red = idm.reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], rig["qd_a"], tool_mass=m, gravity=g)
+    red = closed_loop.reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], rig["qd_a"], tool_mass=m, gravity=g)
     load = -(np.einsum("nij,nj->ni", red.M[:, 2:, :2], rig["qdd_a"]) + red.H[:, 2:])
     q_static = scipy.linalg.solve(np.asarray(mech.stiffness), load.T, assume_a="pos").T
     scale = np.max(np.abs(q_static), axis=0)
@@ -196,7 +196,7 @@ def test_an_acceleration_jump_sets_off_the_amplitude_of_a_suddenly_applied_load(
     res = simulate_cycle(robot, traj, payload=m, gravity=g, settle_time=0.0)
     mech = mm.build_mechanism(robot)
     rig = rigid_motion(robot, res.t, res.X_desired, res.V_desired, res.A_desired)
-    red = idm.reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], rig["qd_a"], tool_mass=m, gravity=g)
+    red = closed_loop.reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], rig["qd_a"], tool_mass=m, gravity=g)
     load = -(np.einsum("nij,nj->ni", red.M[:, 2:, :2], rig["qdd_a"]) + red.H[:, 2:])
     q_s = scipy.linalg.solve(np.asarray(mech.stiffness), load.T, assume_a="pos").T
     q_rest, _ = idm.static_equilibrium(mech, rig["q_a"][:1], rig["q_p"][:1], tool_mass=m, gravity=g)

@@ -89,3 +89,32 @@ def test_bad_inputs():
         psd(np.zeros(100), RATE, resolution_hz=0)
     with pytest.raises(InputError):
         band_energy(np.arange(3.0), np.zeros(3), 2, 1)
+
+
+# --- the numpy estimator and peak search against scipy.signal (an independent implementation)
+@pytest.mark.parametrize("n,nperseg,nfft,k", [(1000, 400, 400, 3), (300, 300, 1000, 2), (1001, 333, 333, 1),
+                                              (5000, 1000, 1001, 1)])
+def test_welch_equals_scipy_signal_welch(n, nperseg, nfft, k):
+    import scipy.signal
+
+    from adeptsim.spectral import welch
+
+    x = np.random.default_rng(n).standard_normal((n, k)) + 3.0
+    f, P = welch(x, 2000.0, nperseg, nperseg // 2, nfft)
+    f2, P2 = scipy.signal.welch(x, fs=2000.0, window="hann", nperseg=nperseg, noverlap=nperseg // 2, nfft=nfft,
+                                detrend="constant", return_onesided=True, scaling="density", axis=0,
+                                average="mean")
+    assert np.array_equal(f, f2)
+    assert np.max(np.abs(P - P2)) <= 1e-12 * np.max(P2)
+
+
+def test_find_peaks_equals_scipy_signal_find_peaks_with_prominence():
+    import scipy.signal
+
+    from adeptsim.spectral import find_peaks
+
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        x = np.round(rng.standard_normal(60) * 3.0)       # integer values: plateaus and ties
+        for prom in (0.0, 0.5, 2.0, 5.0):
+            assert np.array_equal(find_peaks(x, prom), scipy.signal.find_peaks(x, prominence=prom)[0])

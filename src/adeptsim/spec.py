@@ -5,6 +5,22 @@ thesis (Table 2.2 for the robot, NOTES.md for the placement of the Adept cycle a
 The key names are a public interface (scripts and sweeps rely on them): add keys, never
 rename them.
 
+One place for each default: the robot's (Table 2.2) are the defaults of the core dataclasses
+in :mod:`adeptsim.robot`, and :class:`RobotSpec` reads them from there; every other default is
+written once, in this module.
+
+Validation (issue 13) runs before any stage does:
+
+* every number of every section is finite and not a boolean (:class:`_Model`, so fields added
+  later get it too) and lies in a physically meaningful range (each field's bounds);
+* the products that set an array size are bounded (:data:`MIN_SAMPLES`, :data:`MAX_SAMPLES`;
+  the path grid is bounded by the lengths, :data:`MAX_LENGTH`);
+* a partial section is merged with the section's defaults (``robot: {proximal: {length: 0.3}}``);
+* duplicate YAML keys are refused with the key and its lines;
+* the case name is one safe path component;
+* every error is listed on one line with its dotted field, and a value given with ``--set`` is
+  named as such (``cases/x.yaml (--set payload=1e30): payload: ...``).
+
 This module is at the I/O edge: it reads YAML, applies ``--set`` overrides and converts the
 validated case into the plain objects of the numerical core (:class:`adeptsim.robot.Robot`).
 """
@@ -12,47 +28,128 @@ validated case into the plain objects of the numerical core (:class:`adeptsim.ro
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import json
+import math
+import re
+import typing
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .errors import InputError
 from .robot import Link, Robot
 
 PositiveFloat = float  # for readability below; positivity is enforced with Field(gt=0)
 
+MAX_LENGTH = 10.0
+"""[m] bound of every length and coordinate of the robot and the path (the path grid of the
+``path`` stage, one point per 0.1 mm, then has at most 3e5 points)."""
+MIN_SAMPLES = 100
+"""Fewest time samples per cycle (``profile.cycle_time x sampling.rate``): the spectra and the
+settling analysis need a resolved cycle."""
+MAX_SAMPLES = 500_000
+"""Most time samples of a run, ``(profile.cycle_time + simulation.settle_time) x sampling.rate``
+(each is a Newmark step of ``simulate``; 500 000 hold a 25 s cycle at 20 kHz)."""
+
+_ROBOT = Robot()  # the defaults of Table 2.2 (adeptsim.robot holds them)
+
+
+def _default(cls: type, name: str) -> Any:
+    """The default of field ``name`` of the core dataclass ``cls``."""
+    return next(f.default for f in dataclasses.fields(cls) if f.name == name)
+
+
+Coordinate = Annotated[float, Field(ge=-MAX_LENGTH, le=MAX_LENGTH)]
+Acceleration = Annotated[float, Field(ge=-100.0, le=100.0)]
+
+
+def _deep_merge(base: dict, given: dict) -> dict:
+    """``given`` with the keys it lacks taken from ``base`` (recursively; ``given`` wins)."""
+    out = dict(given)
+    for k, v in base.items():
+        if k not in out:
+            out[k] = v
+        elif isinstance(v, dict) and isinstance(out[k], dict):
+            out[k] = _deep_merge(v, out[k])
+    return out
+
+
+def _wants_number(annotation: Any) -> bool:
+    """True if ``annotation`` holds a float or int (not bool, not a Literal)."""
+    if annotation in (float, int):
+        return True
+    if typing.get_origin(annotation) is Literal:
+        return False
+    return any(_wants_number(a) for a in typing.get_args(annotation) if not isinstance(a, (str, bytes)))
+
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    """Base of every section of the case.
+
+    Unknown keys are refused; every float is finite (``allow_inf_nan=False``); a boolean is
+    refused where a number is expected (YAML's ``yes``/``on`` would be read as 1.0); a
+    sub-section given in part is merged with that field's default, so that
+    ``robot: {proximal: {length: 0.3}}`` keeps the default diameter.  Sections written by
+    other modules subclass this to get the same rules."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _merge_section_defaults(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            return data
+        out = dict(data)
+        for name, info in cls.model_fields.items():
+            default = info.default
+            if isinstance(default, BaseModel) and name in out:
+                given = {} if out[name] is None else out[name]
+                if isinstance(given, dict):
+                    out[name] = _deep_merge(default.model_dump(exclude_unset=True), given)
+        return out
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_boolean_numbers(cls, value: Any, info) -> Any:
+        is_bool = isinstance(value, bool) or (
+            isinstance(value, (list, tuple)) and any(isinstance(v, bool) for v in value))
+        if is_bool and _wants_number(cls.model_fields[info.field_name].annotation):
+            raise ValueError(f"a number is required, got the boolean {value!r}")
+        return value
 
 
 class LinkSpec(_Model):
     """A uniform circular link."""
 
-    length: float = Field(gt=0, description="link length l_i [m]")
-    diameter: float = Field(gt=0, description="diameter D_i of the circular section [m]")
-    modes: int = Field(3, ge=1, le=8, description="number of assumed modes on this link")
+    length: float = Field(ge=1e-3, le=MAX_LENGTH, description="link length l_i [m], 1 mm to 10 m")
+    diameter: float = Field(ge=1e-4, le=1.0, description="diameter D_i of the circular section [m], 0.1 mm to 1 m")
+    modes: int = Field(_default(Link, "modes"), ge=1, le=8, description="number of assumed modes on this link")
     bending_modes: int = Field(
-        0, ge=0, le=8,
+        _default(Link, "bending_modes"), ge=0, le=8,
         description="distal link only: pinned-pinned bending modes next to the axial ones "
         "(0 = the thesis's rigid-in-bending distal link; docs/distal_bending.md)",
     )
 
 
 class RobotSpec(_Model):
-    """The five-bar mechanism (Table 2.2)."""
+    """The five-bar mechanism (Table 2.2; the defaults are those of :class:`adeptsim.robot.Robot`).
 
-    base_offset: float = Field(0.1, gt=0, description="a: actuated joints at (-a, 0) and (+a, 0) [m]")
-    proximal: LinkSpec = LinkSpec(length=0.24, diameter=0.035, modes=3)
-    distal: LinkSpec = LinkSpec(length=0.38079, diameter=0.035, modes=3)
-    density: float = Field(2710.0, gt=0, description="material density rho [kg/m^3]")
-    youngs_modulus: float = Field(70.0e9, gt=0, description="Young's modulus Y [Pa]")
+    A link given in part keeps the default of the keys it lacks (``proximal: {length: 0.3}``)."""
+
+    base_offset: float = Field(_ROBOT.base_offset, gt=0, le=MAX_LENGTH,
+                               description="a: actuated joints at (-a, 0) and (+a, 0) [m]")
+    proximal: LinkSpec = LinkSpec(**dataclasses.asdict(_ROBOT.proximal))
+    distal: LinkSpec = LinkSpec(**dataclasses.asdict(_ROBOT.distal))
+    density: float = Field(_ROBOT.density, ge=10.0, le=1e5,
+                           description="material density rho [kg/m^3], 10 to 1e5")
+    youngs_modulus: float = Field(_ROBOT.youngs_modulus, ge=1e6, le=1e13,
+                                  description="Young's modulus Y [Pa], 1e6 (rubber) to 1e13 (above diamond)")
     working_mode: tuple[Literal[1, -1], Literal[1, -1]] = Field(
-        (1, -1), description="eps of the left and right leg in eqs. 2.61/2.63 (NOTES.md: (+1, -1))"
+        _ROBOT.working_mode, description="eps of the left and right leg in eqs. 2.61/2.63 (NOTES.md: (+1, -1))"
     )
 
     @model_validator(mode="after")
@@ -78,17 +175,17 @@ class BlendSpec(_Model):
     """Corner blend of the Adept cycle (section 3.1)."""
 
     type: Literal["lame", "clothoid", "polar", "sharp"] = "lame"
-    d: float = Field(0.025, gt=0, description="ray length along the vertical leg [m] (d <= lift)")
-    e: float = Field(0.025, gt=0, description="ray length along the horizontal leg [m] (2 e <= traverse)")
-    degree: float = Field(3.0, ge=2.0, description="degree m of the Lame curve (eq. 3.14); lame only")
+    d: float = Field(0.025, gt=0, le=MAX_LENGTH, description="ray length along the vertical leg [m] (d <= lift)")
+    e: float = Field(0.025, gt=0, le=MAX_LENGTH, description="ray length along the horizontal leg [m] (2 e <= traverse)")
+    degree: float = Field(3.0, ge=2.0, le=100.0, description="degree m of the Lame curve (eq. 3.14), 2 to 100; lame only")
 
 
 class PathSpec(_Model):
     """The Adept cycle: lift ``lift`` towards the base (-y), traverse ``traverse`` along +x, lower."""
 
-    pick: tuple[float, float] = Field((-0.175, 0.325), description="start point (x, y) [m]")
-    lift: float = Field(0.025, gt=0, description="h: lift height [m]")
-    traverse: float = Field(0.35, gt=0, description="L: traverse length [m]")
+    pick: tuple[Coordinate, Coordinate] = Field((-0.175, 0.325), description="start point (x, y) [m], |x|, |y| <= 10 m")
+    lift: float = Field(0.025, gt=0, le=MAX_LENGTH, description="h: lift height [m], at most 10 m")
+    traverse: float = Field(0.35, gt=0, le=MAX_LENGTH, description="L: traverse length [m], at most 10 m")
     blend: BlendSpec = BlendSpec()
 
     @model_validator(mode="after")
@@ -111,7 +208,7 @@ class ProfileSpec(_Model):
     """Motion law s(eta), eta = t / t_f, over the whole one-way path (section 3.2)."""
 
     law: Literal["poly7", "trapezoid", "bangbang"] = "poly7"
-    cycle_time: float = Field(0.3, gt=0, description="t_f: time of the one-way cycle [s]")
+    cycle_time: float = Field(0.3, gt=0, le=3600.0, description="t_f: time of the one-way cycle [s], at most 1 h")
     accel_fraction: float | None = Field(
         None, gt=0, le=0.5, description="tau in (0, 0.5]: acceleration fraction (trapezoid only; default 0.25)"
     )
@@ -130,7 +227,7 @@ class ProfileSpec(_Model):
 
 
 class SamplingSpec(_Model):
-    rate: float = Field(20000.0, gt=0, description="sampling rate of the trajectory [Hz]")
+    rate: float = Field(20000.0, gt=0, le=1e7, description="sampling rate of the trajectory [Hz] (see MAX_SAMPLES)")
 
 
 class IkSpec(_Model):
@@ -144,23 +241,55 @@ class IkSpec(_Model):
 class SimulationSpec(_Model):
     """Settings of the ``simulate`` stage (chapter 4)."""
 
-    settle_time: float = Field(0.2, ge=0, description="time the actuators hold still after t_f [s]")
+    settle_time: float = Field(0.2, ge=0, le=60.0, description="time the actuators hold still after t_f [s], at most 60 s")
     damping_ratio: float = Field(0.0, ge=0, lt=1, description="modal damping ratio of the elastic modes")
-    settle_band: float = Field(10e-6, gt=0, description="end-effector error band for the settling time [m]")
+    settle_band: float = Field(10e-6, gt=0, le=1.0, description="end-effector error band for the settling time [m], at most 1 m")
 
 
 class Case(_Model):
     """A complete case file."""
 
-    name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9._+-]+$", description="case name (used as output folder)")
+    name: str = Field(min_length=1, max_length=100, pattern=r"^[A-Za-z0-9._+-]+$",
+                      description="case name: the output folder, one path component (letters, digits, . _ + -)")
     robot: RobotSpec = RobotSpec()
-    gravity: tuple[float, float] = Field((0.0, 9.81), description="gravity vector (gx, gy) [m/s^2]; +y points away from the base")
-    payload: float = Field(0.1, ge=0, description="lumped mass at the end effector [kg]")
+    gravity: tuple[Acceleration, Acceleration] = Field(
+        (0.0, 9.81), description="gravity vector (gx, gy) [m/s^2], each within +-100; +y points away from the base")
+    payload: float = Field(0.1, ge=0, le=1000.0, description="lumped mass at the end effector [kg], 0 to 1000")
     path: PathSpec = PathSpec()
     profile: ProfileSpec = ProfileSpec()
     sampling: SamplingSpec = SamplingSpec()
     ik: IkSpec = IkSpec()
     simulation: SimulationSpec = SimulationSpec()
+
+
+    @field_validator("name")
+    @classmethod
+    def _one_path_component(cls, name: str) -> str:
+        if set(name) == {"."}:
+            raise ValueError(f"'{name}' is not a folder name; a case name is one path component "
+                             "of letters, digits and . _ + - that is not '.' or '..'")
+        return name
+
+    @model_validator(mode="after")
+    def _array_sizes(self) -> "Case":
+        """Bound the number of time samples (the arrays of profile, ik and simulate)."""
+        rate = self.sampling.rate
+        t_f = getattr(self.profile, "cycle_time", None)
+        if t_f is None:  # a law that finds its own cycle time is checked by its stage
+            return self
+        n_cycle = t_f * rate
+        if n_cycle < MIN_SAMPLES:
+            raise ValueError(
+                f"sampling.rate x profile.cycle_time = {rate:g} Hz x {t_f:g} s = {n_cycle:.3g} samples per "
+                f"cycle; at least {MIN_SAMPLES} are needed: raise sampling.rate to >= {math.ceil(MIN_SAMPLES / t_f):g} Hz"
+                " or profile.cycle_time")
+        t_run = t_f + self.simulation.settle_time
+        if t_run * rate > MAX_SAMPLES:
+            raise ValueError(
+                f"(profile.cycle_time + simulation.settle_time) x sampling.rate = {t_run:g} s x {rate:g} Hz = "
+                f"{t_run * rate:.3g} time samples; at most {MAX_SAMPLES} are allowed: lower sampling.rate "
+                f"(<= {math.floor(MAX_SAMPLES / t_run):g} Hz for these times) or the times")
+        return self
 
     # ---- hashing -------------------------------------------------------------------------
     def section_hash(self, sections: tuple[str, ...]) -> str:

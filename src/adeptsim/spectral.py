@@ -4,7 +4,7 @@ The thesis compares motion laws and blends by the frequency content of the joint
 accelerations ("the energy at high frequency excites the vibration modes").  It shows the
 spectra but does not state its estimator, so the choice is made here and written down:
 
-* Welch's method (``scipy.signal.welch``) along axis 0 (time), Hann window, 50 % overlap,
+* Welch's method along axis 0 (time), Hann window, 50 % overlap,
   one-sided density scaling ([unit^2/Hz]), mean removed per segment (``detrend='constant'``)
   so that the static part of a signal does not leak into the low bins.
 * Default segment length: the frequency resolution ``rate / nperseg`` is 2 Hz
@@ -19,6 +19,11 @@ spectra but does not state its estimator, so the choice is made here and written
 Parseval: with these settings ``sum(P) * bin_hz`` (or :func:`band_energy` over all
 frequencies) equals the mean-removed signal's variance for a stationary signal, up to the
 window's loss at the segment ends.
+
+The estimator and the peak search are written here in numpy (:func:`welch`,
+:func:`find_peaks`, the same definitions as ``scipy.signal.welch`` and
+``scipy.signal.find_peaks``, checked against them in ``tests/test_spectral.py``): importing
+``scipy.signal`` takes seconds with scipy 1.17, longer than a whole simulation.
 """
 
 from __future__ import annotations
@@ -30,10 +35,59 @@ import numpy as np
 
 from adeptsim.errors import InputError
 
-__all__ = ["psd", "band_energy", "DEFAULT_RESOLUTION_HZ"]
+__all__ = ["psd", "welch", "find_peaks", "band_energy", "DEFAULT_RESOLUTION_HZ"]
 
 #: Default frequency resolution of :func:`psd` [Hz].
 DEFAULT_RESOLUTION_HZ = 2.0
+
+
+def welch(x: np.ndarray, rate: float, nperseg: int, noverlap: int, nfft: int) -> tuple[np.ndarray, np.ndarray]:
+    """Welch's averaged periodogram along axis 0: periodic Hann window, each segment's mean
+    removed, one-sided density scaling ``2 |X_k|^2 / (rate sum w^2)`` (DC and, for even
+    ``nfft``, Nyquist not doubled), mean over the segments that fit (no padding); the
+    definitions of ``scipy.signal.welch(..., window="hann", detrend="constant",
+    scaling="density", average="mean")``.  ``x`` is ``(n,)`` or ``(n, k)``; returns
+    ``f (nfft // 2 + 1,)`` [Hz] and ``P`` of the shape of ``x`` with time replaced by frequency.
+    """
+    arr = np.asarray(x, dtype=float)
+    step = nperseg - noverlap
+    w = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nperseg) / nperseg)
+    segs = np.lib.stride_tricks.sliding_window_view(arr, nperseg, axis=0)[::step]   # (s, [k,] nperseg)
+    segs = segs - segs.mean(axis=-1, keepdims=True)
+    X = np.fft.rfft(segs * w, n=nfft, axis=-1)
+    P = (X.real ** 2 + X.imag ** 2).mean(axis=0) / (rate * float(w @ w))
+    P[..., 1:(nfft + 1) // 2] *= 2.0   # one-sided: every bin but DC and the Nyquist bin of an even nfft
+    return np.fft.rfftfreq(nfft, 1.0 / rate), np.moveaxis(P, -1, 0)
+
+
+def find_peaks(x: np.ndarray, prominence: float = 0.0) -> np.ndarray:
+    """Indices of the local maxima of ``x`` ``(n,)`` whose prominence is at least ``prominence``.
+
+    A maximum is a sample higher than its left neighbour and not lower than the samples up to
+    the next lower one (a flat top counts once, at its middle, rounded down); its prominence is
+    its height above the higher of the two lowest points between it and the nearest higher
+    sample (or the end) on either side: the definitions of ``scipy.signal.find_peaks`` and
+    ``scipy.signal.peak_prominences`` (no window).  Ascending order.
+    """
+    a = np.asarray(x, dtype=float)
+    n = a.size
+    rise = np.flatnonzero(a[1:-1] > a[:-2]) + 1 if n >= 3 else np.array([], dtype=int)
+    peaks = []
+    for i in rise:
+        j = i + 1
+        while j < n - 1 and a[j] == a[i]:
+            j += 1
+        if a[j] < a[i]:
+            peaks.append((i + j - 1) // 2)
+    out = []
+    for p in peaks:
+        higher = np.flatnonzero(a[:p] > a[p])
+        left = a[(higher[-1] + 1 if higher.size else 0):p + 1].min()
+        higher = np.flatnonzero(a[p + 1:] > a[p])
+        right = a[p:(p + 1 + higher[0] if higher.size else n)].min()
+        if a[p] - max(left, right) >= prominence:
+            out.append(p)
+    return np.asarray(out, dtype=int)
 
 
 def psd(x: Any, rate: float, resolution_hz: float | None = None) -> tuple[np.ndarray, np.ndarray, dict]:
@@ -80,21 +134,7 @@ def psd(x: Any, rate: float, resolution_hz: float | None = None) -> tuple[np.nda
     nperseg = min(wanted, n)
     nfft = max(wanted, nperseg)  # zero-pad a too-short signal to the wanted bin spacing
     noverlap = nperseg // 2
-    from scipy import signal as _signal  # heavy import (about 3 s with scipy 1.17): only when a spectrum is computed
-
-    f, P = _signal.welch(
-        arr,
-        fs=rate,
-        window="hann",
-        nperseg=nperseg,
-        noverlap=noverlap,
-        nfft=nfft,
-        detrend="constant",
-        return_onesided=True,
-        scaling="density",
-        axis=0,
-        average="mean",
-    )
+    f, P = welch(arr, rate, nperseg, noverlap, nfft)
     step = nperseg - noverlap
     info = {
         "window": "hann",

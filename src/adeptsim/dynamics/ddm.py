@@ -1,7 +1,7 @@
 """Direct dynamic model, eq. (2.46): actuated and elastic motion under given torques.
 
 ``[qdd_a; qdd_e] = M*^-1 ([tau; 0] - H* - [0; K q_e + C_d qd_e])`` with ``M*``, ``H*`` of
-:func:`~adeptsim.dynamics.idm.reduced_dynamics` (eqs. 2.44-2.45).  Both ``q_a`` and ``q_e`` are
+:func:`~adeptsim.dynamics.closed_loop.reduced_dynamics` (eqs. 2.44-2.45).  Both ``q_a`` and ``q_e`` are
 integrated with the same implicit Newmark scheme as the inverse model
 (:mod:`~adeptsim.dynamics.integrators`, average acceleration): ``K`` and ``C_d`` enter the
 effective matrix ``M* + blockdiag(0, gamma h C_d + beta h^2 K)``, so the stiff elastic
@@ -31,7 +31,7 @@ The same two formulations as the inverse model:
 * ``nonlinear=True``: ``M*(q_a, q_e)``, ``H*(q_a, q_e, qd_a, qd_e)`` of the deformed mechanism.
 
 The actual end-effector motion is computed afterwards with the elastic geometric and
-kinematic models (:func:`~adeptsim.dynamics.idm.end_effector_motion`).
+kinematic models (:func:`~adeptsim.dynamics.closed_loop.end_effector_motion`).
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adeptsim.dynamics import idm
+from adeptsim.dynamics import closed_loop, idm
 from adeptsim.dynamics.integrators import BETA, GAMMA
 from adeptsim.errors import InputError, ReachError
 from adeptsim.model import mechanism as mm
@@ -144,13 +144,13 @@ def direct_dynamics(
     ni = N_A + ne
     K = np.asarray(mech.stiffness)
     qa0, qda0, qe0, qde0 = _state(initial_state, ne)
-    qp = idm.rigid_passive(robot, qa0[None, :])
+    qp = closed_loop.rigid_passive(robot, qa0[None, :])
     if nonlinear:
         qp = mm.solve_passive(mech, qa0[None, :], qe0[None, :], qp)
     if damping is not None:
         Cd = np.asarray(damping, dtype=float)
     else:
-        rest = idm.reduced_dynamics(mech, qa0[None, :], None, idm.rigid_passive(robot, qa0[None, :]),
+        rest = closed_loop.reduced_dynamics(mech, qa0[None, :], None, closed_loop.rigid_passive(robot, qa0[None, :]),
                                     np.zeros((1, 2)), tool_mass=m, gravity=g)
         Cd = idm.modal_damping(mech, rest.M[0, N_A:, N_A:], damping_ratio)
 
@@ -159,10 +159,10 @@ def direct_dynamics(
         qa, qe = x[:, :N_A], x[:, N_A:]
         if nonlinear:
             qp_new = mm.solve_passive(mech, qa, qe, qp_guess)
-            red = idm.reduced_dynamics(mech, qa, qe, qp_new, v[:, :N_A], v[:, N_A:], tool_mass=m, gravity=g)
+            red = closed_loop.reduced_dynamics(mech, qa, qe, qp_new, v[:, :N_A], v[:, N_A:], tool_mass=m, gravity=g)
         else:
             qp_new = mm.solve_passive(mech, qa, None, qp_guess)
-            red = idm.reduced_dynamics(mech, qa, None, qp_new, v[:, :N_A], tool_mass=m, gravity=g)
+            red = closed_loop.reduced_dynamics(mech, qa, None, qp_new, v[:, :N_A], tool_mass=m, gravity=g)
         return red.M, red.H, qp_new
 
     x = np.empty((n, ni))
@@ -204,7 +204,7 @@ def direct_dynamics(
     qa, qe = x[:, :N_A], x[:, N_A:]
     qda, qde = v[:, :N_A], v[:, N_A:]
     qdda, qdde = a[:, :N_A], a[:, N_A:]
-    X, V, A, qp_def = idm.end_effector_motion(mech, qa, qe, QP, qda, qde, qdda, qdde)
+    X, V, A, qp_def = closed_loop.end_effector_motion(mech, qa, qe, QP, qda, qde, qdda, qdde)
     return DdmResult(t=ta, q_a=qa.copy(), qd_a=qda.copy(), qdd_a=qdda.copy(), q_e=qe.copy(), qd_e=qde.copy(),
                      qdd_e=qdde.copy(), q_p=qp_def, X=X, V=V, A=A, iterations=its)
 

@@ -1,0 +1,351 @@
+"""Closed-loop elastodynamic model (eqs. 2.37-2.45): configuration, closure Jacobians,
+reduced dynamics and the elastic end-effector motion.
+
+
+Reduced equations of motion
+---------------------------
+The open-loop Lagrange equations of the assembled links (eqs. 2.23-2.37) in the coordinates
+``q = (q_a, q_e, q_p)`` of :mod:`adeptsim.model.mechanism` are::
+
+    M(q) qdd + c(q, qd) + K_tot q - Q_g(q) = Gamma + Psi_q^T lambda
+
+with ``c = Mdot qd - 1/2 d(qd^T M qd)/dq`` the Coriolis/centrifugal vector (eqs. 2.26-2.28),
+``Q_g`` the gravity forces (eqs. 2.30-2.33, :func:`~adeptsim.model.mechanism.gravity_forces`),
+``K_tot`` acting on ``q_e`` only and ``Gamma = (tau, 0, 0)`` (section 2.1.7: the elastic and
+passive coordinates are not actuated).  The loop closure ``Psi(q) = 0`` (eqs. 2.86-2.89) gives
+``A qd_p + B qd_e + C qd_a = 0`` (eq. 2.92), hence the velocity transformation::
+
+    qd = T qd_i,   qd_i = (qd_a, qd_e),   T = [[I, 0], [0, I], [J_a, J_e]]  (22 x 14)
+    qdd = T qdd_i + (0, 0, gamma),         gamma = -A^-1 (d^2 Psi / dq^2)[qd, qd]
+
+(eqs. 2.96-2.97; ``J_a = -A^-1 C``, ``J_e = -A^-1 B``).  Since ``Psi_q T = 0``, premultiplying
+by ``T^T`` removes the multipliers (this is eqs. 2.39-2.44 written compactly: the printed
+eq. 2.41 puts ``A^-T`` where the elimination gives ``J^T = -(A^-1 [C B])^T``, and the printed
+``H*`` of eq. 2.45 keeps only the ``Jdot`` terms)::
+
+    M* qdd_i + H* + (0, K q_e) = (tau, 0)                                       (eq. 2.45)
+    M* = T^T M T                                                                 (eq. 2.44)
+    H* = T^T (M (0, 0, gamma) + c - Q_g)
+
+so ``M*_aa = M_aa + J_a^T M_pa + M_ap J_a + J_a^T M_pp J_a`` etc. exactly as eq. 2.44, and
+``H*`` contains the Coriolis/centrifugal forces of every link, the convective passive
+accelerations and gravity.  The payload is a point mass on ``(x, y)`` (no Coriolis term,
+footnote 5).  ``M*_ee`` at rest equals ``M_freq`` of eq. 2.104 (used by the modal analysis).
+
+Link-level evaluation
+---------------------
+``c`` is never formed from the ``N^3`` gradient of :func:`~adeptsim.model.mechanism.inertia_gradient`
+(used only in the tests).  Each link's rotated matrix ``M_R,j = R_j M_j(q_e) R_j^T`` depends
+on its frame angle ``theta_j`` and its own ``q_e`` only, so with ``w = R_j^T qd_j`` (base
+velocity in the floating frame) and ``Shat = blockdiag(S, 0)``, ``S = [[0, -1], [1, 0]]``::
+
+    c_j = R_j [ thetad (Shat M_j w + M_j Shat^T w) + (sum_i qd_e,i dM_j/dq_e,i) w
+                - (0, 0, w^T Shat M_j w, 1/2 w^T dM_j/dq_e,i w) ]
+
+and ``M*``, ``H*`` are sums of ``T_j^T (.) T_j`` over the links, ``T_j`` the rows of ``T``
+belonging to the link's coordinates.  Everything is batched over configurations (axis 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from adeptsim.errors import InputError
+from adeptsim.model import mechanism as mm
+from adeptsim.model.mechanism import DEFAULT_SINGULAR_TOL, LINK_NAMES, N_A, N_P, Mechanism
+
+__all__ = [
+    "ReducedTerms",
+    "reduced_dynamics",
+    "convective_closure",
+    "rigid_passive",
+    "end_effector_motion",
+    "CHUNK",
+]
+
+#: Configurations evaluated per vectorised batch (bounds memory to a few tens of MB).
+CHUNK = 4096
+
+_S = np.array([[0.0, -1.0], [1.0, 0.0]])  # R(theta)^T dR/dtheta
+
+
+@dataclass(frozen=True)
+class ReducedTerms:
+    """Reduced model at ``n`` configurations (eqs. 2.44-2.45); ``n_i = 2 + n_e``.
+
+    M : ``(n, n_i, n_i)`` ``M*`` [kg, kg m, kg m^2].
+    H : ``(n, n_i)`` ``H*`` without the elastic force ``K q_e`` [N, N m].
+    J : ``(n, 8, n_i)`` ``[J_a, J_e]`` (``qd_p = J qd_i``).
+    gamma : ``(n, 8)`` convective passive accelerations (``qdd_p = J qdd_i + gamma``).
+    qd_p : ``(n, 8)`` passive rates.
+    """
+
+    M: np.ndarray
+    H: np.ndarray
+    J: np.ndarray
+    gamma: np.ndarray
+    qd_p: np.ndarray
+
+
+def _arr(x, width, name, n=None):
+    a = np.asarray(x, dtype=float)
+    if a.ndim == 1:
+        a = a[None, :]
+    if a.ndim != 2 or a.shape[1] != width or (n is not None and a.shape[0] != n):
+        raise InputError(name, f"expected shape ({'n' if n is None else n}, {width}), got {np.shape(x)}")
+    return a
+
+
+def _convective(mech: Mechanism, q_a, q_e, q_p, qd_a, qd_e, qd_p) -> np.ndarray:
+    """:func:`convective_closure` for configurations ``(n, .)`` and velocity sets ``(n, nv, .)``."""
+    r = mech.robot
+    n, nv = qd_a.shape[:2]
+    out = np.empty((n, nv, 8))
+    for leg, (prox, dist) in enumerate((("11", "12"), ("21", "22"))):
+        for row, name, link, length, th, thd in (
+            (4 * leg, prox, mech.proximal, r.proximal.length, q_a[:, leg], qd_a[:, :, leg]),
+            (4 * leg + 2, dist, mech.distal, r.distal.length, q_p[:, 2 + 3 * leg], qd_p[:, :, 2 + 3 * leg]),
+        ):
+            es = mech.e_slices[name]
+            v = q_e[:, es] @ link.tip.T                   # (n, 2)
+            v[:, 0] += length
+            vd = qd_e[:, :, es] @ link.tip.T              # (n, nv, 2)
+            loc = thd[..., None] ** 2 * v[:, None, :] - 2.0 * thd[..., None] * (vd @ _S.T)
+            c, sn = np.cos(th)[:, None], np.sin(th)[:, None]
+            out[:, :, row] = c * loc[..., 0] - sn * loc[..., 1]
+            out[:, :, row + 1] = sn * loc[..., 0] + c * loc[..., 1]
+    return out
+
+
+def convective_closure(mech: Mechanism, q_a, q_e, q_p, qd_a, qd_e, qd_p) -> np.ndarray:
+    """``(d^2 Psi/dq^2)[qd, qd]`` of the loop equations (eqs. 2.86-2.89), ``(n, 8)`` [m/s^2].
+
+    For a row block ``X_end - X_start - R(theta) v`` with ``v = (l, 0) + Phi(1) q_e``
+    (``R' = R S``, ``S^2 = -I``) the second time derivative is
+    ``Xdd_end - Xdd_start - R (thetadd S v + vdd) - R (-thetad^2 v + 2 thetad S vd)``; the
+    velocity-quadratic part returned here is ``R (thetad^2 v - 2 thetad S vd)`` (eq. 2.97's
+    ``Adot qd_p + Bdot qd_e + Cdot qd_a``, which the print garbles into squared rates).
+    ``qdd_p = J_a qdd_a + J_e qdd_e - A^-1 (this)``.
+    """
+    return _convective(mech, q_a, q_e, q_p, qd_a[:, None, :], qd_e[:, None, :], qd_p[:, None, :])[:, 0, :]
+
+
+def _jacobians(mech, q_a, q_e, q_p, singular_tol):
+    A, B, C = mm.closure_jacobians(mech, q_a, q_e, q_p)
+    mm.check_singular(A, singular_tol, q_p)
+    J = -np.linalg.solve(A, np.concatenate([C, B], axis=2))
+    return A, J
+
+
+@dataclass(frozen=True)
+class _Config:
+    """Configuration-dependent part of the reduced model of ``n`` configurations."""
+
+    q_a: np.ndarray
+    q_e: np.ndarray
+    q_p: np.ndarray
+    A: np.ndarray
+    J: np.ndarray
+    M: np.ndarray          # M* (n, n_i, n_i)
+    Hg: np.ndarray         # -T^T Q_g (n, n_i)
+    links: tuple           # per link: (proximal, cols/e_idx, p0, Mj, dMj, c, s, PR)
+    tool_mass: float
+
+
+def _configuration(mech, q_a, q_e, q_p, tool_mass, gravity, singular_tol) -> _Config:
+    n, ne = q_a.shape[0], mech.n_e
+    ni = N_A + ne
+    A, J = _jacobians(mech, q_a, q_e, q_p, singular_tol)
+    Ms = np.zeros((n, ni, ni))
+    links = []
+    for name in LINK_NAMES:
+        link, idx = mech.link(name), mech.link_index[name]
+        es = mech.e_slices[name]
+        e_idx = np.arange(N_A + es.start, N_A + es.stop)       # own q_e in q_i
+        qe_j = q_e[:, es]
+        Mj = link.mass_matrix(qe_j)                       # (n, s, s), local frame (eqs. 2.10-2.14)
+        dMj = link.mass_matrix_gradient(qe_j) if link.n_e else None   # (n, k, s, s)
+        proximal = idx[0] < 0
+        th = q_a[:, idx[2]] if proximal else q_p[:, idx[2] - ni]
+        c, sn = np.cos(th), np.sin(th)
+        if proximal:
+            # T_j: theta -> q_a[leg], q_e -> own q_e; (x_A, y_A) fixed.  R_j leaves these rows alone.
+            cols = np.concatenate([[idx[2]], e_idx])
+            Ms[:, cols[:, None], cols[None, :]] += Mj[:, 2:, 2:]
+            links.append((True, cols, None, Mj, dMj, c, sn, None))
+            continue
+        # distal link: rows (x_A, y_A, theta) of T_j are the J rows of (x_i2, y_i2, q_i2)
+        p0 = idx[0] - ni
+        Rb = np.zeros((n, 3, 3))
+        Rb[:, 0, 0], Rb[:, 0, 1], Rb[:, 1, 0], Rb[:, 1, 1], Rb[:, 2, 2] = c, -sn, sn, c, 1.0
+        PR = np.swapaxes(J[:, p0:p0 + 3, :], 1, 2) @ Rb   # T_b^T R_j  (n, n_i, 3)
+        Ms += PR @ Mj[:, :3, :3] @ np.swapaxes(PR, 1, 2)
+        cross = PR @ Mj[:, :3, 3:]                        # (n, n_i, k)
+        Ms[:, :, e_idx] += cross
+        Ms[:, e_idx, :] += np.swapaxes(cross, 1, 2)
+        Ms[:, e_idx[:, None], e_idx[None, :]] += Mj[:, 3:, 3:]
+        links.append((False, e_idx, p0, Mj, dMj, c, sn, PR))
+    if tool_mass:
+        Jx = J[:, 6:8, :]
+        Ms += tool_mass * np.swapaxes(Jx, 1, 2) @ Jx
+    Hg = np.zeros((n, ni))
+    if gravity is not None:
+        Q = mm.gravity_forces(mech, q_a, q_e, q_p, gravity, tool_mass)
+        Hg -= Q[:, :ni] + (np.swapaxes(J, 1, 2) @ Q[:, ni:, None])[:, :, 0]
+    Ms = 0.5 * (Ms + np.swapaxes(Ms, 1, 2))
+    return _Config(q_a, q_e, q_p, A, J, Ms, Hg, tuple(links), tool_mass)
+
+
+def _velocity_forces(mech, cfg: _Config, qd_i):
+    """Velocity-quadratic part of ``H*`` for velocity sets ``qd_i (n, nv, n_i)``.
+
+    Returns ``H_v (n, nv, n_i)``, ``qd_p (n, nv, 8)`` and ``gamma (n, nv, 8)``.
+    """
+    n, nv, ni = qd_i.shape
+    J = cfg.J
+    qd_p = (J[:, None, :, :] @ qd_i[..., None])[..., 0]
+    w = _convective(mech, cfg.q_a, cfg.q_e, cfg.q_p, qd_i[..., :N_A], qd_i[..., N_A:], qd_p)
+    gamma = -np.swapaxes(np.linalg.solve(cfg.A, np.swapaxes(w, 1, 2)), 1, 2)
+    Hv = np.zeros((n, nv, ni))
+    for proximal, cols, p0, Mj, dMj, c, sn, PR in cfg.links:
+        sz = Mj.shape[-1]
+        # w = R_j^T qd_j: link rates with the base velocity in the floating frame (eq. 2.25)
+        wl = np.zeros((n, nv, sz))
+        wa = np.zeros((n, nv, sz))                        # R_j^T (convective accelerations)
+        cc, ss = c[:, None], sn[:, None]
+        if proximal:
+            wl[..., 2:] = qd_i[..., cols]
+        else:
+            vx, vy = qd_p[..., p0], qd_p[..., p0 + 1]
+            wl[..., 0], wl[..., 1], wl[..., 2] = cc * vx + ss * vy, -ss * vx + cc * vy, qd_p[..., p0 + 2]
+            wl[..., 3:] = qd_i[..., cols]
+            gx, gy = gamma[..., p0], gamma[..., p0 + 1]
+            wa[..., 0], wa[..., 1], wa[..., 2] = cc * gx + ss * gy, -ss * gx + cc * gy, gamma[..., p0 + 2]
+        Mb = Mj[:, None, :, :]
+        Mw = (Mb @ wl[..., None])[..., 0]
+        ShMw = np.zeros_like(wl)
+        ShMw[..., 0], ShMw[..., 1] = -Mw[..., 1], Mw[..., 0]          # Shat M w
+        StW = np.zeros_like(wl)
+        StW[..., 0], StW[..., 1] = wl[..., 1], -wl[..., 0]            # Shat^T w
+        g = wl[..., 2:3] * (ShMw + (Mb @ StW[..., None])[..., 0])
+        if dMj is not None:
+            dMw = (dMj[:, None] @ wl[:, :, None, :, None])[..., 0]      # (n, nv, k, s): dM_i w
+            g += (wl[..., None, 3:] @ dMw)[..., 0, :]
+            g[..., 3:] -= 0.5 * (dMw @ wl[..., None])[..., 0]
+        g[..., 2] -= np.sum(wl * ShMw, axis=-1)
+        fl = g + (Mb @ wa[..., None])[..., 0]             # link force, floating frame (before R_j)
+        if proximal:
+            Hv[..., cols] += fl[..., 2:]
+        else:
+            Hv += (PR[:, None] @ fl[..., :3, None])[..., 0]
+            Hv[..., cols] += fl[..., 3:]
+    if cfg.tool_mass:
+        Jx = J[:, None, 6:8, :]
+        Hv += cfg.tool_mass * (np.swapaxes(Jx, 2, 3) @ gamma[..., 6:8, None])[..., 0]
+    return Hv, qd_p, gamma
+
+
+def _prep(mech, q_a, q_e, q_p, qd_a, qd_e, tool_mass):
+    qa = _arr(q_a, N_A, "q_a")
+    n = qa.shape[0]
+    qe = np.zeros((n, mech.n_e)) if q_e is None else _arr(q_e, mech.n_e, "q_e", n)
+    qp = _arr(q_p, N_P, "q_p", n)
+    qda = _arr(qd_a, N_A, "qd_a", n)
+    qde = np.zeros((n, mech.n_e)) if qd_e is None else _arr(qd_e, mech.n_e, "qd_e", n)
+    m = float(tool_mass)
+    if not m >= 0.0:
+        raise InputError("payload", f"must be >= 0 kg, got {tool_mass!r}")
+    return qa, qe, qp, qda, qde, m
+
+
+def reduced_dynamics(
+    mech: Mechanism, q_a, q_e, q_p, qd_a, qd_e=None, *, tool_mass: float = 0.0, gravity=None,
+    singular_tol: float = DEFAULT_SINGULAR_TOL, chunk: int = CHUNK,
+) -> ReducedTerms:
+    """``M*`` and ``H*`` of the closed-loop model, eqs. (2.44)-(2.45) (see the module docstring).
+
+    Parameters
+    ----------
+    mech:
+        :func:`~adeptsim.model.mechanism.build_mechanism` of the robot.
+    q_a ``(n, 2)`` [rad], q_e ``(n, n_e)`` [m] or ``None`` (undeformed), q_p ``(n, 8)``:
+        A configuration that closes the loops (``q_p`` from
+        :func:`~adeptsim.model.mechanism.solve_passive` or :func:`rigid_passive`).
+    qd_a ``(n, 2)`` [rad/s], qd_e ``(n, n_e)`` [m/s] or ``None`` (zero):
+        Independent rates.
+    tool_mass:
+        Point mass on the end effector [kg].
+    gravity:
+        Gravitational acceleration ``(2,)`` [m/s^2] or ``None`` (no gravity).
+
+    Raises :class:`ReachError` at a type II singularity (``A`` singular).
+    """
+    qa, qe, qp, qda, qde, m = _prep(mech, q_a, q_e, q_p, qd_a, qd_e, tool_mass)
+    parts = []
+    for s in range(0, qa.shape[0], chunk):
+        sl = slice(s, s + chunk)
+        cfg = _configuration(mech, qa[sl], qe[sl], qp[sl], m, gravity, singular_tol)
+        qd_i = np.concatenate([qda[sl], qde[sl]], axis=1)[:, None, :]
+        Hv, qd_p, gamma = _velocity_forces(mech, cfg, qd_i)
+        parts.append((cfg.M, Hv[:, 0] + cfg.Hg, cfg.J, gamma[:, 0], qd_p[:, 0]))
+    return ReducedTerms(*(np.concatenate(p, axis=0) for p in zip(*parts)))
+
+
+def rigid_passive(robot, q_a, q_p_guess=None) -> np.ndarray:
+    """Passive coordinates of the undeformed mechanism for actuated angles ``q_a`` ``(n, 2)``.
+
+    The rigid direct geometric model (:func:`adeptsim.kinematics.dgm`, assembly mode of the
+    working mode; or, when ``q_p_guess`` is given, the loop closure solved by Newton from it,
+    which keeps the assembly mode of the guess).
+    """
+    from adeptsim import kinematics
+
+    qa = _arr(q_a, N_A, "q_a")
+    mech = mm.build_mechanism(robot)
+    if q_p_guess is not None:
+        return mm.solve_passive(mech, qa, None, _arr(q_p_guess, N_P, "q_p", qa.shape[0]))
+    X = kinematics.dgm(robot, qa[:, 0], qa[:, 1])
+    X = np.atleast_2d(X)
+    a, l1 = robot.base_offset, robot.proximal.length
+    E1 = np.column_stack([-a + l1 * np.cos(qa[:, 0]), l1 * np.sin(qa[:, 0])])
+    E2 = np.column_stack([a + l1 * np.cos(qa[:, 1]), l1 * np.sin(qa[:, 1])])
+    q12 = np.arctan2(X[:, 1] - E1[:, 1], X[:, 0] - E1[:, 0])
+    q22 = np.arctan2(X[:, 1] - E2[:, 1], X[:, 0] - E2[:, 0])
+    return np.column_stack([E1, q12, E2, q22, X])
+
+
+def end_effector_motion(
+    mech: Mechanism, q_a, q_e, q_p_guess, qd_a, qd_e, qdd_a, qdd_e, *, chunk: int = CHUNK,
+    singular_tol: float = DEFAULT_SINGULAR_TOL,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Actual end-effector motion of the deformed mechanism (elastic geometric and kinematic
+    models, sections 2.2.2 and 2.2.4).
+
+    Position: the loops closed with the deformed links, Newton from ``q_p_guess``
+    (:func:`~adeptsim.model.mechanism.solve_passive`, replacing the garbled closed form of
+    eqs. 2.66-2.79).  Velocity ``qd_p = J_a qd_a + J_e qd_e`` (eq. 2.96) and acceleration
+    ``qdd_p = J_a qdd_a + J_e qdd_e + gamma`` (eq. 2.97, ``gamma`` of
+    :func:`convective_closure`), both at the deformed configuration.
+
+    Returns ``X, V, A`` ``(n, 2)`` [m, m/s, m/s^2] and the passive coordinates ``q_p (n, 8)``.
+    """
+    qa = _arr(q_a, N_A, "q_a")
+    n = qa.shape[0]
+    out_p = np.empty((n, N_P))
+    V = np.empty((n, 2))
+    Acc = np.empty((n, 2))
+    for s in range(0, n, chunk):
+        sl = slice(s, min(s + chunk, n))
+        qp = mm.solve_passive(mech, qa[sl], q_e[sl], q_p_guess[sl], singular_tol=singular_tol)
+        A, J = _jacobians(mech, qa[sl], q_e[sl], qp, singular_tol)
+        qd_i = np.concatenate([qd_a[sl], qd_e[sl]], axis=1)
+        qdd_i = np.concatenate([qdd_a[sl], qdd_e[sl]], axis=1)
+        qd_p = np.einsum("npi,ni->np", J, qd_i)
+        w = convective_closure(mech, qa[sl], q_e[sl], qp, qd_a[sl], qd_e[sl], qd_p)
+        gamma = -np.linalg.solve(A, w[:, :, None])[:, :, 0]
+        out_p[sl] = qp
+        V[sl] = qd_p[:, 6:8]
+        Acc[sl] = np.einsum("npi,ni->np", J[:, 6:8, :], qdd_i) + gamma[:, 6:8]
+    return out_p[:, 6:8].copy(), V, Acc, out_p
