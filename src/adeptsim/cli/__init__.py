@@ -3,6 +3,11 @@
 Each subcommand is a thin wrapper: it parses options, loads and validates the case, calls the
 stage through :mod:`adeptsim.pipeline` and maps typed errors to a one-line message on stderr
 with exit code 2.  Results go to stdout (``--json``: one JSON object); logs go to stderr.
+
+Start-up is lean: this module imports only typer and the standard library at import time;
+each command imports the stages, numerics and plotting it uses inside its body (the stage
+registry imports a stage's module on first use), so ``adeptsim --help`` costs about what
+``import typer`` costs (``tests/test_cli_lean.py``).
 """
 
 from __future__ import annotations
@@ -16,27 +21,45 @@ from typing import Annotated, Any, Iterator, Optional
 import typer
 
 from .. import __version__
-from ..artifacts import peek_input_hash
 from ..errors import AdeptError, ArtifactError, InputError
-from ..pipeline import STAGES, default_artifact, ensure, output_dir, produce
-from ..spec import load_case, schema_json
-from .. import stages as _stages  # noqa: F401  (registers the stages)
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        typer.echo(f"adeptsim {__version__}")
+        raise typer.Exit()
+
 
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
+    # plain help: flags shown as flags (`--json`, not `--json <bool>`), and no rich import
+    rich_markup_mode=None,
     help="Vibration-aware trajectory design for an elastic five-bar pick-and-place robot.\n\n"
     "Stages: path -> profile -> ik -> modal / simulate -> report.  Each stage writes one HDF5 "
     "artefact (default outputs/<case name>/<stage>.h5) and re-runs missing or stale upstream stages.",
 )
 
-CaseArg = Annotated[Path, typer.Argument(help="case file (YAML); see `adeptsim schema`", show_default=False)]
+
+
+@app.callback()
+def _main(
+    version: Annotated[bool, typer.Option("--version", callback=_print_version, is_eager=True,
+                                          help="print the adeptsim version and exit")] = False,
+) -> None:
+    """Vibration-aware trajectory design for an elastic five-bar pick-and-place robot."""
+
+
+CaseArg = Annotated[Path, typer.Argument(help="case file (YAML); see `adeptsim schema`", metavar="CASE",
+                                         show_default=False)]
 SetOpt = Annotated[
     Optional[list[str]],
-    typer.Option("--set", help="override a case key: dotted.key=value (value parsed as YAML); repeatable"),
+    typer.Option("--set", metavar="KEY=VALUE",
+                 help="override a case key: dotted.key=value (value parsed as YAML); repeatable"),
 ]
-OutOpt = Annotated[Optional[Path], typer.Option("-o", "--output", help="artefact file to write [default: outputs/<case>/<stage>.h5]")]
+OutOpt = Annotated[Optional[Path], typer.Option("-o", "--output", metavar="FILE",
+                                                help="artefact file to write [default: outputs/<case>/<stage>.h5]")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="print one JSON object with the stage's metrics on stdout")]
 
 
@@ -69,6 +92,9 @@ def user_errors(source: Path | None = None) -> Iterator[None]:
 
 def _guard_target(target: Path, stage: str) -> None:
     """Never overwrite a file that is not an adeptsim artefact (a user's file would be lost)."""
+    from ..artifacts import peek_input_hash
+    from ..pipeline import STAGES
+
     if target.exists():
         if target.is_dir():
             raise ArtifactError(f"{target}: output is a directory; give a file name with -o")
@@ -79,26 +105,25 @@ def _guard_target(target: Path, stage: str) -> None:
 
 
 def emit(result_json: dict[str, Any], as_json: bool, target: Path) -> None:
+    """The stage's metrics on stdout: one JSON object, or aligned lines with units."""
     if as_json:
         sys.stdout.write(json.dumps(result_json) + "\n")
         return
+    from .human import format_metrics
+
     typer.echo(f"wrote {target}")
-    for k, v in result_json.items():
-        typer.echo(f"  {k}: {v}")
+    for line in format_metrics(result_json):
+        typer.echo(line)
 
 
 def run_stage_cli(stage: str, case_file: Path, sets: list[str] | None, output: Path | None,
                   as_json: bool, explicit: dict[str, Path] | None = None, **options: Any) -> None:
     """Shared body of every stage subcommand."""
-    sets = sets or []
+    from ..pipeline import run_for_cli
+
     with user_errors(case_file):
-        case = load_case(case_file, sets)
-        out_dir = output_dir(case, sets)
-        target = Path(output) if output else default_artifact(out_dir, stage)
-        _guard_target(target, stage)
-        explicit = {k: v for k, v in (explicit or {}).items() if v is not None}
-        art = produce(stage, case, target, out_dir, explicit, log=log, **options)
-    emit(art.json, as_json, target)
+        art = run_for_cli(stage, case_file, sets or [], output, explicit, log=log, **options)
+    emit(art.json, as_json, art.path)
 
 
 @app.command("path")
@@ -113,7 +138,7 @@ def profile_cmd(
     set_: SetOpt = None,
     output: OutOpt = None,
     as_json: JsonOpt = False,
-    path: Annotated[Optional[Path], typer.Option("--path", help="use this path artefact (checked against the case)")] = None,
+    path: Annotated[Optional[Path], typer.Option("--path", metavar="FILE", help="use this path artefact (checked against the case)")] = None,
 ) -> None:
     """Sample the motion law along the path: the task-space trajectory X(t), X'(t), X''(t)."""
     run_stage_cli("profile", case, set_, output, as_json, {"path": path})
@@ -125,9 +150,9 @@ def ik_cmd(
     set_: SetOpt = None,
     output: OutOpt = None,
     as_json: JsonOpt = False,
-    profile: Annotated[Optional[Path], typer.Option("--profile", help="use this profile artefact (checked against the case)")] = None,
+    profile: Annotated[Optional[Path], typer.Option("--profile", metavar="FILE", help="use this profile artefact (checked against the case)")] = None,
     workspace: Annotated[bool, typer.Option("--workspace", help="instead: map the reachable region and singularity loci on a grid (workspace.h5)")] = False,
-    grid: Annotated[int, typer.Option("--grid", min=11, max=2001, help="grid points per axis for --workspace")] = 201,
+    grid: Annotated[int, typer.Option("--grid", min=11, max=2001, metavar="N", help="grid points per axis for --workspace")] = 201,
 ) -> None:
     """Rigid inverse kinematics of the trajectory: joint angles, rates, accelerations, conditioning, PSD."""
     if workspace:
@@ -143,7 +168,7 @@ def simulate_cmd(
     output: OutOpt = None,
     as_json: JsonOpt = False,
     direct: Annotated[bool, typer.Option("--direct", help="also feed the torques into the direct dynamic model (eq. 2.46)")] = False,
-    torques: Annotated[Optional[Path], typer.Option("--torques", help="with --direct: torques to apply (CSV/NPY t,tau_l,tau_r or a simulate artefact) instead of the IDM's")] = None,
+    torques: Annotated[Optional[Path], typer.Option("--torques", metavar="FILE", help="with --direct: torques to apply (CSV/NPY t,tau_l,tau_r or a simulate artefact) instead of the IDM's")] = None,
     nonlinear: Annotated[bool, typer.Option("--nonlinear", help="full nonlinear elastic terms instead of the linearisation about the rigid motion")] = False,
 ) -> None:
     """Inverse elastodynamic simulation of the cycle: torques, deflections, residual vibration."""
@@ -171,14 +196,17 @@ def modal_cmd(
     set_: SetOpt = None,
     output: OutOpt = None,
     as_json: JsonOpt = False,
-    point: Annotated[Optional[list[str]], typer.Option("--point", help="end-effector point X,Y [m]; repeatable (default: the pick point)")] = None,
-    tool_mass: Annotated[Optional[float], typer.Option("--tool-mass", help="lumped tool mass [kg] (default: the case payload)")] = None,
-    load: Annotated[Optional[str], typer.Option("--load", help="static end-effector load FX,FY [N]: also print the deflection")] = None,
-    grid: Annotated[Optional[int], typer.Option("--grid", min=2, max=1000, help="map the first three frequencies on an N x N workspace grid")] = None,
+    point: Annotated[Optional[list[str]], typer.Option("--point", metavar="X,Y", help="end-effector point X,Y [m]; repeatable (default: the pick point)")] = None,
+    tool_mass: Annotated[Optional[float], typer.Option("--tool-mass", metavar="KG", help="lumped tool mass [kg] (default: the case payload)")] = None,
+    load: Annotated[Optional[str], typer.Option("--load", metavar="FX,FY", help="static end-effector load FX,FY [N]: also print the deflection")] = None,
+    grid: Annotated[Optional[int], typer.Option("--grid", min=2, max=1000, metavar="N", help="map the first three frequencies on an N x N workspace grid")] = None,
     along: Annotated[bool, typer.Option("--along", help="map the frequencies along the trajectory of the ik artefact")] = False,
-    ik: Annotated[Optional[Path], typer.Option("--ik", help="with --along: use this ik artefact (checked against the case)")] = None,
+    ik: Annotated[Optional[Path], typer.Option("--ik", metavar="FILE", help="with --along: use this ik artefact (checked against the case)")] = None,
 ) -> None:
     """Natural frequencies (and static deflection) of the elastic robot, eqs. 2.98-2.108."""
+    from ..pipeline import ensure, output_dir
+    from ..spec import load_case
+
     with user_errors(case):
         if sum([bool(point), grid is not None, along]) > 1:
             raise InputError("--point/--grid/--along", "give at most one of --point, --grid and --along")
@@ -188,26 +216,21 @@ def modal_cmd(
             raise InputError("--load", "applies to --point only")
         points = [_pair(p, "--point") for p in point] if point else None
         F = _pair(load, "--load") if load else None
-    options = dict(points=points, tool_mass=tool_mass, load=F, grid=grid)
-    if along:
-        sets = set_ or []
-        with user_errors(case):
-            c = load_case(case, sets)
-            out_dir = output_dir(c, sets)
-            art = ensure("ik", c, out_dir, {"ik": ik} if ik else {}, log=log)
-        options.update(extra_upstream={"ik": art}, along=art)
-    run_stage_cli("modal", case, set_, output, as_json, **options)
+    options = dict(points=points, tool_mass=tool_mass, load=F, grid=grid, along=along)
+    run_stage_cli("modal", case, set_, output, as_json, {"ik": ik}, **options)
 
 
 @app.command("report")
 def report_cmd(
-    inputs: Annotated[list[Path], typer.Argument(help="artefact files or folders (searched for *.h5), or case files (their outputs/<name> folder)", show_default=False)],
-    out: Annotated[Path, typer.Option("--out", help="folder for REPORT.md, tables/*.csv and figures/*.png")] = Path("outputs/report"),
+    inputs: Annotated[list[Path], typer.Argument(metavar="ARTEFACTS...", help="artefact files or folders (searched for *.h5), or case files (their outputs/<name> folder)", show_default=False)],
+    out: Annotated[Path, typer.Option("--out", metavar="DIR", help="folder for REPORT.md, tables/*.csv and figures/*.png")] = Path("outputs/report"),
     figures: Annotated[bool, typer.Option("--figures/--no-figures", help="draw the figures (matplotlib)")] = True,
     as_json: JsonOpt = False,
 ) -> None:
     """Thesis tables (ours / thesis / deviation, a verdict per table) and figures over artefacts."""
+    from ..pipeline import output_dir
     from ..report.build import write_report
+    from ..spec import load_case
 
     with user_errors():
         resolved = []
@@ -227,11 +250,12 @@ def report_cmd(
 
 @app.command("collect")
 def collect_cmd(
-    inputs: Annotated[list[Path], typer.Argument(help="artefact files or folders (searched for *.h5)", show_default=False)],
-    csv_out: Annotated[Optional[Path], typer.Option("--csv", help="write the table here (default: stdout)")] = None,
-    stage: Annotated[Optional[str], typer.Option("--stage", help="keep only artefacts of this stage")] = None,
+    inputs: Annotated[list[Path], typer.Argument(metavar="ARTEFACTS...", help="artefact files or folders (searched for *.h5)", show_default=False)],
+    csv_out: Annotated[Optional[Path], typer.Option("--csv", metavar="FILE", help="write the table here (default: stdout)")] = None,
+    stage: Annotated[Optional[str], typer.Option("--stage", metavar="STAGE", help="keep only artefacts of this stage")] = None,
 ) -> None:
     """Gather the --json metrics of many runs into one CSV, one row per artefact."""
+    from ..pipeline import STAGES
     from ..report.collect import collect_rows, to_csv
     from ..report.render import write_atomic
 
@@ -251,9 +275,9 @@ def collect_cmd(
 
 @app.command("reproduce")
 def reproduce_cmd(
-    out: Annotated[Path, typer.Option("--out", help="folder for the artefacts and REPORT.md")] = Path("outputs/thesis"),
-    cases_dir: Annotated[Path, typer.Option("--cases", help="folder of the thesis base cases")] = Path("cases/thesis"),
-    figures: Annotated[bool, typer.Option("--figures/--no-figures")] = True,
+    out: Annotated[Path, typer.Option("--out", metavar="DIR", help="folder for the artefacts and REPORT.md")] = Path("outputs/thesis"),
+    cases_dir: Annotated[Path, typer.Option("--cases", metavar="DIR", help="folder of the thesis base cases")] = Path("cases/thesis"),
+    figures: Annotated[bool, typer.Option("--figures/--no-figures", help="draw the figures (matplotlib)")] = True,
 ) -> None:
     """Run every case of chapters 2-4 and write OUT/REPORT.md (make thesis)."""
     import time
@@ -282,13 +306,15 @@ def reproduce_cmd(
 @app.command("schema")
 def schema_cmd() -> None:
     """Print the JSON schema of the case file."""
+    from ..spec import schema_json
+
     sys.stdout.write(schema_json() + "\n")
 
 
 @app.command("version")
 def version_cmd() -> None:
     """Print the adeptsim version."""
-    typer.echo(__version__)
+    typer.echo(f"adeptsim {__version__}")
 
 
 def main() -> None:  # console-script entry point
