@@ -67,7 +67,7 @@ class StageResult:
 class Artifact:
     """An artefact read back from disk (datasets loaded into memory)."""
 
-    path: Path
+    path: Path | None
     stage: str
     schema_version: int
     input_hash: str
@@ -79,6 +79,8 @@ class Artifact:
     summary: dict[str, Any]
     json: dict[str, Any]
     attrs: dict[str, Any]
+    #: the resolved options that changed the result (part of the identity)
+    options: dict[str, Any] = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.datasets[name]
@@ -93,6 +95,7 @@ def write_artifact(
     input_hash: str,
     upstream: dict[str, str],
     result: StageResult,
+    options: dict[str, Any] | None = None,
 ) -> Path:
     """Write ``result`` atomically to ``target`` (temporary file + rename)."""
     target = Path(target)
@@ -107,6 +110,7 @@ def write_artifact(
             f.attrs["case_hash"] = case_hash
             f.attrs["input_hash"] = input_hash
             f.attrs["upstream_hashes"] = json.dumps(upstream, sort_keys=True)
+            f.attrs["options"] = json.dumps(jsonable(options or {}), sort_keys=True, allow_nan=False)
             f.attrs["json"] = json.dumps(jsonable(result.json), allow_nan=False)
             for k, v in result.attrs.items():
                 f.attrs[k] = v if not isinstance(v, (dict, list)) else json.dumps(v)
@@ -169,7 +173,7 @@ def read_artifact(path: Path, stage: str | None = None) -> Artifact:
     except (OSError, KeyError, ValueError) as exc:
         raise ArtifactError(f"{path}: cannot read artefact ({exc})") from None
     known = {"adeptsim_version", "stage", "schema_version", "case_yaml", "case_hash",
-             "input_hash", "upstream_hashes", "json"}
+             "input_hash", "upstream_hashes", "json", "options"}
     return Artifact(
         path=path,
         stage=str(attrs["stage"]),
@@ -183,7 +187,47 @@ def read_artifact(path: Path, stage: str | None = None) -> Artifact:
         summary=summary,
         json=json.loads(attrs.get("json", "{}")),
         attrs={k: v for k, v in attrs.items() if k not in known},
+        options=json.loads(attrs.get("options", "{}")),
     )
+
+
+def memory_artifact(*, stage: str, case_yaml: str, case_hash: str, input_hash: str, upstream: dict[str, str],
+                    result: StageResult, options: dict[str, Any] | None = None) -> Artifact:
+    """The artefact ``write_artifact`` would write, kept in memory (``path`` None): the same
+    arrays, summary and JSON (non-finite -> None) as reading the file back."""
+    def arr(q: Quantity) -> np.ndarray:
+        return np.asarray(q.value)
+
+    return Artifact(
+        path=None, stage=stage, schema_version=SCHEMA_VERSION, input_hash=input_hash, case_hash=case_hash,
+        case_yaml=case_yaml, upstream=dict(upstream),
+        datasets={k: arr(q) for k, q in result.datasets.items()},
+        units={**{k: q.units for k, q in result.datasets.items()},
+               **{f"summary/{k}": q.units for k, q in result.summary.items()}},
+        summary={k: arr(q) for k, q in result.summary.items()},
+        json=json.loads(json.dumps(jsonable(result.json), allow_nan=False)),
+        attrs=dict(result.attrs), options=jsonable(options or {}),
+    )
+
+
+def restamp_case(src: Path, target: Path, case_yaml: str, case_hash: str) -> Path:
+    """Copy the artefact ``src`` to ``target`` (atomically) with the case provenance of another
+    case that has the same identity (same inputs to this stage, other keys elsewhere)."""
+    import shutil
+
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
+    try:
+        shutil.copyfile(src, tmp)
+        with h5py.File(tmp, "r+") as f:
+            f.attrs["case_yaml"] = case_yaml
+            f.attrs["case_hash"] = case_hash
+        os.replace(tmp, target)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return target
 
 
 def peek_input_hash(path: Path, stage: str) -> str | None:
@@ -193,5 +237,16 @@ def peek_input_hash(path: Path, stage: str) -> str | None:
             if f.attrs.get("stage") != stage or int(f.attrs.get("schema_version", -1)) != SCHEMA_VERSION:
                 return None
             return str(f.attrs.get("input_hash"))
+    except (OSError, KeyError, ValueError, TypeError):
+        return None
+
+
+def peek_identity(path: Path) -> tuple[str, str] | None:
+    """``(stage, input_hash)`` of an existing artefact of this schema, or None."""
+    try:
+        with h5py.File(path, "r") as f:
+            if int(f.attrs.get("schema_version", -1)) != SCHEMA_VERSION or "stage" not in f.attrs:
+                return None
+            return str(f.attrs["stage"]), str(f.attrs.get("input_hash"))
     except (OSError, KeyError, ValueError, TypeError):
         return None

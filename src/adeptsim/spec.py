@@ -319,6 +319,37 @@ def _hash_obj(obj: Any) -> str:
 # ---- loading ---------------------------------------------------------------------------------
 
 
+class DuplicateKeyError(yaml.constructor.ConstructorError):
+    """A mapping of the YAML text names one key twice (the second would silently win)."""
+
+
+class _CaseLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses a key given twice in one mapping."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen: dict = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=deep)
+                try:
+                    first = seen.get(key)
+                except TypeError:  # an unhashable key: the base class reports it
+                    continue
+                line = key_node.start_mark.line + 1
+                if first is not None:
+                    where = f"line {line}" if first == line else f"lines {first} and {line}"
+                    raise DuplicateKeyError(None, None, f"duplicate key '{key}' ({where}); give each key once",
+                                            key_node.start_mark)
+                seen[key] = line
+        return super().construct_mapping(node, deep=deep)
+
+
+def _yaml_load(text: str) -> Any:
+    return yaml.load(text, Loader=_CaseLoader)  # noqa: S506 (a SafeLoader subclass)
+
+
 def parse_override(text: str) -> tuple[list[str], Any]:
     """Parse ``dotted.key=value`` (value as YAML) into (keys, value)."""
     if "=" not in text:
@@ -328,7 +359,9 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     if not all(keys):
         raise InputError("--set", f"'{key}' is not a dotted key such as profile.cycle_time")
     try:
-        value = yaml.safe_load(raw)
+        value = _yaml_load(raw)
+    except DuplicateKeyError as exc:
+        raise InputError(f"--set {key}", f"value '{raw}': {exc.problem}") from None
     except yaml.YAMLError as exc:
         raise InputError(f"--set {key}", f"value '{raw}' is not valid YAML ({exc.__class__.__name__})") from None
     return keys, value
@@ -353,23 +386,58 @@ def apply_overrides(data: dict, overrides: list[str]) -> dict:
 
 def override_tag(overrides: list[str]) -> str:
     """Short stable hash of the overrides (order-insensitive for distinct keys), for output folders."""
-    parsed = sorted((".".join(k), json.dumps(v, sort_keys=True)) for k, v in map(parse_override, overrides))
+    parsed = sorted((".".join(k), json.dumps(v, sort_keys=True, default=str)) for k, v in map(parse_override, overrides))
     return _hash_obj(parsed)[:8]
 
 
-def _format_validation_error(source: str, exc: ValidationError) -> str:
-    err = exc.errors()[0]
-    loc = ".".join(str(p) for p in err["loc"] if not str(p).startswith(("function-after", "literal")))
-    msg = err["msg"]
-    if msg.startswith("Value error, "):
-        msg = msg[len("Value error, "):]
-    if err["type"] == "extra_forbidden":
-        msg = "unknown key (see `adeptsim schema` for the allowed keys)"
-    elif "input" in err and not isinstance(err["input"], (dict, list)) and err["type"] != "missing":
-        msg = f"{msg} (got {err['input']!r})"
-    more = len(exc.errors()) - 1
-    suffix = f" [+{more} more]" if more else ""
-    return f"{source}: {loc or '<case>'}: {msg}{suffix}"
+def _override_key(text: str) -> str:
+    return text.split("=", 1)[0].strip()
+
+
+def overrides_behind(overrides: list[str], field: str, message: str = "") -> list[str]:
+    """The ``--set`` overrides that gave the value of ``field`` (a dotted case key, ``""`` for
+    the whole case) or of a key named in ``message`` (a check across fields names them)."""
+    out = []
+    for text in overrides:
+        key = _override_key(text)
+        if field and (field == key or field.startswith(key + ".")):
+            out.append(text)
+            continue
+        tail = key[len(field) + 1:] if field and key.startswith(field + ".") else (key if not field else "")
+        if tail and re.search(rf"(?<![\w.]){re.escape(tail)}(?!\w)", message):
+            out.append(text)
+    return out
+
+
+def describe_source(path: str | Path, overrides: list[str] | None, field: str = "", message: str = "") -> str:
+    """``cases/x.yaml`` or, when the value at fault came from ``--set``, ``cases/x.yaml (--set payload=1e30)``."""
+    behind = overrides_behind(list(overrides or []), field, message)
+    return f"{path}" + (f" ({', '.join('--set ' + t for t in behind)})" if behind else "")
+
+
+_UNION_TAGS = ("function-after", "function-before", "literal", "float", "int", "none", "str", "tuple")
+
+
+def _format_validation_error(path: str | Path, overrides: list[str], exc: ValidationError) -> str:
+    """One line listing every error (one per field), each with its dotted field."""
+    parts: dict[str, str] = {}
+    behind: list[str] = []
+    for err in exc.errors():
+        loc = ".".join(str(p) for p in err["loc"]
+                       if not (isinstance(p, str) and p.split("[")[0] in _UNION_TAGS and p != err["loc"][0]))
+        if loc in parts:  # a union reports each branch; keep the first
+            continue
+        msg = err["msg"]
+        if msg.startswith("Value error, "):
+            msg = msg[len("Value error, "):]
+        if err["type"] == "extra_forbidden":
+            msg = "unknown key (see `adeptsim schema` for the allowed keys)"
+        elif "input" in err and not isinstance(err["input"], (dict, list)) and err["type"] != "missing":
+            msg = f"{msg} (got {err['input']!r})"
+        parts[loc] = f"{loc}: {msg}" if loc else msg
+        behind += [t for t in overrides_behind(overrides, loc, msg) if t not in behind]
+    source = f"{path}" + (f" ({', '.join('--set ' + t for t in behind)})" if behind else "")
+    return f"{source}: " + "; ".join(parts.values())
 
 
 def load_case(path: str | Path, overrides: list[str] | None = None) -> Case:
@@ -380,10 +448,12 @@ def load_case(path: str | Path, overrides: list[str] | None = None) -> Case:
         text = path.read_text()
     except FileNotFoundError:
         raise InputError("", f"{path}: case file not found") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
+    except (OSError, UnicodeDecodeError) as exc:
         raise InputError("", f"{path}: cannot read case file ({exc.__class__.__name__})") from None
     try:
-        data = yaml.safe_load(text)
+        data = _yaml_load(text)
+    except DuplicateKeyError as exc:
+        raise InputError("", f"{path}: {exc.problem}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -397,11 +467,12 @@ def load_case(path: str | Path, overrides: list[str] | None = None) -> Case:
         data = apply_overrides(data, overrides)
     except InputError as exc:
         raise InputError("", f"{path}: {exc}") from None
-    source = f"{path}" + (" (with --set overrides)" if overrides else "")
     try:
         return Case.model_validate(data)
     except ValidationError as exc:
-        raise InputError("", _format_validation_error(source, exc)) from None
+        raise InputError("", _format_validation_error(path, overrides, exc)) from None
+    except RecursionError:
+        raise InputError("", f"{path}: the YAML refers to itself (a recursive anchor)") from None
 
 
 def schema_json() -> str:

@@ -79,8 +79,12 @@ def run_ik(case: Case, upstream: dict) -> StageResult:
     )
 
 
-@register("workspace", sections=GEOMETRY)
-def run_workspace(case: Case, upstream: dict, grid: int = 201) -> StageResult:
+WORKSPACE_GRID = 201
+
+
+@register("workspace", sections=GEOMETRY, key=lambda case, o: {"grid": int(o.get("grid", WORKSPACE_GRID))},
+          variant=lambda key: f"grid{key['grid']}")
+def run_workspace(case: Case, upstream: dict, grid: int = WORKSPACE_GRID) -> StageResult:
     robot = case.robot.to_core()
     reach = robot.proximal.length + robot.distal.length
     a = robot.base_offset

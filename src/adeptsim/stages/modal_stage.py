@@ -38,15 +38,46 @@ def _band(f: np.ndarray) -> list:
              float(0.5 * (np.nanmax(c) - np.nanmin(c)))] for c in f.T]
 
 
-@register("modal", sections=("robot", "payload"))
+def modal_key(case: Case, o: dict) -> dict:
+    """The resolved options of ``modal`` that change its result (its identity and its JSON):
+    the mode (points, grid, along), the tool mass, the points (default: the pick point), the load."""
+    m_tool = case.payload if o.get("tool_mass") is None else float(o["tool_mass"])
+    if o.get("grid") is not None:
+        return {"mode": "grid", "grid": int(o["grid"]), "tool_mass": m_tool}
+    if o.get("along"):
+        return {"mode": "along", "tool_mass": m_tool}
+    pts = o.get("points")
+    pts = [list(map(float, p)) for p in np.atleast_2d(np.asarray(pts if pts is not None else [case.path.pick],
+                                                                  dtype=float))]
+    key = {"mode": "points", "points": pts, "tool_mass": m_tool, "margin": case.ik.singularity_margin}
+    if o.get("load") is not None:
+        key["load"] = [float(v) for v in o["load"]]
+    return key
+
+
+def modal_variant(key: dict) -> str:
+    m = f"{key['tool_mass']:g}kg"
+    if key["mode"] == "grid":
+        return f"grid{key['grid']}-{m}"
+    if key["mode"] == "along":
+        return f"along-{m}"
+    import hashlib
+    import json
+
+    h = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:8]
+    return f"points-{h}"
+
+
+@register("modal", sections=("robot", "payload"), key=modal_key, option_upstream={"along": ("ik",)},
+          variant=modal_variant)
 def run_modal(case: Case, upstream: dict, *, points=None, tool_mass=None, load=None,
-              grid: int | None = None, along=None, n_modes: int = N_FREQ) -> StageResult:
+              grid: int | None = None, along: bool = False, n_modes: int = N_FREQ) -> StageResult:
     """``points`` (k, 2) [m], ``tool_mass`` [kg] (default: the case payload), ``load`` (2,) [N],
-    ``grid`` N for an N x N workspace map, ``along`` the ``ik`` artefact."""
+    ``grid`` N for an N x N workspace map, ``along``: along the trajectory of the ``ik`` upstream."""
     robot = case.robot.to_core()
     m_tool = case.payload if tool_mass is None else float(tool_mass)
     ds: dict[str, Quantity] = {}
-    out: dict = {"tool_mass_kg": m_tool}
+    out: dict = {"mode": modal_key(case, dict(grid=grid, along=along))["mode"], "tool_mass_kg": m_tool}
     summary = {"tool_mass": Quantity(m_tool, "kg")}
     if grid is not None:
         reach = robot.proximal.length + robot.distal.length
@@ -63,9 +94,9 @@ def run_modal(case: Case, upstream: dict, *, points=None, tool_mass=None, load=N
                     "frequency_range_hz": [[float(np.nanmin(f[..., i])), float(np.nanmax(f[..., i]))]
                                            for i in range(n_modes)],
                     "median_frequencies_hz": [float(np.nanmedian(f[..., i])) for i in range(n_modes)]})
-    elif along is not None:
-        t = along["joints/t"]
-        q = along["joints/q"]
+    elif along:
+        t = upstream["ik"]["joints/t"]
+        q = upstream["ik"]["joints/q"]
         from ..kinematics import dgm  # the trajectory's points, from its joint angles
 
         X = dgm(robot, q[:, 0], q[:, 2])

@@ -49,7 +49,36 @@ def load_torques(path: Path, n: int) -> tuple[np.ndarray | None, np.ndarray]:
     return (arr[:, 0], arr[:, 1:]) if arr.shape[1] == 3 else (None, arr)
 
 
-@register("simulate", sections=SECTIONS, upstream=("profile", "ik"))
+def file_digest(path: Path) -> str:
+    """SHA-256 (16 hex) of a file's bytes: the identity of a ``--torques`` file is its content."""
+    import hashlib
+
+    p = Path(path)
+    try:
+        return hashlib.sha256(p.read_bytes()).hexdigest()[:16]
+    except OSError as exc:
+        raise InputError("--torques", f"{p}: cannot read torques ({exc.__class__.__name__})") from None
+
+
+def simulate_key(case: Case, o: dict) -> dict:
+    """The options of ``simulate`` that change its result (identity and JSON): the formulation,
+    whether the direct model is run, and the content of the torque file that drives it."""
+    key = {"formulation": "nonlinear" if o.get("nonlinear") else "linearised", "direct": bool(o.get("direct"))}
+    if key["direct"] and o.get("torques") is not None:
+        key["torques_sha256"] = file_digest(o["torques"])
+    return key
+
+
+def simulate_variant(key: dict) -> str:
+    parts = ["nonlinear"] if key["formulation"] == "nonlinear" else []
+    if key["direct"]:
+        parts.append("direct")
+    if "torques_sha256" in key:
+        parts.append(f"torques{key['torques_sha256'][:8]}")
+    return "-".join(parts) or "linearised"
+
+
+@register("simulate", sections=SECTIONS, upstream=("profile", "ik"), key=simulate_key, variant=simulate_variant)
 def run_simulate(case: Case, upstream: dict, *, direct: bool = False, torques: Path | None = None,
                  nonlinear: bool = False, progress=None) -> StageResult:
     robot = case.robot.to_core()
@@ -60,6 +89,8 @@ def run_simulate(case: Case, upstream: dict, *, direct: bool = False, torques: P
                          settle_band=sim.settle_band, nonlinear=nonlinear,
                          progress=None if progress is None else (lambda x: progress(x * (0.5 if direct else 1.0))))
     m = dict(res.metrics)
+    m["formulation"] = "nonlinear" if nonlinear else "linearised"
+    m["direct"] = bool(direct)
     ds = {
         "sim/t": Quantity(res.t, "s", "time nodes (a repeated time marks a jump of the acceleration)"),
         "sim/q_a": Quantity(res.q_a, "rad", "actuated coordinates (q11, q21)"),
@@ -86,7 +117,7 @@ def run_simulate(case: Case, upstream: dict, *, direct: bool = False, torques: P
     peaks, f, P = psd_peaks(res.q_e[res.uniform], 1.0 / h)
     ds["spectrum/f"] = Quantity(f, "Hz")
     ds["spectrum/psd_q_e"] = Quantity(P, "m^2/Hz", "Welch PSD of q_e summed over the coordinates")
-    attrs = {"formulation": res.info["formulation"], "cycle_time_s": res.cycle_time, "i_f": int(res.i_f),
+    attrs = {"formulation": m["formulation"], "cycle_time_s": res.cycle_time, "i_f": int(res.i_f),
              "settle_time_s": res.settle_time}
     if direct:
         if torques is not None:

@@ -1,0 +1,183 @@
+"""The in-process API: evaluate a case (or many) the way a stage command does, without a shell.
+
+>>> from adeptsim.study.evaluate import evaluate
+>>> m = evaluate("cases/thesis/set1.yaml", overrides=["simulation.damping_ratio=0.02"])  # doctest: +SKIP
+>>> m["max_deflection_m"]  # doctest: +SKIP
+
+:func:`evaluate` returns the dict the stage's ``--json`` prints (non-finite -> ``None``); with
+``write=True`` the artefacts go to their usual place under ``out_root`` (the case folder and
+the store, ``docs/artifacts.md``) and the dict has one more key, ``"artifact"``.  Bad input
+raises :class:`adeptsim.errors.AdeptError` subclasses (:class:`~adeptsim.errors.InputError`
+names the field); nothing is printed, nothing exits.
+
+Upstream results (path, profile, ik) are kept in an in-memory cache keyed by their identity,
+the hash of the inputs each stage reads (:func:`adeptsim.pipeline.identity`), so that cases
+that share a path and a law (other payloads, damping, stiffness) compute them once.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from pathlib import Path
+from typing import Any, Iterable
+
+from ..errors import AdeptError, InputError
+
+__all__ = ["evaluate", "evaluate_many", "clear_cache", "resolve_case", "stage_options"]
+
+#: Options each stage accepts (the CLI's flags, by their Python names).
+OPTIONS = {
+    "path": (),
+    "profile": (),
+    "ik": ("workspace", "grid"),
+    "workspace": ("grid",),
+    "modal": ("points", "tool_mass", "load", "grid", "along"),
+    "simulate": ("nonlinear", "direct", "torques"),
+}
+CACHE_SIZE = 64
+
+
+class _LRU(OrderedDict):
+    """Identity -> artefact, at most ``size`` entries (least recently used dropped first)."""
+
+    def __init__(self, size: int):
+        super().__init__()
+        self.size = size
+
+    def __getitem__(self, key):
+        value = super().__getitem__(key)
+        self.move_to_end(key)
+        return value
+
+    def __setitem__(self, key, value):
+        super().__setitem__(key, value)
+        self.move_to_end(key)
+        while len(self) > self.size:
+            self.popitem(last=False)
+
+
+_CACHE = _LRU(CACHE_SIZE)
+
+
+def clear_cache() -> None:
+    """Forget the upstream results kept in memory."""
+    _CACHE.clear()
+
+
+def _validate(data: dict, source: str):
+    from pydantic import ValidationError
+
+    from .. import spec
+
+    try:
+        return spec.Case.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        field = ".".join(str(p) for p in err["loc"] if not str(p).startswith(("function-after", "literal")))
+        fmt = getattr(spec, "_format_validation_error", None)
+        msg = fmt(source, exc) if fmt else f"{source}: {field}: {err['msg']}"
+        raise InputError(field, msg) from None
+
+
+def resolve_case(case: Any, overrides: list[str] | None = None):
+    """``(case, base)``: the validated case with ``overrides`` applied, and the case without them
+    (``base`` decides the case folder: equal to it -> ``<name>``, else ``<name>-<hash>``)."""
+    from .. import spec
+
+    overrides = list(overrides or [])
+    if isinstance(overrides, str) or not all(isinstance(o, str) for o in overrides):
+        raise InputError("overrides", "a list of 'dotted.key=value' strings, like --set")
+    if isinstance(case, spec.Case):
+        base = case
+        if not overrides:
+            return case, base
+        return _validate(spec.apply_overrides(case.model_dump(mode="json"), overrides),
+                         f"case '{case.name}' (with overrides)"), base
+    if isinstance(case, (str, Path)):
+        c = spec.load_case(case, overrides)
+        return c, (spec.load_case(case) if overrides else c)
+    if isinstance(case, dict):
+        base = _validate(case, "case data")
+        if not overrides:
+            return base, base
+        return _validate(spec.apply_overrides(case, overrides), "case data (with overrides)"), base
+    raise InputError("case", f"a spec.Case, a YAML path or a dict of case data, got {type(case).__name__}")
+
+
+def stage_options(stage: str, options: dict | None) -> tuple[str, dict]:
+    """The registered stage and its keyword options for ``stage`` and the CLI-like ``options``
+    (``ik`` with ``workspace=True`` is the ``workspace`` stage)."""
+    if stage not in OPTIONS:
+        raise InputError("stage", f"unknown stage '{stage}'; allowed: {', '.join(OPTIONS)}")
+    opts = dict(options or {})
+    unknown = sorted(set(opts) - set(OPTIONS[stage]))
+    if unknown:
+        allowed = ", ".join(OPTIONS[stage]) or "none"
+        raise InputError("options", f"unknown option(s) {', '.join(unknown)} for stage '{stage}'; allowed: {allowed}")
+    if stage == "ik":
+        if opts.pop("workspace", False):
+            return "workspace", opts
+        if opts.get("grid") is not None:
+            raise InputError("options", "grid applies to ik only with workspace=True")
+        opts.pop("grid", None)
+    if stage == "simulate":
+        if opts.get("torques") is not None and not opts.get("direct"):
+            raise InputError("--torques", "applies only with --direct")
+    return stage, {k: v for k, v in opts.items() if v is not None and v is not False}
+
+
+def _evaluate(case: Any, overrides, stage: str, options, write: bool, out_root) -> dict:
+    from .. import pipeline
+    from ..artifacts import jsonable
+
+    c, base = resolve_case(case, overrides)
+    st, opts = stage_options(stage, options)
+    pipeline.identity(st, c, opts)  # checks the options before anything runs
+    if not write:
+        ctx = pipeline.Context(write=False, cache=_CACHE)
+        art = pipeline.obtain(st, c, ctx, opts)
+        return jsonable(art.json)
+    root = Path(out_root)
+    folder = pipeline.case_folder(c, root, base)
+    art = pipeline.run_stage(st, c, root=root, folder=folder, options=opts, cache=_CACHE)
+    return {**jsonable(art.json), "artifact": str(art.path)}
+
+
+def evaluate(case: Any, *, overrides: list[str] | None = None, stage: str = "simulate",
+             options: dict | None = None, write: bool = False, out_root: str | Path = "outputs") -> dict:
+    """Run ``stage`` for ``case`` in this process and return its ``--json`` dict.
+
+    Parameters
+    ----------
+    case : a :class:`adeptsim.spec.Case`, a YAML path (str or Path) or a dict of case data.
+    overrides : ``["dotted.key=value", ...]``, exactly like ``--set``.
+    stage : ``path``, ``profile``, ``ik``, ``modal`` or ``simulate``.
+    options : the stage's options as the CLI has them: simulate ``{"nonlinear", "direct",
+        "torques"}``; modal ``{"points": [[x, y]], "tool_mass", "load": [fx, fy], "grid", "along"}``;
+        ik ``{"workspace", "grid"}``.
+    write : also write the artefacts (case folder under ``out_root`` and the store); the dict
+        then has the key ``"artifact"`` (the path shown in the case folder).
+
+    Raises :class:`adeptsim.errors.AdeptError` (e.g. :class:`~adeptsim.errors.InputError` with
+    ``.field``) on bad input; never prints or exits."""
+    return _evaluate(case, overrides, stage, options, write, out_root)
+
+
+def evaluate_many(cases: Iterable[Any], *, stage: str = "simulate", options: dict | None = None,
+                  write: bool = False, out_root: str | Path = "outputs", errors: str = "raise") -> list:
+    """:func:`evaluate` over ``cases`` (each a case as :func:`evaluate` takes it, or a pair
+    ``(case, overrides)``), in order, sharing the upstream results of cases with equal inputs
+    to path, profile and ik.  ``errors="return"``: a failed case's entry is its exception
+    (an :class:`~adeptsim.errors.AdeptError`) and the others still run."""
+    if errors not in ("raise", "return"):
+        raise InputError("errors", f"'{errors}' is not allowed; allowed: raise, return")
+    out: list = []
+    for item in cases:
+        case, overrides = item if isinstance(item, tuple) else (item, None)
+        try:
+            out.append(_evaluate(case, overrides, stage, options, write, out_root))
+        except AdeptError as exc:
+            if errors == "raise":
+                raise
+            out.append(exc)
+    return out
