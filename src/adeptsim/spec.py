@@ -42,6 +42,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from .errors import InputError
 from .robot import Link, Robot
+from .study.optimize_spec import OptimizeSpec
 
 PositiveFloat = float  # for readability below; positivity is enforced with Field(gt=0)
 
@@ -260,6 +261,7 @@ class Case(_Model):
     sampling: SamplingSpec = SamplingSpec()
     ik: IkSpec = IkSpec()
     simulation: SimulationSpec = SimulationSpec()
+    optimize: OptimizeSpec | None = Field(None, description="what `adeptsim optimize` searches (read by that stage only)")
 
 
     @field_validator("name")

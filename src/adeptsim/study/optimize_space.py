@@ -1,0 +1,246 @@
+"""The search space of ``adeptsim optimize``: dotted case keys checked against the case schema,
+and a trial's sample of them with the conditional rules of the Adept cycle.
+
+The schema is read from the pydantic models of :mod:`adeptsim.spec` (never hard-coded), so
+keys a newer schema adds (``profile.shaper.type``, a motion law's parameters) are searchable
+as soon as they exist.  Conditional keys:
+
+* a polar blend is symmetric: its ``e`` is not sampled but set to ``d``;
+* a clothoid pair exists only for ``1/k* < e/d < k*`` (eq. 3.12): ``e`` is sampled inside
+  that window (intersected with its range) once ``d`` is known;
+* a sharp corner has no ``d``, ``e`` or ``degree``;
+* any other key is sampled only where it applies: where the case, with the choices of this
+  trial, accepts a value of its range (``profile.accel_fraction`` only for the trapezoid law,
+  a shaper's parameters only with a shaper).
+"""
+
+from __future__ import annotations
+
+import types
+import typing
+from dataclasses import dataclass
+from typing import Any, Literal
+
+from pydantic import BaseModel, ValidationError
+
+from .optimize_spec import range_of
+
+#: Keys that are not design variables.
+_FORBIDDEN = ("name", "optimize")
+
+
+@dataclass(frozen=True)
+class Dimension:
+    """One searched key: ``choices`` (a list) or a numeric range ``low..high`` (``integer``
+    when the case field is an int)."""
+
+    key: str
+    choices: tuple | None = None
+    low: float = 0.0
+    high: float = 0.0
+    log: bool = False
+    integer: bool = False
+
+
+def _models_in(annotation) -> list[type[BaseModel]]:
+    """The pydantic models an annotation admits (``Model``, ``Model | None``, unions)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    out: list[type[BaseModel]] = []
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        for arg in typing.get_args(annotation):
+            out.extend(_models_in(arg))
+    elif typing.get_origin(annotation) is typing.Annotated:
+        out.extend(_models_in(typing.get_args(annotation)[0]))
+    return out
+
+
+def _leaf_kind(annotation) -> tuple[str, tuple]:
+    """('literal', values) | ('int', ()) | ('float', ()) | ('other', ()) of a leaf field."""
+    origin = typing.get_origin(annotation)
+    if origin is Literal:
+        return "literal", typing.get_args(annotation)
+    if origin is typing.Annotated:
+        return _leaf_kind(typing.get_args(annotation)[0])
+    if origin in (typing.Union, types.UnionType):
+        kinds = [_leaf_kind(a) for a in typing.get_args(annotation) if a is not type(None)]
+        lits = tuple(v for k, vals in kinds if k == "literal" for v in vals)
+        if kinds and all(k == "literal" for k, _ in kinds):
+            return "literal", lits
+        if any(k == "float" for k, _ in kinds):
+            return "float", ()
+        if any(k == "int" for k, _ in kinds):
+            return "int", ()
+        return "other", ()
+    if annotation is bool:
+        return "other", ()
+    if annotation is int:
+        return "int", ()
+    if annotation is float:
+        return "float", ()
+    return "other", ()
+
+
+def resolve_key(key: str):
+    """The leaf field of the case schema that dotted ``key`` names; ``ValueError`` if none."""
+    from ..spec import Case
+
+    parts = key.split(".")
+    if not all(parts):
+        raise ValueError(f"space: '{key}' is not a dotted case key such as profile.cycle_time")
+    if parts[0] in _FORBIDDEN:
+        raise ValueError(f"space: '{key}' cannot be searched (not a design variable)")
+    models: list[type[BaseModel]] = [Case]
+    for i, part in enumerate(parts):
+        field = next((m.model_fields[part] for m in models if part in m.model_fields), None)
+        if field is None:
+            where = ".".join(parts[:i]) or "the case"
+            allowed = sorted({f for m in models for f in m.model_fields if not (i == 0 and f in _FORBIDDEN)})
+            raise ValueError(f"space: unknown key '{key}' ('{part}' is not a key of {where}; "
+                             f"allowed: {', '.join(allowed)})")
+        sub = _models_in(field.annotation)
+        if i == len(parts) - 1:
+            if sub and _leaf_kind(field.annotation)[0] == "other":
+                raise ValueError(f"space: '{key}' is a section, not a value; search its keys "
+                                 f"({', '.join(sorted({f for m in sub for f in m.model_fields}))})")
+            return field
+        if not sub:
+            raise ValueError(f"space: unknown key '{key}' ('{'.'.join(parts[:i + 1])}' is a value, not a section)")
+        models = sub
+    raise AssertionError("unreachable")
+
+
+def check_space(space: dict[str, Any]) -> list[Dimension]:
+    """Validate ``space`` against the case schema; return its dimensions (``ValueError`` with a
+    one-line message otherwise)."""
+    dims = []
+    for key, dom in space.items():
+        field = resolve_key(key)
+        kind, values = _leaf_kind(field.annotation)
+        if isinstance(dom, list):
+            if kind == "literal":
+                bad = [v for v in dom if v not in values]
+                if bad:
+                    raise ValueError(f"space.{key}: {bad[0]!r} is not allowed; allowed: "
+                                     f"{', '.join(map(str, values))}")
+            dims.append(Dimension(key, choices=tuple(dom)))
+        else:
+            if kind not in ("float", "int"):
+                raise ValueError(f"space.{key}: a range needs a numeric key; give a list of choices"
+                                 + (f" from {', '.join(map(str, values))}" if values else ""))
+            r = range_of(dom)
+            dims.append(Dimension(key, low=r.low, high=r.high, log=r.log, integer=kind == "int"))
+    return dims
+
+
+# ---- sampling ---------------------------------------------------------------------------------
+
+
+def get_key(data: dict, key: str, default=None):
+    node = data
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return default
+        node = node[part]
+    return node
+
+
+def set_key(data: dict, key: str, value) -> None:
+    parts = key.split(".")
+    node = data
+    for part in parts[:-1]:
+        if not isinstance(node.get(part), dict):
+            node[part] = {}
+        node = node[part]
+    node[parts[-1]] = value
+
+
+def _validates(data: dict) -> bool:
+    from ..spec import Case
+
+    try:
+        Case.model_validate(data)
+    except ValidationError:
+        return False
+    return True
+
+
+def _suggest_range(trial, dim: Dimension, low: float | None = None, high: float | None = None):
+    lo = dim.low if low is None else low
+    hi = dim.high if high is None else high
+    if dim.integer:
+        return trial.suggest_int(dim.key, int(round(lo)), int(round(hi)), log=dim.log)
+    return trial.suggest_float(dim.key, lo, hi, log=dim.log)
+
+
+def sample(trial, dims: list[Dimension], base: dict) -> tuple[dict, dict]:
+    """Draw one design: returns (case data, params) where params maps every key set by this
+    trial (sampled or tied) to its value.  Choices are drawn first, in the order of the space,
+    then the ranges that apply to them (module doc)."""
+    import copy
+
+    from ..path.clothoid import ray_ratio_limit
+
+    data = copy.deepcopy(base)
+    params: dict[str, Any] = {}
+    for dim in dims:
+        if dim.choices is not None:
+            value = trial.suggest_categorical(dim.key, list(dim.choices))
+            set_key(data, dim.key, value)
+            params[dim.key] = value
+    blend = get_key(data, "path.blend.type", "lame")
+    ranges = [d for d in dims if d.choices is None]
+    order = sorted(ranges, key=lambda d: d.key == "path.blend.e")  # e after d (polar, clothoid)
+    for dim in order:
+        if dim.key in ("path.blend.d", "path.blend.e", "path.blend.degree") and blend == "sharp":
+            continue
+        if dim.key == "path.blend.degree" and blend != "lame":
+            continue
+        if dim.key == "path.blend.e" and blend == "polar" and "path.blend.d" in params:
+            continue  # tied below
+        if dim.key == "path.blend.e" and blend == "clothoid":
+            k = ray_ratio_limit()
+            d = float(get_key(data, "path.blend.d", 0.025))
+            lo, hi = max(dim.low, d / k), min(dim.high, d * k)
+            if lo > hi:
+                from optuna import TrialPruned
+
+                raise TrialPruned(f"no clothoid pair: e in [{dim.low:g}, {dim.high:g}] m and d = {d:g} m "
+                                  f"break the ray-length ratio limit k* = {k:.4f} (eq. 3.12)")
+            # a separate name: the window moves with d
+            value = trial.suggest_float("path.blend.e|clothoid", lo, hi, log=dim.log)
+            set_key(data, dim.key, value)
+            params[dim.key] = value
+            continue
+        probe_ok = False
+        for v in (dim.low, dim.high):
+            trial_data = copy.deepcopy(data)
+            set_key(trial_data, dim.key, int(round(v)) if dim.integer else v)
+            if _validates(trial_data):
+                probe_ok = True
+                break
+        if not probe_ok and _validates(data):
+            continue  # does not apply to this trial's choices
+        value = _suggest_range(trial, dim)
+        set_key(data, dim.key, value)
+        params[dim.key] = value
+    if blend == "polar":
+        d = params.get("path.blend.d", params.get("path.blend.e"))
+        if d is not None:
+            set_key(data, "path.blend.d", d)
+            set_key(data, "path.blend.e", d)
+            params["path.blend.d"] = params["path.blend.e"] = d
+    return data, params
+
+
+def overrides_of(params: dict) -> list[str]:
+    """``--set`` overrides that reproduce ``params`` (values as YAML, floats exact)."""
+    import yaml
+
+    out = []
+    for k, v in params.items():
+        text = yaml.safe_dump(v, default_flow_style=True).strip()
+        if text.endswith("\n..."):
+            text = text[: -len("\n...")]
+        out.append(f"{k}={text.removesuffix('...').strip()}")
+    return out
