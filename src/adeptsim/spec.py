@@ -434,7 +434,8 @@ def _format_validation_error(path: str | Path, overrides: list[str], exc: Valida
             msg = msg[len("Value error, "):]
         if err["type"] == "extra_forbidden":
             msg = "unknown key (see `adeptsim schema` for the allowed keys)"
-        elif "input" in err and not isinstance(err["input"], (dict, list)) and err["type"] != "missing":
+        elif ("input" in err and not isinstance(err["input"], (dict, list))
+              and err["type"] not in ("missing", "value_error")):  # a value error states the value itself
             msg = f"{msg} (got {err['input']!r})"
         parts[loc] = f"{loc}: {msg}" if loc else msg
         behind += [t for t in overrides_behind(overrides, loc, msg) if t not in behind]

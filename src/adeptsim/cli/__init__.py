@@ -204,9 +204,6 @@ def modal_cmd(
     ik: Annotated[Optional[Path], typer.Option("--ik", metavar="FILE", help="with --along: use this ik artefact (checked against the case)")] = None,
 ) -> None:
     """Natural frequencies (and static deflection) of the elastic robot, eqs. 2.98-2.108."""
-    from ..pipeline import ensure, output_dir
-    from ..spec import load_case
-
     with user_errors(case):
         if sum([bool(point), grid is not None, along]) > 1:
             raise InputError("--point/--grid/--along", "give at most one of --point, --grid and --along")

@@ -1,9 +1,10 @@
 """Every run of the thesis's chapters 2-4, as (stage, base case, overrides, options).
 
 ``adeptsim reproduce`` executes this list in-process (each run through the same pipeline as
-the CLI: staleness checks, atomic artefacts) into ``<out>/artefacts/`` and then builds the
-report over that folder.  Runs whose artefact is fresh are skipped, so a second
-``make thesis`` only redoes what changed.
+the CLI: artefact identity, atomic writes) into ``<out>/artefacts/`` and then builds the
+report over that folder.  A run (or an upstream stage) whose identity is already stored is
+not computed again, so a second ``make thesis`` only redoes what changed, and runs that share
+a path and a law compute them once.
 """
 
 from __future__ import annotations
@@ -12,8 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from ..artifacts import peek_input_hash
-from ..pipeline import STAGES, ensure, input_hash, output_dir, produce
+from ..pipeline import STAGES, case_folder, run_stage
 from ..spec import load_case
 
 PATHS = {
@@ -41,22 +41,20 @@ class Run:
     case: str          # base case file, relative to the cases folder
     overrides: list[str]
     options: dict[str, Any] = field(default_factory=dict)
-    name: str | None = None  # artefact file name for option-dependent stages (modal)
     label: str = ""
 
 
 def thesis_runs(include_simulation: bool = True) -> list[Run]:
     runs: list[Run] = []
     # chapter 2: Tables 2.3, 2.5, 2.6 and the frequency maps of figures 2.10-2.13
-    runs.append(Run("modal", "ch2.yaml", [], dict(points=TABLE_POINTS, tool_mass=0.0), "table_2_3.h5",
-                    "Table 2.3"))
+    runs.append(Run("modal", "ch2.yaml", [], dict(points=TABLE_POINTS, tool_mass=0.0), label="Table 2.3"))
     runs.append(Run("modal", "ch2.yaml", [], dict(points=TABLE_POINTS, tool_mass=0.0, load=(100.0, 0.0)),
-                    "table_2_5.h5", "Table 2.5"))
+                    label="Table 2.5"))
     runs.append(Run("modal", "ch2.yaml", [], dict(points=TABLE_POINTS, tool_mass=0.0, load=(0.0, 100.0)),
-                    "table_2_6.h5", "Table 2.6"))
+                    label="Table 2.6"))
     for m in TOOL_MASSES:
-        runs.append(Run("modal", "ch2.yaml", [], dict(grid=GRID, tool_mass=m), f"grid_{m:g}kg.h5",
-                        f"frequency map {m:g} kg"))
+        runs.append(Run("modal", "ch2.yaml", [], dict(grid=GRID, tool_mass=m),
+                        label=f"frequency map {m:g} kg"))
     # chapter 3: 3 paths x 4 laws at t_f = 1 s; extended blends; cycle times; blend lengths
     for p in ("lame", "clothoid", "polar"):
         for law, sets in LAWS.items():
@@ -72,8 +70,8 @@ def thesis_runs(include_simulation: bool = True) -> list[Run]:
     # chapter 4: frequencies along the cycle (figures 4.2, 4.9) and the simulation sets
     for s in ("set1", "set2"):
         for p in ("lame", "clothoid", "polar"):
-            runs.append(Run("modal", f"{s}.yaml", PATHS[p], dict(along=True), "modal_along.h5",
-                            f"{s} {p} frequencies along"))
+            runs.append(Run("modal", f"{s}.yaml", PATHS[p], dict(along=True),
+                            label=f"{s} {p} frequencies along"))
     if include_simulation and "simulate" in STAGES:
         for s in ("set1", "set2", "set3"):
             for p in ("lame", "clothoid", "polar"):
@@ -86,20 +84,10 @@ def thesis_runs(include_simulation: bool = True) -> list[Run]:
 
 
 def execute(run: Run, cases_dir: Path, root: Path, log: Callable[[str], None] | None = None) -> Path:
-    """Run one entry into ``root`` (skipped when its artefact is fresh); return the artefact path."""
+    """Run one entry into ``root`` (nothing is computed when its identity is stored); return the
+    artefact's path in its case folder."""
     case = load_case(cases_dir / run.case, run.overrides)
-    out_dir = output_dir(case, run.overrides, root=root)
-    if run.stage == "modal":
-        target = out_dir / (run.name or "modal.h5")
-        opts = dict(run.options)
-        extra = {}
-        if opts.pop("along", False):
-            art = ensure("ik", case, out_dir, log=log)
-            extra = {"ik": art}
-            opts["along"] = art
-        if target.exists() and peek_input_hash(target, "modal") == input_hash(case, "modal") and not extra:
-            return target
-        produce("modal", case, target, out_dir, log=log, extra_upstream=extra, **opts)
-        return target
-    art = ensure(run.stage, case, out_dir, log=log)
+    base = load_case(cases_dir / run.case) if run.overrides else case
+    art = run_stage(run.stage, case, root=root, folder=case_folder(case, root, base), options=dict(run.options),
+                    log=log)
     return art.path
