@@ -132,7 +132,7 @@ BAD_CASES = [
     # (yaml text, --set overrides, expected substrings in the one-line error)
     ("name: x\nrobot: {colour: red}\n", [], ["robot.colour", "unknown key"]),
     ("name: x\npayload: heavy\n", [], ["payload", "valid number"]),
-    ("name: x\nrobot: {proximal: {length: -0.2, diameter: 0.035}}\n", [], ["robot.proximal.length", "greater than 0"]),
+    ("name: x\nrobot: {proximal: {length: -0.2, diameter: 0.035}}\n", [], ["robot.proximal.length", "greater than or equal to 0.001"]),
     ("name: x\npath: {traverse: 0}\n", [], ["path.traverse", "greater than 0"]),
     ("name: x\npath: {blend: {type: polar, d: 0.025, e: 0.02}}\n", [], ["path", "polar", "must be equal"]),
     ("name: x\npath: {blend: {type: lame, d: 0.03}}\n", [], ["path", "exceeds lift"]),
