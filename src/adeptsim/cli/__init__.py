@@ -12,7 +12,10 @@ registry imports a stage's module on first use), so ``adeptsim --help`` costs ab
 
 from __future__ import annotations
 
+from . import guards as _guards  # noqa: F401  (first: Ctrl-C during the imports below ends quietly)
+
 import json
+import math
 import sys
 from contextlib import contextmanager
 from pathlib import Path
@@ -74,20 +77,25 @@ def fail(msg: str) -> None:
 
 
 @contextmanager
-def user_errors(source: Path | None = None) -> Iterator[None]:
+def user_errors(source: Path | None = None, sets: list[str] | None = None) -> Iterator[None]:
     """Map every user-facing error to a one-line message and exit code 2 (no traceback).
 
-    An :class:`InputError` raised by the core names a case field; the case file is prefixed."""
+    An :class:`InputError` raised by the core names a case field; the case file is prefixed,
+    with the ``--set`` override that gave the field's value when there is one (``sets``)."""
     try:
         yield
     except InputError as exc:
         from_case = exc.field and not exc.field.startswith("-") and source is not None
-        fail(f"{source}: {exc}" if from_case else str(exc))
+        if from_case:
+            from ..spec import describe_source
+
+            fail(f"{describe_source(source, sets, exc.field, exc.message)}: {exc}")
+        fail(str(exc))
     except AdeptError as exc:
         fail(str(exc))
     except KeyboardInterrupt:
-        typer.echo("adeptsim: interrupted; no artefact written", err=True)
-        raise typer.Exit(130)
+        _guards.announce_interrupt()
+        raise typer.Exit(_guards.EXIT_INTERRUPTED)
 
 
 def _guard_target(target: Path, stage: str) -> None:
@@ -121,7 +129,8 @@ def run_stage_cli(stage: str, case_file: Path, sets: list[str] | None, output: P
     """Shared body of every stage subcommand."""
     from ..pipeline import run_for_cli
 
-    with user_errors(case_file):
+    with user_errors(case_file, sets):
+        _guards.check_outputs(output)
         art = run_for_cli(stage, case_file, sets or [], output, explicit, log=log, **options)
     emit(art.json, as_json, art.path)
 
@@ -187,6 +196,8 @@ def _pair(text: str, option: str) -> tuple[float, float]:
         a, b = (float(v) for v in text.split(","))
     except ValueError:
         raise InputError(option, f"'{text}' is not two comma-separated numbers, e.g. 0.35,0.3") from None
+    if not (math.isfinite(a) and math.isfinite(b)):
+        raise InputError(option, f"'{text}': both numbers must be finite")
     return a, b
 
 
@@ -207,8 +218,8 @@ def modal_cmd(
     with user_errors(case):
         if sum([bool(point), grid is not None, along]) > 1:
             raise InputError("--point/--grid/--along", "give at most one of --point, --grid and --along")
-        if tool_mass is not None and tool_mass < 0:
-            raise InputError("--tool-mass", f"must be >= 0 kg, got {tool_mass:g}")
+        if tool_mass is not None and not 0 <= tool_mass <= 1000:  # the range of the case's payload
+            raise InputError("--tool-mass", f"must be >= 0 kg and <= 1000 kg, got {tool_mass:g}")
         if load is not None and (grid is not None or along):
             raise InputError("--load", "applies to --point only")
         points = [_pair(p, "--point") for p in point] if point else None
@@ -230,6 +241,7 @@ def report_cmd(
     from ..spec import load_case
 
     with user_errors():
+        _guards.check_writable(out, kind="folder", option="--out")
         resolved = []
         for p in inputs:
             if p.suffix in (".yaml", ".yml"):
@@ -259,6 +271,7 @@ def collect_cmd(
     with user_errors():
         if stage is not None and stage not in STAGES:
             raise InputError("--stage", f"unknown stage '{stage}'; allowed: {', '.join(STAGES)}")
+        _guards.check_writable(csv_out, option="--csv")
         columns, rows = collect_rows(inputs, stage)
         text = to_csv(columns, rows)
         if csv_out is None:
@@ -285,6 +298,7 @@ def reproduce_cmd(
 
     t0 = time.monotonic()
     with user_errors():
+        _guards.check_writable(out, kind="folder", option="--out")
         runs = thesis_runs()
         root = out / "artefacts"
         with ProgressBar("reproduce") as bar:
@@ -315,4 +329,4 @@ def version_cmd() -> None:
 
 
 def main() -> None:  # console-script entry point
-    app()
+    _guards.run_main(app)

@@ -1,0 +1,355 @@
+"""Run a sweep on a Dask cluster: every case through the in-process API, results as they arrive.
+
+Each case is one Dask task, :func:`evaluate_case`, which calls
+:func:`adeptsim.study.evaluate.evaluate` with ``write=True`` (so the case's artefacts land in
+their usual folder under ``out_root``) and returns a plain row; a case that fails (bad
+combination of values, a trajectory that leaves the workspace) comes back as a ``failed`` row
+with its one-line message and the sweep goes on.  A worker that dies has its running cases
+re-run by Dask on the other workers (``distributed.scheduler.allowed-failures`` times), after
+which the case is recorded as failed.
+
+The cluster is a :class:`distributed.LocalCluster` of ``workers`` processes with one thread
+each by default, or an existing one at ``scheduler`` (``dask scheduler`` / ``dask worker
+ADDRESS``, as Dask documents).  At most a few tasks per worker thread are in flight, so a
+sweep of any size keeps a small footprint on the client.
+
+Resuming: a case whose row in the existing ``sweep.csv`` is ``ok``, with the same
+``case_id`` (hash of the base case, the overrides, the stage and its options) and whose
+artefact still carries the recorded input hash, is not evaluated again.  On Ctrl-C the cases
+not yet started are cancelled, the finished ones are in the table, and no partial artefact is
+left (artefacts are written under a temporary name and renamed; the temporary files of the
+local workers are removed when they are stopped).  Dask is imported only here, inside the
+functions that need it.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from ..errors import AdeptError, InputError
+from .sweep_spec import Sweep, SweepCase
+from .sweep_table import SweepTable, flatten, read_rows
+
+
+@dataclass
+class SweepSummary:
+    total: int
+    done: int = 0
+    failed: int = 0
+    skipped: int = 0
+    interrupted: bool = False
+    wall_time_s: float = 0.0
+    table: Path | None = None
+    h5: Path | None = None
+    dashboard: str | None = None
+    workers: int = 0
+    failures: list[str] = field(default_factory=list)
+
+
+def evaluate_case(case_data: dict, overrides: list[str], stage: str, options: dict, out_root: str,
+                  evaluator: Callable | None = None) -> dict:
+    """One case on a worker: the metrics, the artefact path and its input hash, or the error.
+
+    ``evaluator`` replaces :func:`adeptsim.study.evaluate.evaluate` (same signature), for tests."""
+    t0 = time.perf_counter()
+    try:
+        if evaluator is None:
+            from .evaluate import evaluate as evaluator
+        res = dict(evaluator(case_data, overrides=list(overrides), stage=stage, options=options or None,
+                             write=True, out_root=out_root))
+        art = res.pop("artifact", None)
+        ih = None
+        if art:
+            from ..artifacts import peek_identity
+
+            found = peek_identity(Path(art))
+            ih = found[1] if found else None
+        return {"status": "ok", "error": "", "artifact": art, "input_hash": ih, "metrics": res,
+                "wall_time_s": time.perf_counter() - t0}
+    except AdeptError as exc:
+        msg = str(exc)
+    except Exception as exc:  # noqa: BLE001  a numerical failure of one case must not end the sweep
+        msg = f"{type(exc).__name__}: {exc}"
+    return {"status": "failed", "error": " ".join(msg.split()), "artifact": None, "input_hash": None,
+            "metrics": {}, "wall_time_s": time.perf_counter() - t0}
+
+
+def _row(case: SweepCase, case_id: str, res: dict) -> dict:
+    row: dict[str, Any] = {"case": case.index}
+    row.update(case.keys)
+    row.update(status=res["status"], error=res["error"], artifact=res["artifact"],
+               wall_time_s=res["wall_time_s"], case_id=case_id, input_hash=res["input_hash"])
+    metrics: dict = {}
+    flatten("", res["metrics"], metrics)
+    row.update({k: v for k, v in metrics.items() if k not in row})
+    return row
+
+
+def identity_of(sweep: Sweep, case: SweepCase) -> str | None:
+    """The identity (input hash) the artefact of ``case`` has when it is fresh; None if the
+    case does not validate."""
+    from .. import pipeline
+    from .evaluate import resolve_case, stage_options
+
+    try:
+        c, _ = resolve_case(sweep.base_data, list(case.overrides))
+        st, opts = stage_options(sweep.stage, sweep.options)
+        return pipeline.identity(st, c, opts)
+    except AdeptError:
+        return None
+
+
+def fresh_rows(sweep: Sweep, out_dir: Path, ids: dict[int, str]) -> list[dict]:
+    """Rows of an earlier run of this sweep that need no new evaluation: ``ok``, the same
+    ``case_id``, and an artefact that still holds the identity this case has now."""
+    from ..artifacts import peek_identity
+
+    want = {ids[c.index]: c for c in sweep.cases}
+    kept = []
+    for r in read_rows(Path(out_dir) / "sweep.csv"):
+        case = want.get(str(r.get("case_id")))
+        if case is None or r.get("status") != "ok" or not r.get("artifact"):
+            continue
+        found = peek_identity(Path(str(r["artifact"])))
+        if found is None or found[1] != r.get("input_hash") or found[1] != identity_of(sweep, case):
+            continue
+        r["case"] = case.index
+        kept.append(r)
+    return kept
+
+
+def check_writable(out_dir: Path) -> list[Path]:
+    """Create ``out_dir`` and probe it with a temporary file; return the folders created (so a
+    later failure can remove them).  Raises :class:`InputError` if it cannot be written."""
+    out_dir = Path(out_dir)
+    created = []
+    p = out_dir
+    while not p.exists() and p != p.parent:
+        created.append(p)
+        p = p.parent
+    try:
+        if out_dir.exists() and not out_dir.is_dir():
+            raise NotADirectoryError(str(out_dir))
+        out_dir.mkdir(parents=True, exist_ok=True)
+        probe = out_dir / f".sweep-probe-{os.getpid()}"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        remove_dirs(created)
+        raise InputError("--out", f"{out_dir}: output folder is not writable ({exc.__class__.__name__}: "
+                                  f"{exc.strerror or exc}); choose another with --out") from None
+    return created
+
+
+def remove_dirs(created: list[Path]) -> None:
+    for d in created:  # innermost first
+        try:
+            d.rmdir()
+        except OSError:
+            pass
+
+
+def _ignore_sigint() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def connect(workers: int | None, scheduler: str | None, timeout: float = 10.0):
+    """A Dask client on a new local cluster (``workers`` processes, 1 thread each) or on the
+    scheduler at ``scheduler``.  Returns ``(client, cluster or None)``; an unreachable scheduler
+    raises :class:`InputError`."""
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout=timeout)
+        except (OSError, TimeoutError, ValueError) as exc:
+            reason = " ".join(str(exc).split())[:160] or exc.__class__.__name__
+            raise InputError("--scheduler", f"cannot reach a Dask scheduler at {scheduler} within "
+                                            f"{timeout:g} s ({reason})") from None
+        return client, None
+    n = workers or os.cpu_count() or 1
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, silence_logs=logging.ERROR)
+    client = Client(cluster)
+    client.run(_ignore_sigint)  # Ctrl-C is handled by the client, which stops the workers in order
+    return client, cluster
+
+
+def _remove_worker_tmp(out_root: Path, pids: list[int]) -> None:
+    """Remove the temporary artefact files of stopped local workers (an interrupted write)."""
+    root = Path(out_root)
+    if not root.is_dir():
+        return
+    for pid in pids:
+        for tmp in root.rglob(f".*.tmp-{pid}"):
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+
+
+def _preload(stage: str) -> None:
+    """Import the API and the stage's modules on a worker before the first case arrives, so
+    that no case pays the start-up (its wall time is its own)."""
+    from .. import pipeline
+    from . import evaluate  # noqa: F401
+
+    for name in (stage, *pipeline.upstream_of(stage)):
+        pipeline.STAGES[name]
+
+
+def _failed(error: str) -> dict:
+    return {"status": "failed", "error": error, "artifact": None, "input_hash": None, "metrics": {},
+            "wall_time_s": None}
+
+
+def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, scheduler: str | None = None,
+              out_root: Path = Path("outputs"), resume: bool = True,
+              progress: Callable[[SweepSummary, float], None] | None = None,
+              log: Callable[[str], None] | None = None, evaluator: Callable | None = None,
+              in_flight_per_thread: int = 4, connect_timeout: float = 10.0) -> SweepSummary:
+    """Evaluate every case of ``sweep`` on a Dask cluster and write the table to ``out_dir``.
+
+    ``progress(summary, rate)`` is called after each case; ``log`` gets the start-up lines
+    (cluster, dashboard).  Raises :class:`InputError` for an unwritable ``out_dir`` or an
+    unreachable scheduler before anything is written.  Returns with ``interrupted`` set after
+    Ctrl-C (the finished cases are in the table)."""
+    t0 = time.monotonic()
+    out_dir = Path(out_dir)
+    out_root = Path(out_root).resolve()
+    summary = SweepSummary(total=len(sweep.cases), table=out_dir / "sweep.csv", h5=out_dir / "sweep.h5")
+    guard_table(out_dir)
+    created = check_writable(out_dir)
+    ids = {c.index: c.case_id(sweep.base_data, sweep.stage, sweep.options) for c in sweep.cases}
+    kept = fresh_rows(sweep, out_dir, ids) if resume else []
+    done_ids = {r["case"] for r in kept}
+    todo = [c for c in sweep.cases if c.index not in done_ids]
+    client = cluster = None
+    if todo:
+        try:
+            client, cluster = connect(workers, scheduler, connect_timeout)
+        except BaseException:
+            remove_dirs(created)
+            raise
+    table = SweepTable(out_dir, sweep.key_names, attrs={
+        "sweep_file": str(sweep.source), "base": sweep.base_label, "stage": sweep.stage,
+        "n_cases": summary.total})
+    summary.skipped = summary.done = len(kept)
+    local_pids: list[int] = []
+    futures: dict = {}
+    try:
+        table.start(kept)
+        if log and kept:
+            log(f"resuming: {len(kept)} cases already done with fresh artefacts, {len(todo)} to run")
+        if client is not None:
+            if cluster is not None:
+                summary.dashboard = cluster.dashboard_link
+                local_pids = list(client.run(os.getpid).values())
+            _run(sweep, todo, ids, client, cluster, scheduler, table, summary, futures, out_root,
+                 evaluator, in_flight_per_thread, progress, log)
+    except KeyboardInterrupt:
+        summary.interrupted = True
+        for fut, _ in futures.values():
+            fut.cancel()
+    finally:
+        try:
+            table.close()
+        finally:
+            summary.wall_time_s = time.monotonic() - t0
+            if client is not None:
+                client.close()
+            if cluster is not None:
+                cluster.close()
+            _remove_worker_tmp(out_root, local_pids)
+    return summary
+
+
+def _run(sweep, todo, ids, client, cluster, scheduler, table, summary, futures, out_root, evaluator,
+         in_flight_per_thread, progress, log) -> None:
+    """Submit the cases (a bounded window in flight) and record each result as it arrives."""
+    from distributed import as_completed
+
+    nthreads = sum(client.nthreads().values()) or 1
+    summary.workers = len(client.nthreads())
+    if log:
+        where = f"a local cluster of {summary.workers} worker processes" if cluster is not None \
+            else f"scheduler {scheduler} ({summary.workers} workers, {nthreads} threads)"
+        log(f"sweep {sweep.name}: {len(todo)} cases of stage '{sweep.stage}' on {where}")
+        if summary.dashboard:
+            log(f"Dask dashboard: {summary.dashboard}" + _dashboard_note())
+    client.run(_preload, sweep.stage)
+    pending = iter(todo)
+    ac = as_completed()
+
+    def submit_next() -> None:
+        case = next(pending, None)
+        if case is not None:
+            fut = client.submit(evaluate_case, sweep.base_data, list(case.overrides), sweep.stage,
+                                sweep.options, str(out_root), evaluator, pure=False,
+                                key=f"adeptsim-case-{case.index}-{ids[case.index][:8]}")
+            futures[fut.key] = (fut, case)
+            ac.add(fut)
+
+    for _ in range(max(2, in_flight_per_thread * nthreads)):
+        submit_next()
+    t_run, n_run = time.monotonic(), 0
+    for fut in ac:
+        _, case = futures.pop(fut.key)
+        try:
+            res = fut.result()
+        except Exception as exc:  # noqa: BLE001  KilledWorker after repeated worker deaths, etc.
+            res = _failed(f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}")
+        fut.release()
+        row = _row(case, ids[case.index], res)
+        table.add(row)
+        summary.done += 1
+        n_run += 1
+        if row["status"] != "ok":
+            summary.failed += 1
+            if len(summary.failures) < 20:
+                summary.failures.append(f"case {case.index}: {row['error']}")
+        submit_next()
+        if progress:
+            progress(summary, n_run / max(time.monotonic() - t_run, 1e-9))
+
+
+def guard_table(out_dir: Path) -> None:
+    """Refuse an output folder whose ``sweep.csv``/``sweep.h5`` is not a sweep table (a user's file)."""
+    from .sweep_table import FIXED
+
+    csv_path, h5_path = Path(out_dir) / "sweep.csv", Path(out_dir) / "sweep.h5"
+    if csv_path.exists():
+        try:
+            header = csv_path.read_text().split("\n", 1)[0].split(",")
+        except (OSError, UnicodeDecodeError):
+            header = []
+        if not set(FIXED) <= set(header):
+            raise InputError("--out", f"{csv_path}: exists and is not a sweep table; refusing to overwrite it "
+                                      "(choose another --out)")
+    if h5_path.exists():
+        import h5py
+
+        try:
+            with h5py.File(h5_path, "r") as f:
+                ok = "columns" in f.attrs and "table" in f
+        except OSError:
+            ok = False
+        if not ok:
+            raise InputError("--out", f"{h5_path}: exists and is not a sweep table; refusing to overwrite it "
+                                      "(choose another --out)")
+
+
+def _dashboard_note() -> str:
+    try:
+        import bokeh  # noqa: F401
+    except ImportError:
+        return " (not served: bokeh is not installed; `pip install bokeh` enables it)"
+    return ""
