@@ -2,7 +2,8 @@
 
 Layers, each a set of plain functions of configuration (no hidden state):
 
-* :mod:`~adeptsim.model.shapes`: shape functions (eqs. 2.4, 2.5, Table 2.1);
+* :mod:`~adeptsim.model.shapes`: shape functions (eqs. 2.4, 2.5, Table 2.1; pinned-pinned
+  bending of the distal links, ``docs/distal_bending.md``);
 * :mod:`~adeptsim.model.links`: one link's mass matrix ``M_j(q_e)``, its gradient and its
   stiffness, integrated from the shape functions (eqs. 2.9-2.19);
 * :mod:`~adeptsim.model.mechanism`: the assembled mechanism in the coordinates
@@ -33,10 +34,10 @@ from adeptsim.model.mechanism import (
     stiffness_matrix,
 )
 from adeptsim.model.modal import ModalResult, frequencies, modal_matrices, mode_shapes, reachable, static_deflection
-from adeptsim.model.shapes import AxialModes, BendingModes, clamped_free_coefficients, clamped_free_roots
+from adeptsim.model.shapes import AxialModes, BendingModes, PinnedModes, clamped_free_coefficients, clamped_free_roots
 
 __all__ = [
-    "AxialModes", "BendingModes", "clamped_free_roots", "clamped_free_coefficients",
+    "AxialModes", "BendingModes", "PinnedModes", "clamped_free_roots", "clamped_free_coefficients",
     "LinkModel", "link_model", "proximal_model", "distal_model",
     "Mechanism", "build_mechanism", "N_A", "N_P", "PASSIVE_NAMES", "LINK_NAMES",
     "rigid_configuration", "inertia_matrix", "inertia_gradient", "stiffness_matrix", "gravity_forces",
