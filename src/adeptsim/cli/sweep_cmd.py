@@ -56,6 +56,7 @@ def sweep_cmd(
     workers: Annotated[Optional[int], typer.Option("--workers", metavar="N", min=1, max=512, help="worker processes of the local Dask cluster [default: the cores]")] = None,
     scheduler: Annotated[Optional[str], typer.Option("--scheduler", metavar="ADDRESS", help="address of an existing Dask scheduler (tcp://HOST:PORT) instead of a local cluster")] = None,
     out: Annotated[Optional[Path], typer.Option("--out", metavar="DIR", help="folder of sweep.csv and sweep.h5 [default: outputs/<sweep file name>]")] = None,
+    timeout: Annotated[float, typer.Option("--timeout", metavar="SECONDS", min=0.1, help="with --scheduler: give up connecting after this long")] = 10.0,
     resume: Annotated[bool, typer.Option("--resume/--no-resume", help="skip the cases of an earlier run whose artefacts are fresh")] = True,
     plot: Annotated[Optional[tuple[str, str, str]], typer.Option("--plot", metavar="KEY_X KEY_Y METRIC", help="draw METRIC over two swept keys (heat map) and against KEY_X per law (lines)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object with the sweep's summary on stdout")] = False,
@@ -81,6 +82,7 @@ def sweep_cmd(
     with user_errors(sweep_file):
         try:
             summary = run_sweep(sweep, out_dir, workers=workers, scheduler=scheduler, resume=resume,
+                                connect_timeout=timeout,
                                 progress=bar, log=log)
         finally:
             bar.close()
