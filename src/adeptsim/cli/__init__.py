@@ -331,3 +331,4 @@ def version_cmd() -> None:
 def main() -> None:  # console-script entry point
     _guards.run_main(app)
 from . import sweep_cmd  # noqa: E402,F401
+from . import plot_cmd  # noqa: E402,F401

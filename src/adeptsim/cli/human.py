@@ -33,6 +33,8 @@ _PREFIXES = ((1.0, ""), (1e-3, "m"), (1e-6, "u"), (1e-9, "n"))
 
 # What a null (non-finite or undefined) metric means, where the key says it.
 _NULL_MEANING = {"settling_time_s": "not within the window"}
+# Units of keys that carry none in their name.
+_UNIT_OF = {"points": "m"}
 _ZERO_MEANING = {"settling_time_s": "inside the band from t_f on"}
 
 
@@ -42,7 +44,7 @@ def split_unit(key: str) -> tuple[str, str, bool]:
     for suffix, unit, scalable in _SUFFIXES:
         if key.endswith(suffix) and len(key) > len(suffix):
             return key[: -len(suffix)], unit, scalable
-    return key, "", False
+    return key, _UNIT_OF.get(key, ""), False
 
 
 def _flat(value: Any) -> list[Any]:
@@ -83,9 +85,33 @@ def _prefix(values: list[float]) -> tuple[float, str]:
     return _PREFIXES[-1]
 
 
-def _join(values: list[Any], scale: float) -> str:
-    return ", ".join("n/a" if v is None else number(v / scale if isinstance(v, float) or scale != 1 else v)
-                     for v in values)
+def _decimals(values: list[Any], digits: int = 3) -> int | None:
+    """Decimals that give the largest finite float of ``values`` ``digits`` significant digits
+    (None: no float, or one too large or small for fixed notation)."""
+    floats = [abs(v) for v in values if isinstance(v, float) and math.isfinite(v) and v != 0]
+    if not floats:
+        return None
+    mag = math.floor(math.log10(max(floats)))
+    return None if mag >= 6 or mag < -3 else max(digits - 1 - mag, 0)
+
+
+def _join(values: list[Any], scale: float, all_values: list[Any]) -> str:
+    """Values of one group in a common fixed notation (the largest one sets the decimals)."""
+    scaled = [v / scale if isinstance(v, (int, float)) and not isinstance(v, bool) and scale != 1 else v
+              for v in values]
+    if len(all_values) == 1:
+        return "n/a" if scaled[0] is None else number(scaled[0])
+    dec = _decimals([v / scale if isinstance(v, (int, float)) and scale != 1 else v for v in all_values])
+    out = []
+    for v in scaled:
+        if v is None:
+            out.append("n/a")
+        elif dec is None or not isinstance(v, float) or not math.isfinite(v):
+            out.append(number(v))
+        else:
+            text = f"{v:.{dec}f}"
+            out.append(text[1:] if text.startswith("-") and float(text) == 0 else text)
+    return ", ".join(out)
 
 
 def format_value(key: str, value: Any) -> tuple[str, str]:
@@ -104,20 +130,33 @@ def format_value(key: str, value: Any) -> tuple[str, str]:
         inner = "; ".join(f"{k} {v}" for k, v in (format_value(k, v) for k, v in value.items()))
         return label, inner
     flat = _flat(value)
+    if all(isinstance(v, str) for v in flat):
+        return label, ", ".join(flat)
     if not all(v is None or isinstance(v, (int, float)) for v in flat):
         return label, str(value)
     scale, p = _prefix(flat) if scalable else (1.0, "")
     if isinstance(value, (list, tuple)) and value and all(isinstance(v, (list, tuple)) for v in value):
-        text = "; ".join(_join(list(row), scale) for row in value)
+        text = "; ".join(_join(list(row), scale, flat) for row in value)
     else:
-        text = _join(flat, scale)
+        text = _join(flat, scale, flat)
     u = f"{p}{unit}"
     return label, f"{text} {u}".rstrip()
 
 
 def format_metrics(metrics: dict[str, Any]) -> list[str]:
     """One aligned line per metric, indented by two spaces."""
-    rows = [format_value(k, v) for k, v in metrics.items()]
+    rows = []
+    for k, v in metrics.items():
+        cols = metrics.get(f"{split_unit(k)[0]}_columns")
+        if k.endswith("_columns") and any(split_unit(o)[0] == k[: -len("_columns")] for o in metrics if o != k):
+            continue  # shown with its table
+        if isinstance(cols, list) and isinstance(v, list) and all(isinstance(r, list) for r in v):
+            label, unit, _ = split_unit(k)
+            for i, row in enumerate(v):
+                cells = ", ".join(f"{c} {number(x)}" for c, x in zip(cols, row))
+                rows.append((f"{label}[{i}]", f"{cells} {unit}".rstrip()))
+            continue
+        rows.append(format_value(k, v))
     if not rows:
         return []
     width = max(len(label) for label, _ in rows)

@@ -1,0 +1,338 @@
+"""One figure of one artefact: what a single run of a stage computed (``adeptsim plot``).
+
+:func:`draw_artifact` dispatches on the artefact's stage and returns a
+:class:`~matplotlib.figure.Figure`; :func:`plot_artifact` writes it to PNG.  The thesis-figure
+functions of :mod:`.figures` are reused where they already draw a stage's result (the blended
+cycle, the frequency maps, the frequencies along the cycle); the other stages get a figure
+here.  Every panel has axes with units; times are seconds, lengths mm or µm as they read best.
+
+A stage added later registers its own figure with :func:`figure_for` (``@figure_for("shape")``).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from ..artifacts import Artifact, read_artifact
+from ..errors import ArtifactError
+from . import _labels as L
+from .figures import _draw_map, _robot_marks, _save, _styled, _suptitle, fig_blends, fig_frequencies_along
+
+DrawFn = Callable[[Artifact], Figure]
+#: stage name -> function drawing one artefact of that stage.
+ARTIFACT_FIGURES: dict[str, DrawFn] = {}
+
+_SIDES = ("left", "right")
+_TF_LINE = {"color": "k", "ls": (0, (5, 2)), "lw": 0.9, "zorder": 4}
+_HOLD_SPAN = {"color": "0.5", "alpha": 0.10, "lw": 0, "zorder": 0}
+
+
+def figure_for(stage: str) -> Callable[[DrawFn], DrawFn]:
+    """Register ``draw(artifact) -> Figure`` as the figure of ``stage``'s artefacts."""
+
+    def deco(fn: DrawFn) -> DrawFn:
+        ARTIFACT_FIGURES[stage] = _styled(fn)
+        return fn
+
+    return deco
+
+
+def _describe(art: Artifact) -> str:
+    c = L.case_of(art)
+    parts = [f"case {c.get('name', '?')}"]
+    if "path" in c:
+        parts.append(L.blend_label(c))
+    if "profile" in c and art.stage != "path":
+        parts.append(f"{L.law_label(c)}, $t_f$ = {float(c['profile']['cycle_time']):g} s")
+    return ", ".join(parts)
+
+
+def _length_unit(values) -> tuple[float, str]:
+    """Scale and unit for lengths [m]: µm below 2 mm, else mm."""
+    big = float(np.nanmax(np.abs(values))) if np.size(values) else 0.0
+    return (1e6, "µm") if big < 2e-3 else (1e3, "mm")
+
+
+def _mark_tf(ax, tf: float, t_end: float, label: bool = True) -> None:
+    ax.axvline(tf, **_TF_LINE, label="$t_f$ (end of the motion)" if label else None)
+    if t_end > tf:
+        ax.axvspan(tf, t_end, **_HOLD_SPAN, label="hold at the place point" if label else None)
+
+
+# ----------------------------------------------------------------------------- path
+@figure_for("path")
+def _draw_path(art: Artifact) -> Figure:
+    return fig_blends.draw([art], title=f"Blended Adept cycle: {_describe(art)}")
+
+
+# ----------------------------------------------------------------------------- profile
+@figure_for("profile")
+def _draw_profile(art: Artifact) -> Figure:
+    t = art["trajectory/t"]
+    sig, V, A = art["trajectory/sigma"], art["trajectory/velocity"], art["trajectory/acceleration"]
+    speed, acc = art["trajectory/speed"], art["trajectory/accel_norm"]
+    fig = Figure(figsize=(8.5, 8.0), layout="constrained")
+    ax_s, ax_v, ax_a = fig.subplots(3, 1, sharex=True)
+    ax_s.plot(t, sig * 1e3, color="C0")
+    ax_s.set_ylabel("arc length s [mm]")
+    ax_s.set_title(f"(a) position along the path (length {sig[-1] * 1e3:.4g} mm)", loc="left")
+    for ax, X, norm, name, unit in ((ax_v, V, speed, "X'", "m/s"), (ax_a, A, acc, "X''", "m/s²")):
+        ax.plot(t, X[:, 0], color="C1", lw=1.0, label=f"{name}$_x$")
+        ax.plot(t, X[:, 1], color="C2", lw=1.0, label=f"{name}$_y$")
+        ax.plot(t, norm, color="k", lw=1.4, label=f"‖{name}‖")
+        ax.axhline(0.0, color="0.4", lw=0.6)
+        ax.set_ylabel(f"{name} [{unit}]")
+        ax.legend(loc="upper right", ncols=3)
+    ts, ta = float(art.summary["t_max_speed"]), float(art.summary["t_max_accel"])
+    vmax, amax = float(art.summary["max_speed"]), float(art.summary["max_accel"])
+    ax_v.plot([ts], [vmax], "o", color="k", ms=4)
+    ax_a.plot([ta], [amax], "o", color="k", ms=4)
+    ax_v.set_title(f"(b) velocity; ● peak speed {vmax:.4g} m/s at t = {ts:.4g} s", loc="left")
+    ax_a.set_title(f"(c) acceleration; ● peak {amax:.4g} m/s² at t = {ta:.4g} s", loc="left")
+    ax_a.set_xlabel("time t [s]")
+    ax_a.set_xlim(float(t[0]), float(t[-1]))
+    _suptitle(fig, f"Task-space trajectory: {_describe(art)}")
+    return fig
+
+
+# ----------------------------------------------------------------------------- ik
+_JOINTS = (("q_{11}", 0, "C0", "-"), ("q_{12}", 1, "C0", ":"), ("q_{21}", 2, "C3", "-"), ("q_{22}", 3, "C3", ":"))
+
+
+@figure_for("ik")
+def _draw_ik(art: Artifact) -> Figure:
+    t = art["joints/t"]
+    fig = Figure(figsize=(8.5, 8.4), layout="constrained")
+    axs = fig.subplots(3, 1, sharex=True)
+    names = (("q", "joint angle", "rad"), ("qd", "joint rate", "rad/s"), ("qdd", "joint acceleration", "rad/s²"))
+    for ax, (key, what, unit), letter in zip(axs, names, "abc"):
+        Q = art[f"joints/{key}"]
+        for sym, col, colour, ls in _JOINTS:
+            dots = {"q": "", "qd": r"\dot", "qdd": r"\ddot"}[key]
+            label = f"${dots}{{{sym}}}$" + (" (actuated)" if ls == "-" else " (passive)")
+            ax.plot(t, Q[:, col], color=colour, ls=ls, lw=1.2 if ls == "-" else 1.0, label=label)
+        ax.set_ylabel(f"{what} [{unit}]")
+        ax.set_title(f"({letter}) {what}s: left leg blue, right leg red; actuated solid, passive dotted",
+                     loc="left")
+    axs[0].legend(loc="best", ncols=2, fontsize=7.5)
+    axs[-1].set_xlabel("time t [s]")
+    axs[-1].set_xlim(float(t[0]), float(t[-1]))
+    j = art.json
+    rates = ", ".join(f"{v:.4g}" for v in j.get("max_joint_rate_rad_s", []))
+    _suptitle(fig, f"Rigid inverse kinematics: {_describe(art)}; peak actuated rates {rates} rad/s, "
+                   f"min transmission {float(j.get('min_transmission', np.nan)):.3g}")
+    return fig
+
+
+# ----------------------------------------------------------------------------- workspace
+@figure_for("workspace")
+def _draw_workspace(art: Artifact) -> Figure:
+    x, y = art["workspace/x"], art["workspace/y"]
+    R = np.asarray(art["workspace/reachable"], dtype=bool)
+    fig = Figure(figsize=(12.0, 4.6), layout="constrained")
+    axs = fig.subplots(1, 3, sharex=True, sharey=True)
+    for ax, key, what in zip(axs, ("transmission", "serial", "parallel"),
+                             ("transmission index", "serial conditioning", "parallel conditioning")):
+        F = np.where(R, np.asarray(art[f"workspace/{key}"], dtype=float), np.nan)
+        cs = ax.pcolormesh(x, y, F, shading="nearest", vmin=0.0, vmax=1.0)
+        _robot_marks(ax, L.case_of(art), legend=ax is axs[0])
+        ax.set_aspect("equal")
+        ax.grid(False)
+        ax.set_xlabel("x [m]")
+        ax.set_title(f"{what} [–]")
+    axs[0].set_ylabel("y [m]")
+    axs[0].legend(loc="lower left", fontsize=7)
+    cb = fig.colorbar(cs, ax=axs, shrink=0.85, aspect=30)
+    cb.set_label("index [–] (0: singular, 1: best); white: out of reach")
+    _suptitle(fig, f"Workspace map ({int(R.sum())} of {R.size} grid points reachable): case "
+                   f"{L.case_of(art).get('name', '?')}")
+    return fig
+
+
+# ----------------------------------------------------------------------------- modal
+@figure_for("modal")
+def _draw_modal(art: Artifact) -> Figure:
+    if "grid/frequencies" in art.datasets:
+        return _draw_modal_grid(art)
+    if "along/frequencies" in art.datasets:
+        return fig_frequencies_along.draw([art], title=f"First natural frequencies along the cycle: "
+                                                       f"{_describe(art)}")
+    return _draw_modal_points(art)
+
+
+def _draw_modal_grid(art: Artifact) -> Figure:
+    nk = art["grid/frequencies"].shape[-1]
+    fig = Figure(figsize=(4.6 * nk, 4.4), layout="constrained")
+    axs = np.atleast_1d(fig.subplots(1, nk))
+    for k, ax in enumerate(axs):
+        _draw_map(fig, ax, art, k, colorbar="horizontal", legend=k == 0)
+        ax.set_title(f"$f_{k + 1}$")
+    axs[0].legend(loc="lower left", fontsize=7)
+    m = float(art.summary["tool_mass"])
+    _suptitle(fig, f"Natural frequencies over the workspace, tool mass {m:g} kg: case "
+                   f"{L.case_of(art).get('name', '?')} (white: out of reach or within the singularity margin)")
+    return fig
+
+
+def _draw_modal_points(art: Artifact) -> Figure:
+    P, F = art["points/position"], art["points/frequencies"]
+    deflection = art.datasets.get("points/deflection")
+    n, nk = F.shape
+    ncols = 2 if deflection is not None else 1
+    fig = Figure(figsize=(5.0 + 2.6 * ncols + 0.5 * n, 4.4), layout="constrained")
+    axs = np.atleast_1d(fig.subplots(1, ncols))
+    width = 0.8 / nk
+    xs = np.arange(n)
+    labels = [f"({p[0]:.3g}, {p[1]:.3g}) m" for p in P]
+    ax = axs[0]
+    for k in range(nk):
+        bars = ax.bar(xs + (k - (nk - 1) / 2) * width, F[:, k], width, label=f"$f_{k + 1}$", color=f"C{k}")
+        ax.bar_label(bars, fmt="%.4g", fontsize=7, padding=1)
+    ax.set_yscale("log")
+    ax.set_xticks(xs, labels)
+    ax.set_xlabel("end-effector point")
+    ax.set_ylabel("natural frequency [Hz] (log scale)")
+    ax.set_title("(a) lowest natural frequencies", loc="left")
+    ax.legend(loc="upper left")
+    ax.margins(y=0.15)
+    if deflection is not None:
+        D = np.asarray(deflection, dtype=float)
+        scale, unit = _length_unit(D)
+        load = art.datasets.get("points/load")
+        axd = axs[1]
+        for j, name in enumerate(("x", "y")):
+            bars = axd.bar(xs + (j - 0.5) * 0.35, D[:, j] * scale, 0.35, label=f"δ$_{name}$", color=f"C{j + 4}")
+            big = float(np.max(np.abs(D))) * scale
+            axd.bar_label(bars, labels=[f"{v:.3g}" if abs(v) > 1e-3 * big else "0" for v in D[:, j] * scale],
+                          fontsize=7, padding=1)
+        axd.axhline(0.0, color="0.4", lw=0.6)
+        axd.set_xticks(xs, labels)
+        axd.set_xlabel("end-effector point")
+        axd.set_ylabel(f"static deflection [{unit}]")
+        ftxt = f" under F = ({load[0]:g}, {load[1]:g}) N" if load is not None else ""
+        axd.set_title(f"(b) end-effector deflection{ftxt}", loc="left")
+        axd.legend(loc="best")
+    _suptitle(fig, f"Natural frequencies at {n} point{'s' if n != 1 else ''}, tool mass "
+                   f"{float(art.summary['tool_mass']):g} kg: case {L.case_of(art).get('name', '?')}")
+    return fig
+
+
+# ----------------------------------------------------------------------------- simulate
+def _elastic_blocks(art: Artifact) -> list[tuple[str, int]]:
+    """(label, column of the first mode) of each link's block of ``sim/q_e``: the order is
+    q_e11 (left proximal), q_e12 (left distal), q_e21 (right proximal), q_e22 (right distal)."""
+    c = L.case_of(art)
+    n = art["sim/q_e"].shape[1]
+    n_p = int(c.get("robot", {}).get("proximal", {}).get("modes", n // 4))
+    n_d = n // 2 - n_p
+    starts = (0, n_p, n_p + n_d, 2 * n_p + n_d)
+    names = ("left proximal $q_{e11,1}$", "left distal $q_{e12,1}$", "right proximal $q_{e21,1}$",
+             "right distal $q_{e22,1}$")
+    return [(nm, s) for nm, s in zip(names, starts) if s < n]
+
+
+@figure_for("simulate")
+def _draw_simulate(art: Artifact) -> Figure:
+    t = art["sim/t"]
+    tf = float(art.attrs.get("cycle_time_s", L.case_of(art)["profile"]["cycle_time"]))
+    t_end = float(t[-1])
+    fig = Figure(figsize=(9.0, 11.0), layout="constrained")
+    gs = fig.add_gridspec(4, 1, height_ratios=[1.0, 1.0, 1.0, 0.9])
+    ax_tau = fig.add_subplot(gs[0])
+    ax_err = fig.add_subplot(gs[1], sharex=ax_tau)
+    ax_qe = fig.add_subplot(gs[2], sharex=ax_tau)
+    ax_psd = fig.add_subplot(gs[3])
+
+    tau = art["sim/tau"]
+    for j, colour in enumerate(("C0", "C3")):
+        ax_tau.plot(t, tau[:, j], color=colour, lw=1.0,
+                    label=f"τ$_{{{j + 1}1}}$ {_SIDES[j]} (peak |τ| {np.max(np.abs(tau[:, j])):.3g} N m)")
+    ax_tau.axhline(0.0, color="0.4", lw=0.6)
+    ax_tau.set_ylabel("actuator torque [N m]")
+    ax_tau.set_title("(a) actuator torques (perfect joint controller)", loc="left")
+
+    E = art["sim/position_error"]
+    e_norm = np.hypot(E[:, 0], E[:, 1])
+    scale, unit = _length_unit(e_norm)
+    ax_err.plot(t, E[:, 0] * scale, color="C1", lw=0.9, label="x")
+    ax_err.plot(t, E[:, 1] * scale, color="C2", lw=0.9, label="y")
+    ax_err.plot(t, e_norm * scale, color="k", lw=1.2, label="norm")
+    band = L.case_of(art).get("simulation", {}).get("settle_band")
+    settle = art.json.get("settling_time_s")
+    if band is not None:
+        ax_err.axhline(float(band) * scale, color="tab:purple", lw=0.8, ls=":",
+                       label=f"settling band {float(band) * scale:.3g} {unit}")
+    ax_err.axhline(0.0, color="0.4", lw=0.6)
+    ax_err.set_ylabel(f"end-effector error [{unit}]")
+    stxt = ("not settled within the window" if settle is None
+            else f"settled {settle * 1e3:.3g} ms after $t_f$")
+    ax_err.set_title(f"(b) end-effector position error, actual − desired; {stxt}", loc="left")
+
+    Q = art["sim/q_e"]
+    blocks = _elastic_blocks(art)
+    qs, qunit = _length_unit(Q[:, [s for _, s in blocks]])
+    for k, (name, s) in enumerate(blocks):
+        ax_qe.plot(t, Q[:, s] * qs, lw=0.9, color=f"C{k}", label=name)
+    ax_qe.axhline(0.0, color="0.4", lw=0.6)
+    ax_qe.set_ylabel(f"elastic coordinate [{qunit}]")
+    ax_qe.set_title("(c) first elastic coordinate of each link", loc="left")
+    ax_qe.set_xlabel("time t [s]")
+    ax_qe.set_xlim(float(t[0]), t_end)
+
+    for ax in (ax_tau, ax_err, ax_qe):
+        _mark_tf(ax, tf, t_end, label=ax is ax_tau)
+        ax.legend(loc="upper right", fontsize=7, ncols=2)
+
+    f, Pq = art["spectrum/f"], art["spectrum/psd_q_e"]
+    ax_psd.semilogy(f, Pq, color="k", lw=0.9)
+    peaks = art.json.get("psd_peaks_hz") or []
+    for fp in peaks[:4]:
+        ax_psd.axvline(fp, color="tab:red", lw=0.6, ls=":")
+    fmax = min(float(f[-1]), max(300.0, 2.0 * max(peaks[:4], default=0.0)))
+    ax_psd.set_xlim(0.0, fmax)
+    ok = Pq[(f > 0) & (f <= fmax)]
+    if ok.size and np.max(ok) > 0:
+        ax_psd.set_ylim(np.max(ok) * 1e-6, np.max(ok) * 3.0)
+    ax_psd.set_xlabel("frequency f [Hz]")
+    ax_psd.set_ylabel("PSD of $q_e$ [m²/Hz]")
+    ptxt = ", ".join(f"{p:.0f}" for p in peaks[:4])
+    ax_psd.set_title(f"(d) spectrum of the elastic coordinates (Welch, summed); peaks {ptxt} Hz (dotted)",
+                     loc="left")
+
+    form = art.attrs.get("formulation", "")
+    c = L.case_of(art)
+    _suptitle(fig, f"Simulated cycle ({form}): {_describe(art)}, payload {float(c.get('payload', 0.0)):g} kg, "
+                   f"hold {t_end - tf:.3g} s")
+    return fig
+
+
+# ----------------------------------------------------------------------------- entry points
+def draw_artifact(artifact: Artifact | str | Path) -> Figure:
+    """The figure of one artefact (its stage picks the drawing)."""
+    art = artifact if isinstance(artifact, Artifact) else read_artifact(Path(artifact))
+    try:
+        draw = ARTIFACT_FIGURES[art.stage]
+    except KeyError:
+        raise ArtifactError(f"{art.path}: no figure for '{art.stage}' artefacts; `adeptsim plot` draws "
+                            f"{', '.join(sorted(ARTIFACT_FIGURES))} artefacts") from None
+    return draw(art)
+
+
+def plot_artifact(artifact: Artifact | str | Path, out: str | Path) -> Path:
+    """Draw one artefact and write the PNG to ``out`` atomically (temporary file + rename, so
+    a failure leaves no partial figure); returns ``out``."""
+    fig = draw_artifact(artifact)
+    out = Path(out)
+    tmp = out.with_name(f".{out.stem}.tmp-{os.getpid()}.png")
+    try:
+        _save(fig, tmp)
+        os.replace(tmp, out)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return out
