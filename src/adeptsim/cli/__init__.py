@@ -332,3 +332,4 @@ def main() -> None:  # console-script entry point
     _guards.run_main(app)
 from . import sweep_cmd  # noqa: E402,F401
 from . import plot_cmd  # noqa: E402,F401
+from . import fecheck_cmd  # noqa: E402,F401

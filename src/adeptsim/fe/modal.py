@@ -30,7 +30,8 @@ def _matrices(fe: FiveBarFE):
     mbs = fe.mbs
     settings = exu.SimulationSettings()
     settings.staticSolver.verboseMode = 0
-    exu.SetWriteToConsole(False)
+    quiet = exu.config.printToConsole
+    exu.config.printToConsole = False
     solver = exu.MainSolverStatic()
     solver.InitializeSolver(mbs, settings)
     n2, nae = solver.GetODE2size(), solver.GetAEsize()
@@ -41,7 +42,7 @@ def _matrices(fe: FiveBarFE):
                              velocityLevel=False)
     J = np.array(solver.GetSystemJacobian())
     solver.FinalizeSolver(mbs, settings)
-    exu.SetWriteToConsole(True)
+    exu.config.printToConsole = quiet
     K = J[:n2, :n2]
     C = J[n2:n2 + nae, :n2]
     return M, K, C

@@ -157,7 +157,7 @@ def build_fe(robot: Robot, X0, *, n_elements: int = 8, payload: float = 0.0, gra
     payload_node = None
     if payload > 0:
         payload_node = mbs.AddNode(ii.NodePoint2D(referenceCoordinates=[X0[0], X0[1]]))
-        body = mbs.AddObject(ii.ObjectMassPoint2D(physicsMass=float(payload), nodeNumber=payload_node))
+        body = mbs.AddObject(ii.ObjectMassPoint2D(mass=float(payload), nodeNumber=payload_node))
         if any(g3):
             mb = mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=body))
             mbs.AddLoad(ii.LoadMassProportional(markerNumber=mb, loadVector=g3))

@@ -53,10 +53,10 @@ class FEReplay:
 
 def _settings(exu, *, end_time: float = 1.0, n_steps: int = 1):
     s = exu.SimulationSettings()
-    s.solutionSettings.writeSolutionToFile = False
-    s.solutionSettings.sensorsWritePeriod = 0.0
-    s.displayComputationTime = False
-    s.displayStatistics = False
+    s.solution.file.write = False
+    s.solution.sensors.writePeriod = 0.0
+    s.show.computationTime = False
+    s.show.statistics = False
     s.staticSolver.verboseMode = 0
     s.timeIntegration.verboseMode = 0
     s.staticSolver.newton.relativeTolerance = 1e-7   # the round-off floor of the residual is ~3e-8

@@ -1,0 +1,173 @@
+"""Stage ``fecheck``: the assumed-modes model against an independent FE model (issue 14).
+
+Two modes, both on the Exudyn model of :mod:`adeptsim.fe` (optional extra ``adeptsim[fe]``):
+
+* ``points``: locked-motor natural frequencies at end-effector points, FE next to the AMM's
+  (:func:`adeptsim.model.modal.mode_shapes` of the case's robot), each mode labelled
+  (proximal bending, distal bending, axial) by its strain energy in both models;
+* ``replay`` (no points): the actuated angles of the case's ``simulate`` artefact imposed on
+  the FE model; peak torque per motor, residual vibration about the static equilibrium,
+  maximum deviation in the hold and RMS acceleration error side by side (``fe_`` / ``amm_``
+  keys) and the relative differences (``rel_``), with the histories stored for the figure.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..artifacts import Quantity, StageResult
+from ..errors import InputError
+from ..pipeline import register
+from ..spec import Case
+from .simulate_stage import SECTIONS
+
+N_FREQ = 6
+DEFAULT_ELEMENTS = 8
+
+
+def fecheck_key(case: Case, o: dict) -> dict:
+    """Resolved result-changing options: the mode, the points, elements per link, time step."""
+    ne = int(o.get("n_elements") or DEFAULT_ELEMENTS)
+    if o.get("points") is not None:
+        pts = [list(map(float, p)) for p in np.atleast_2d(np.asarray(o["points"], dtype=float))]
+        m = case.payload if o.get("tool_mass") is None else float(o["tool_mass"])
+        return {"mode": "points", "points": pts, "n_elements": ne, "tool_mass": m}
+    return {"mode": "replay", "n_elements": ne, "dt": None if o.get("dt") is None else float(o["dt"])}
+
+
+def fecheck_variant(key: dict) -> str:
+    import hashlib
+    import json
+
+    h = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:8]
+    return f"{key['mode']}-{key['n_elements']}el-{h}"
+
+
+def amm_labels(mech, shapes: np.ndarray) -> tuple[list[str], np.ndarray]:
+    """Strain-energy label of each AMM mode (columns of ``shapes`` ``(n_e, k)``), as :func:`adeptsim.fe.modal.classify`."""
+    from ..fe.modal import CLASSES
+
+    K = np.asarray(mech.stiffness)
+    e = shapes * (K @ shapes)                    # K is block diagonal per link and family
+    shares = np.zeros((shapes.shape[1], 3))
+    na = mech.distal.n_axial
+    for name, s in mech.e_slices.items():
+        if name[1] == "1":
+            shares[:, 0] += e[s].sum(axis=0)     # proximal: bending only (eq. 2.4)
+        else:
+            shares[:, 2] += e[s.start:s.start + na].sum(axis=0)
+            shares[:, 1] += e[s.start + na:s.stop].sum(axis=0)
+    shares /= np.maximum(shares.sum(axis=1, keepdims=True), 1e-300)
+    return [CLASSES[int(k)] for k in np.argmax(shares, axis=1)], shares
+
+
+def _points(case: Case, pts, n_elements: int, tool_mass) -> StageResult:
+    from ..fe.model import build_fe
+    from ..fe.modal import fe_modes
+    from ..model.mechanism import build_mechanism
+    from ..model.modal import mode_shapes
+    from .modal_stage import check_points
+
+    robot = case.robot.to_core()
+    m = case.payload if tool_mass is None else float(tool_mass)
+    pts = np.atleast_2d(np.asarray(pts, dtype=float))
+    check_points(robot, pts, case.ik.singularity_margin)
+    mech = build_mechanism(robot)
+    k_amm = min(N_FREQ, mech.n_e)
+    f_fe = np.zeros((len(pts), N_FREQ))
+    f_amm = np.full((len(pts), N_FREQ), np.nan)
+    rows = []
+    for i, X in enumerate(pts):
+        res = fe_modes(build_fe(robot, X, n_elements=n_elements, payload=m), robot, N_FREQ)
+        ms = mode_shapes(robot, X, m, k_amm)
+        lab, _ = amm_labels(mech, ms.shapes)
+        f_fe[i] = res["frequencies_hz"]
+        f_amm[i, :k_amm] = ms.frequencies
+        rows.append({"point": X.tolist(), "fe_frequencies_hz": f_fe[i].tolist(), "fe_modes": res["labels"],
+                     "amm_frequencies_hz": [float(v) for v in ms.frequencies], "amm_modes": lab,
+                     "rel_diff": [float(a / b - 1) for a, b in zip(ms.frequencies, f_fe[i])]})
+    ds = {"points/position": Quantity(pts, "m"),
+          "points/fe_frequencies": Quantity(f_fe, "Hz", "(npts, k) FE, lowest first"),
+          "points/amm_frequencies": Quantity(f_amm, "Hz", "(npts, k) AMM, lowest first; NaN beyond n_e")}
+    out = {"mode": "points", "n_elements": n_elements, "tool_mass_kg": m,
+           "distal_bending_modes": robot.distal.bending_modes, "points": rows,
+           "max_abs_rel_diff_first4": float(np.nanmax(np.abs(f_amm[:, :4] / f_fe[:, :4] - 1)))}
+    return StageResult(datasets=ds, summary={"tool_mass": Quantity(m, "kg")}, json=out)
+
+
+def compare(sim, rep, i_f: int) -> dict:
+    """The side-by-side metrics of the AMM (``sim``: simulate datasets) and the FE replay ``rep``."""
+    t = rep.t
+    settle = np.arange(i_f + 1, t.size)
+    amm_tau, amm_X, amm_A = sim["sim/tau"], sim["sim/X_actual"], sim["sim/A_actual"]
+    A_des, X_des = sim["sim/A_desired"], sim["sim/X_desired"]
+    X_place = X_des[i_f]
+
+    def metrics(tau, X, A, X_static):
+        cyc = slice(0, i_f + 1)
+        hold = settle if settle.size else slice(0, 0)
+        return {
+            "peak_torque_nm": [float(v) for v in np.max(np.abs(tau), axis=0)],
+            "residual_vibration_m": float(np.max(np.linalg.norm(X[hold] - X_static, axis=1))) if settle.size else None,
+            "hold_max_deviation_m": float(np.max(np.linalg.norm(X[hold] - X_place, axis=1))) if settle.size else None,
+            "rms_accel_error_m_s2": float(np.sqrt(np.mean(np.sum((A[cyc] - A_des[cyc]) ** 2, axis=1)))),
+            "static_offset_m": float(np.linalg.norm(X_static - X_place)),
+        }
+
+    fe = metrics(rep.tau, rep.X, rep.A, rep.X_static)
+    amm = metrics(amm_tau, amm_X, amm_A, sim["sim/X_static"])
+    out = {f"fe_{k}": v for k, v in fe.items()}
+    out.update({f"amm_{k}": v for k, v in amm.items()})
+
+    def rel(a, b):
+        return None if a is None or b is None or b == 0 else float(a / b - 1)
+
+    out["rel_peak_torque"] = [rel(a, b) for a, b in zip(amm["peak_torque_nm"], fe["peak_torque_nm"])]
+    for name, k in (("residual_vibration", "residual_vibration_m"), ("hold_max_deviation", "hold_max_deviation_m"),
+                    ("rms_accel_error", "rms_accel_error_m_s2")):
+        out[f"rel_{name}"] = rel(amm[k], fe[k])
+    return out
+
+
+def _replay(case: Case, sim, n_elements: int, dt, progress) -> StageResult:
+    from ..fe.replay import replay
+
+    robot = case.robot.to_core()
+    i_f = int(sim.attrs["i_f"])
+    t = sim["sim/t"]
+    X_des = sim["sim/X_desired"]
+    rep = replay(robot, t, sim["sim/q_a"], sim["sim/qd_a"], X_pick=X_des[0], X_place=X_des[i_f],
+                 payload=case.payload, gravity=case.gravity, n_elements=n_elements, dt=dt, progress=progress)
+    out = {"mode": "replay", "n_elements": n_elements, "dt_s": rep.dt,
+           "distal_bending_modes": robot.distal.bending_modes}
+    out.update(compare(sim, rep, i_f))
+    ds = {
+        "replay/t": Quantity(t, "s"),
+        "replay/fe_tau": Quantity(rep.tau, "N m", "FE motor torques"),
+        "replay/amm_tau": Quantity(sim["sim/tau"], "N m", "AMM motor torques (simulate artefact)"),
+        "replay/fe_X": Quantity(rep.X, "m", "FE end-effector position"),
+        "replay/amm_X": Quantity(sim["sim/X_actual"], "m", "AMM end-effector position"),
+        "replay/X_desired": Quantity(X_des, "m"),
+        "replay/fe_A": Quantity(rep.A, "m/s^2", "FE end-effector acceleration"),
+        "replay/fe_X_static": Quantity(rep.X_static, "m", "FE static equilibrium at the place pose"),
+        "replay/amm_X_static": Quantity(sim["sim/X_static"], "m", "AMM static equilibrium at the place pose"),
+    }
+    return StageResult(datasets=ds, json=out, attrs={"i_f": i_f})
+
+
+@register("fecheck", sections=SECTIONS, key=fecheck_key, option_upstream={"replay": ("simulate",)},
+          variant=fecheck_variant)
+def run_fecheck(case: Case, upstream: dict, *, points=None, tool_mass=None, n_elements: int = DEFAULT_ELEMENTS,
+                dt: float | None = None, replay: bool = False, progress=None) -> StageResult:
+    """``points`` (k, 2) [m]: FE and AMM frequencies there; else (``replay``) the time-domain comparison."""
+    from ..fe import require_exudyn
+
+    require_exudyn()
+    ne = int(n_elements)
+    if not 1 <= ne <= 64:
+        raise InputError("--elements", f"elements per link must be 1..64, got {n_elements!r}")
+    if points is not None:
+        return _points(case, points, ne, tool_mass)
+    if dt is not None and not dt > 0:
+        raise InputError("--dt", f"must be > 0 s, got {dt!r}")
+    return _replay(case, upstream["simulate"], ne, dt, progress)

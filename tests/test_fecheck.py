@@ -1,0 +1,132 @@
+"""The FE cross-check (issue 14): the Exudyn model against closed forms, the AMM against it, the CLI.
+
+* FE model alone: a single pinned-pinned link meshed like the robot's links has the simply
+  supported beam's frequencies (independent of the AMM);
+* the AMM with distal bending modes: first four frequencies within 2 % of the FE model at
+  the six points of Table 2.3 (the issue's "Done when"); without them the third is off by
+  a factor of about four (the distal bending modes are missing);
+* a short cycle replayed in the FE model: static torque at the start equals the AMM's, peak
+  torque within 5 % (marked slow, < 30 s);
+* CLI: JSON keys, labels, and the one-line install hint when Exudyn is missing.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+exudyn = pytest.importorskip("exudyn")
+
+from adeptsim.cli import app  # noqa: E402
+from adeptsim.fe.model import build_fe  # noqa: E402
+from adeptsim.fe.modal import fe_modes  # noqa: E402
+from adeptsim.model import modal  # noqa: E402
+from adeptsim.reference import load as load_reference  # noqa: E402
+from adeptsim.spec import load_case  # noqa: E402
+
+CASES = Path(__file__).resolve().parents[1] / "cases" / "thesis"
+
+
+def _robot(nb: int):
+    return load_case(CASES / "ch2.yaml", [f"robot.distal.bending_modes={nb}"]).robot.to_core()
+
+
+def test_fe_link_alone_has_the_pinned_pinned_beam_frequencies():
+    """One link, pinned at 0 and held across at L: simply supported bending and fixed-free axial modes."""
+    from exudyn import itemInterface as ii
+
+    r = _robot(0)
+    L, link, n_el = r.distal.length, r.distal, 8
+    SC = exudyn.SystemContainer()
+    mbs = SC.AddSystem()
+    g = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0, 0, 0]))
+    mg = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=g, coordinate=0))
+    nodes = [mbs.AddNode(ii.NodePoint2DSlope1(referenceCoordinates=[L * k / n_el, 0, 1, 0])) for k in range(n_el + 1)]
+    for a, b in zip(nodes[:-1], nodes[1:]):
+        mbs.AddObject(ii.ObjectANCFCable2D(nodeNumbers=[a, b], length=L / n_el, massPerLength=r.density * link.area,
+                                           bendingStiffness=r.youngs_modulus * link.second_moment,
+                                           axialStiffness=r.youngs_modulus * link.area))
+    for node, coords in ((nodes[0], (0, 1)), (nodes[-1], (1,))):
+        for c in coords:
+            mbs.AddObject(ii.CoordinateConstraint(markerNumbers=[mg, mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node, coordinate=c))]))
+    mbs.Assemble()
+    from adeptsim.fe import modal as fm
+
+    M, K, C = fm._matrices(type("F", (), {"mbs": mbs})())
+    import scipy.linalg
+
+    N = scipy.linalg.null_space(C)
+    w2 = scipy.linalg.eigh(N.T @ K @ N, N.T @ M @ N, eigvals_only=True)
+    f = np.sqrt(np.abs(w2)) / (2 * np.pi)
+    bend = np.array([1, 2, 3]) ** 2 * np.pi / (2 * L**2) * np.sqrt(r.youngs_modulus * link.second_moment / (r.density * link.area))
+    axial = np.sqrt(r.youngs_modulus / r.density) / (4 * L)      # the free end slides: a fixed-free bar
+    np.testing.assert_allclose(f[:3], np.sort(np.append(bend, axial))[:3], rtol=1e-3)
+
+
+def test_amm_with_distal_bending_matches_fe_at_the_table_2_3_points():
+    pts = np.array(load_reference()["table_2_3"]["points"], dtype=float)
+    rb, r0 = _robot(3), _robot(0)
+    f_amm = modal.frequencies(rb, pts)[:, :4]
+    f_thesis_model = modal.frequencies(r0, pts)[:, :4]
+    for i, X in enumerate(pts):
+        res = fe_modes(build_fe(rb, X, n_elements=4), rb, 4)
+        f_fe = res["frequencies_hz"]
+        assert np.all(np.abs(f_amm[i] / f_fe - 1) < 0.02), (X, f_amm[i], f_fe)
+        assert res["labels"][:2] == ["proximal bending"] * 2 and res["labels"][2:4] == ["distal bending"] * 2
+        # the thesis's model has no mode near the FE's distal bending modes
+        assert f_thesis_model[i, 2] > 3 * f_fe[2]
+
+
+def _run(args):
+    from typer.testing import CliRunner
+
+    return CliRunner().invoke(app, args)
+
+
+def test_fecheck_point_cli_prints_fe_and_amm_frequencies(tmp_path):
+    res = _run(["fecheck", str(CASES / "ch2.yaml"), "--point", "0.4,0.2", "--elements", "4", "--json",
+                "--set", "robot.distal.bending_modes=2", "-o", str(tmp_path / "fc.h5")])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout.strip().splitlines()[-1])
+    row = out["points"][0]
+    assert len(row["fe_frequencies_hz"]) == len(row["amm_frequencies_hz"]) == 6
+    assert row["fe_modes"][:4] == row["amm_modes"][:4]
+    assert max(abs(v) for v in row["rel_diff"][:4]) < 0.02
+    assert (tmp_path / "fc.h5").exists()
+
+
+def test_fecheck_without_exudyn_says_how_to_install_and_exits_2(monkeypatch):
+    monkeypatch.setitem(sys.modules, "exudyn", None)     # import exudyn -> ImportError
+    res = _run(["fecheck", str(CASES / "ch2.yaml"), "--point", "0.4,0.2"])
+    assert res.exit_code == 2
+    assert "pip install 'adeptsim[fe]'" in res.output
+    assert "Traceback" not in res.output
+
+
+def test_fecheck_bad_options_exit_2():
+    res = _run(["fecheck", str(CASES / "ch2.yaml"), "--point", "0.4"])
+    assert res.exit_code == 2 and "--point" in res.output
+    res = _run(["fecheck", str(CASES / "ch2.yaml"), "--point", "0.4,0.2", "--dt", "1e-5"])
+    assert res.exit_code == 2 and "--dt" in res.output
+
+
+@pytest.mark.slow
+def test_short_cycle_replayed_in_fe_gives_the_amm_torques(tmp_path):
+    sets = ["robot.distal.bending_modes=2", "profile.cycle_time=0.12", "simulation.settle_time=0.03",
+            "sampling.rate=10000.0"]
+    args = ["fecheck", str(CASES / "set1.yaml"), "--elements", "3", "--json", "-o", str(tmp_path / "fe.h5")]
+    for s in sets:
+        args += ["--set", s]
+    res = _run(args)
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout.strip().splitlines()[-1])
+    for k in ("fe_peak_torque_nm", "amm_peak_torque_nm", "fe_residual_vibration_m", "amm_residual_vibration_m",
+              "fe_rms_accel_error_m_s2", "amm_rms_accel_error_m_s2", "fe_hold_max_deviation_m"):
+        assert k in out
+    assert all(abs(v) < 0.05 for v in out["rel_peak_torque"]), out["rel_peak_torque"]
+    # the static equilibria of the two models at the place pose agree to a few percent of the deflection
+    assert abs(out["fe_static_offset_m"] / out["amm_static_offset_m"] - 1) < 0.05
