@@ -333,3 +333,4 @@ def main() -> None:  # console-script entry point
 from . import sweep_cmd  # noqa: E402,F401
 from . import plot_cmd  # noqa: E402,F401
 from . import fecheck_cmd  # noqa: E402,F401
+from . import optimize_cmd  # noqa: E402,F401

@@ -190,7 +190,11 @@ def sample(trial, dims: list[Dimension], base: dict) -> tuple[dict, dict]:
             params[dim.key] = value
     blend = get_key(data, "path.blend.type", "lame")
     ranges = [d for d in dims if d.choices is None]
-    order = sorted(ranges, key=lambda d: d.key == "path.blend.e")  # e after d (polar, clothoid)
+    # the blend first (d before e: polar, clothoid), then the keys that may depend on it
+    rank = {"path.blend.d": 0, "path.blend.e": 1}
+    order = sorted(ranges, key=lambda d: rank.get(d.key, 2))
+    if blend == "polar":  # symmetric: tie e to d from the start, so that the probes below see a valid blend
+        set_key(data, "path.blend.e", get_key(data, "path.blend.d", 0.025))
     for dim in order:
         if dim.key in ("path.blend.d", "path.blend.e", "path.blend.degree") and blend == "sharp":
             continue
@@ -201,7 +205,7 @@ def sample(trial, dims: list[Dimension], base: dict) -> tuple[dict, dict]:
         if dim.key == "path.blend.e" and blend == "clothoid":
             k = ray_ratio_limit()
             d = float(get_key(data, "path.blend.d", 0.025))
-            lo, hi = max(dim.low, d / k), min(dim.high, d * k)
+            lo, hi = max(dim.low, d / k * (1 + 1e-6)), min(dim.high, d * k * (1 - 1e-6))  # open window
             if lo > hi:
                 from optuna import TrialPruned
 
@@ -224,6 +228,9 @@ def sample(trial, dims: list[Dimension], base: dict) -> tuple[dict, dict]:
         value = _suggest_range(trial, dim)
         set_key(data, dim.key, value)
         params[dim.key] = value
+        if blend == "polar" and dim.key in ("path.blend.d", "path.blend.e"):
+            set_key(data, "path.blend.d", value)
+            set_key(data, "path.blend.e", value)
     if blend == "polar":
         d = params.get("path.blend.d", params.get("path.blend.e"))
         if d is not None:

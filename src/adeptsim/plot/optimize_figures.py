@@ -1,0 +1,202 @@
+"""Figures of an ``optimize`` study: the Pareto front of total time against peak torque with
+the thesis's twelve trajectories of the same case, the optimisation history, and the residual
+vibration of the best design with and without its input shaper.
+
+Plotting only: the numbers come from the study (:mod:`adeptsim.study.optimize_results`); the
+residual figure re-simulates the best design in memory to get its time series.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+DPI = 120
+_LAW_MARKERS = {"poly7": "o", "bangbang": "s", "trapezoid 1/4": "^", "trapezoid 1/8": "v"}
+_PATH_COLOURS = {"lame": "C0", "clothoid": "C1", "polar": "C2"}
+
+
+def _figure(w: float = 7.0, h: float = 4.6):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(w, h), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig, out: Path) -> Path:
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.stem}.tmp-{os.getpid()}{out.suffix}")
+    try:
+        fig.savefig(tmp, dpi=DPI, metadata={"Software": None})
+        os.replace(tmp, out)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return out
+
+
+def draw_pareto(case, res, refs):
+    """Total time against peak torque: every simulated trial, the feasible front, the thesis's
+    twelve trajectories of the case and the torque limit."""
+    from ..study.optimize_results import front
+
+    fig = _figure()
+    ax = fig.add_subplot()
+    done = [r for r in res.rows if r.state == "COMPLETE" and r.metrics]
+    feas = [r for r in done if r.feasible]
+    infeas = [r for r in done if not r.feasible]
+    if infeas:
+        ax.scatter([r.metrics["total_time"] for r in infeas], [r.metrics["max_torque"] for r in infeas],
+                   s=9, marker="x", color="0.75", lw=0.8, label=f"infeasible trials ({len(infeas)})")
+    if feas:
+        ax.scatter([r.metrics["total_time"] for r in feas], [r.metrics["max_torque"] for r in feas],
+                   s=10, color="0.45", label=f"feasible trials ({len(feas)})")
+        pts = [[r.metrics["total_time"], r.metrics["max_torque"]] for r in feas]
+        idx = sorted(front(pts), key=lambda i: pts[i])
+        fx, fy = [pts[i][0] for i in idx], [pts[i][1] for i in idx]
+        ax.step(fx, fy, where="post", color="k", lw=1.4, label=f"Pareto front ({len(idx)} designs)")
+        ax.plot(fx, fy, "o", color="k", ms=4)
+    if res.best is not None:
+        ax.plot(res.best.metrics["total_time"], res.best.metrics["max_torque"], "*", color="gold", mec="k",
+                ms=15, zorder=5, label=f"best {res.objectives[0]} (trial {res.best.number})")
+    for ref in refs:
+        if not (math.isfinite(ref["total_time"]) and math.isfinite(ref["max_torque"])):
+            continue
+        path, law = ref["label"].split(" ", 1)
+        ax.plot(ref["total_time"], ref["max_torque"], _LAW_MARKERS.get(law, "D"), mfc="none",
+                mec=_PATH_COLOURS.get(path, "C3"), mew=1.6, ms=8, zorder=4)
+    lim = case.optimize.constraints.max_torque_nm
+    if lim is not None:
+        ax.axhline(lim, color="C3", ls="--", lw=1, label=f"torque limit {lim:g} N m")
+    # legend entries for the references: colour = path, marker = law
+    for path, col in _PATH_COLOURS.items():
+        if any(r["label"].startswith(path) for r in refs):
+            ax.plot([], [], "o", mfc="none", mec=col, mew=1.6, label=f"thesis: {path} path")
+    for law, mk in _LAW_MARKERS.items():
+        if any(r["label"].endswith(law) for r in refs):
+            ax.plot([], [], mk, mfc="none", mec="0.3", mew=1.6, label=f"thesis: {law} law")
+    ax.set_xlabel("total time t_f + settling [s]")
+    ax.set_ylabel("peak actuator torque [N m]")
+    tf = case.profile.cycle_time
+    ax.set_title(f"{case.name}: designs found vs the thesis's 12 trajectories (t_f = {tf:g} s)", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper right", ncols=2)
+    return fig
+
+
+def draw_history(case, res, refs):
+    """First objective per trial and the best feasible value so far."""
+    from ..study.optimize import METRICS
+
+    obj = res.objectives[0]
+    fig = _figure(7.0, 4.0)
+    ax = fig.add_subplot()
+    done = sorted((r for r in res.rows if r.state == "COMPLETE" and r.metrics), key=lambda r: r.number)
+    f = [r for r in done if r.feasible]
+    nf = [r for r in done if not r.feasible]
+    ax.scatter([r.number for r in nf], [r.metrics[obj] for r in nf], s=9, marker="x", color="0.7", lw=0.8,
+               label="infeasible")
+    ax.scatter([r.number for r in f], [r.metrics[obj] for r in f], s=10, color="C0", label="feasible")
+    best, xs, ys = math.inf, [], []
+    for r in done:
+        if r.feasible and r.metrics[obj] < best:
+            best = r.metrics[obj]
+        if math.isfinite(best):
+            xs.append(r.number)
+            ys.append(best)
+    if xs:
+        ax.step(xs, ys, where="post", color="k", lw=1.5, label="best feasible so far")
+    base = next((r for r in refs if r["label"] == f"{case.path.blend.type} {case.profile.law}"), None)
+    if base is not None and obj in base and math.isfinite(base[obj]):
+        ax.axhline(base[obj], color="C3", ls="--", lw=1,
+                   label=f"thesis {base['label']} at t_f = {case.profile.cycle_time:g} s: {base[obj]:.4g}")
+    pruned = sum(r.state == "PRUNED" for r in res.rows)
+    ax.set_xlabel(f"trial ({pruned} pruned designs not shown)")
+    ax.set_ylabel(f"{obj} [{METRICS[obj]}]")
+    ax.set_title(f"{case.name}: optimisation history", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def _residual(data: dict):
+    """(t - t_f [s], |X - X_static| [m]) of a design, simulated in memory."""
+    from ..pipeline import Context, obtain
+    from ..spec import Case
+
+    case = Case.model_validate(data)
+    art = obtain("simulate", case, Context(write=False), {})
+    t = np.asarray(art["sim/t"])
+    dev = np.linalg.norm(np.asarray(art["sim/X_actual"]) - np.asarray(art["sim/X_static"]).reshape(-1, 2)[-1], axis=1)
+    t_f = float(art.attrs.get("cycle_time_s", case.profile.cycle_time))
+    return t - t_f, dev
+
+
+def shaper_counterpart(case, params: dict) -> tuple[dict | None, str]:
+    """The best design's counterpart for the residual figure: without its shaper when it has
+    one, else with the first shaper the schema offers; (None, why) if the schema has none."""
+    from ..study.optimize_space import _leaf_kind, resolve_key
+
+    try:
+        field = resolve_key("profile.shaper.type")
+    except ValueError:
+        return None, "this schema has no profile.shaper"
+    kinds = [v for v in _leaf_kind(field.annotation)[1] if v not in (None, "none")]
+    current = params.get("profile.shaper.type")
+    if current not in (None, "none"):
+        return {**params, "profile.shaper.type": "none"}, "unshaped"
+    if not kinds:
+        return None, "no shaper type in the schema"
+    return {**params, "profile.shaper.type": kinds[0]}, f"with a {kinds[0]} shaper"
+
+
+def draw_residual(case, res, refs):
+    """|X - X_static| after t_f of the best design, shaped and unshaped."""
+    from ..errors import AdeptError
+    from ..study.optimize_results import design_data
+
+    fig = _figure(7.0, 4.0)
+    ax = fig.add_subplot()
+    band = case.simulation.settle_band
+    if res.best is None:
+        ax.text(0.5, 0.5, "no feasible design", ha="center", transform=ax.transAxes)
+        return fig
+    shaped = res.best.params.get("profile.shaper.type") not in (None, "none")
+    lines = [("best design" + (f" ({res.best.params['profile.shaper.type']} shaper)" if shaped else " (unshaped)"),
+              res.best.params, "C0", "-")]
+    other, why = shaper_counterpart(case, res.best.params)
+    if other is not None:
+        lines.append((f"same design, {why}", other, "C1", "--"))
+    for label, params, col, ls in lines:
+        try:
+            t, dev = _residual(design_data(case, params))
+        except AdeptError as exc:
+            ax.plot([], [], color=col, ls=ls, label=f"{label}: {str(exc)[:60]}")
+            continue
+        sel = t >= -0.02
+        ax.plot(1e3 * t[sel], 1e6 * dev[sel], color=col, ls=ls, lw=1.1, label=label)
+    ax.axhline(1e6 * band, color="C3", lw=0.9, ls=":", label=f"settle band {1e6 * band:g} um")
+    ax.axvline(0.0, color="0.5", lw=0.8)
+    ax.set_xlabel("time after t_f [ms]")
+    ax.set_ylabel("|X - X_static| [um]")
+    title = f"{case.name}: residual vibration of the best design"
+    if other is None:
+        title += f" ({why})"
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def draw_all(case, res, refs, out_dir: Path) -> list[Path]:
+    """Write ``figures/pareto.png``, ``history.png`` and ``residual.png`` in ``out_dir``."""
+    figs = Path(out_dir) / "figures"
+    return [_save(draw_pareto(case, res, refs), figs / "pareto.png"),
+            _save(draw_history(case, res, refs), figs / "history.png"),
+            _save(draw_residual(case, res, refs), figs / "residual.png")]

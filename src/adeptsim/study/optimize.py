@@ -1,0 +1,296 @@
+"""``adeptsim optimize``: the trajectory design problem solved by Optuna, with a durable study.
+
+Decision variables are the case keys of ``optimize.space`` (:mod:`.optimize_space`); every
+trial evaluates its design through the in-process API (:func:`adeptsim.study.evaluate.evaluate`:
+the ``simulate`` stage, the full elastic model of chapter 4, and the ``ik`` and ``profile``
+stages it reuses from the cache), so no subprocess is started per trial.  Metrics of a design:
+
+``total_time``
+    ``t_f + t_s``: the cycle time plus the settling time, after ``t_f``, of the end effector
+    into ``simulation.settle_band`` about its static equilibrium at the place point, with the
+    case's modal damping.  A trajectory that has not settled by the end of the settle window
+    is charged the whole window (``t_f + simulation.settle_time``) and is infeasible under
+    ``settled: true``.  Settling counts because a pick-and-place robot can only release the
+    part once the tool stands still: a shorter ``t_f`` that rings for longer is not faster.
+``max_torque``
+    peak actuator torque of the elastic robot, the larger of the two motors [N m].
+``residual_vibration``, ``rms_accel_error``
+    the ``simulate`` metrics of the same names [m], [m/s^2].
+
+Constraints (``optimize.constraints``) are given to Optuna as normalised violations
+(``trial.set_constraint``; ``<= 0`` is feasible), which its samplers use to rank designs.  A design the case rejects (a blend that does
+not fit, a clothoid pair beyond its ratio limit) or that leaves the workspace or cannot close
+its loops is pruned with the reason in its user attributes: it never stops the study.
+
+The study lives in an Optuna storage (SQLite by default).  It is named after the case and
+stamped with a fingerprint of the problem (base case, space, objectives, constraints); a
+storage whose study of that name has another fingerprint is refused before anything is written.
+Running the same command again resumes: only the trials still missing to reach
+``optimize.trials`` finished (complete or pruned) trials are run.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+from dataclasses import dataclass
+from typing import Any, Callable
+
+from ..errors import AdeptError, InputError
+from .optimize_space import Dimension, check_space, sample
+
+#: Violation recorded for every constraint of a pruned design (simulated ones are O(0.1-1)).
+PRUNED_VIOLATION = 10.0
+
+#: Per-trial metrics recorded in the study and in ``optimize.h5`` (name -> unit).
+METRICS: dict[str, str] = {
+    "total_time": "s", "cycle_time": "s", "settling_time": "s", "settled": "1",
+    "max_torque": "N m", "max_torque_left": "N m", "max_torque_right": "N m",
+    "residual_vibration": "m", "rms_accel_error": "m/s^2", "max_deflection": "m",
+    "max_joint_rate": "rad/s", "min_transmission": "1",
+}
+
+
+def design_metrics(data: dict) -> dict[str, float]:
+    """Metrics (:data:`METRICS`) of the design described by case ``data`` (a dict as the YAML
+    holds, without an ``optimize`` section), from the full elastic simulation."""
+    from ..spec import Case
+    from .evaluate import evaluate
+
+    case = Case.model_validate(data)
+    sim = evaluate(data, stage="simulate")
+    ik = evaluate(data, stage="ik")
+    prof = evaluate(data, stage="profile")
+    t_f = float(prof.get("cycle_time_s") or case.profile.cycle_time)
+    t_s = sim.get("settling_time_s")
+    settled = t_s is not None and math.isfinite(float(t_s))
+    window = float(case.simulation.settle_time)
+    tau = [float(v) for v in sim["max_torque_nm"]]
+    return {
+        "total_time": t_f + (float(t_s) if settled else window),
+        "cycle_time": t_f,
+        "settling_time": float(t_s) if settled else math.nan,
+        "settled": 1.0 if settled else 0.0,
+        "max_torque": max(tau), "max_torque_left": tau[0], "max_torque_right": tau[1],
+        "residual_vibration": float(sim["residual_vibration_m"]),
+        "rms_accel_error": float(sim["rms_accel_error_m_s2"]),
+        "max_deflection": float(sim["max_deflection_m"]),
+        "max_joint_rate": max(float(v) for v in ik["max_joint_rate_rad_s"]),
+        "min_transmission": float(ik["min_transmission"]),
+    }
+
+
+def constraint_names(cons) -> list[str]:
+    names = [k for k in ("max_torque_nm", "max_joint_rate_rad_s", "min_transmission")
+             if getattr(cons, k) is not None]
+    return names + (["settled"] if cons.settled else [])
+
+
+def constraint_values(m: dict, cons) -> list[float]:
+    """Normalised violations of ``optimize.constraints`` (Optuna's convention: <= 0 feasible)."""
+    out = []
+    if cons.max_torque_nm is not None:
+        out.append((m["max_torque"] - cons.max_torque_nm) / cons.max_torque_nm)
+    if cons.max_joint_rate_rad_s is not None:
+        out.append((m["max_joint_rate"] - cons.max_joint_rate_rad_s) / cons.max_joint_rate_rad_s)
+    if cons.min_transmission is not None:
+        out.append((cons.min_transmission - m["min_transmission"]) / cons.min_transmission)
+    if cons.settled:
+        out.append(0.0 if m["settled"] else 1.0)
+    return out
+
+
+def base_data(case) -> dict:
+    """The case's data without its ``optimize`` section: what every trial starts from."""
+    data = case.model_dump(mode="json")
+    data.pop("optimize", None)
+    return data
+
+
+def fingerprint(case) -> str:
+    """Hash of the problem: the base case and the space, objectives and constraints (not the
+    trial count, seed or sampler, which a resumed study may change)."""
+    opt = case.optimize
+    problem = {"case": base_data(case), "space": opt.space, "objectives": list(opt.objectives),
+               "constraints": opt.constraints.model_dump(mode="json")}
+    text = json.dumps(problem, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@dataclass
+class Problem:
+    """What a trial needs: the base data, the dimensions, objectives and constraints."""
+
+    base: dict
+    dims: list[Dimension]
+    objectives: list[str]
+    constraints: Any
+
+    @classmethod
+    def of(cls, case) -> "Problem":
+        opt = case.optimize
+        return cls(base_data(case), check_space(opt.space), list(opt.objectives), opt.constraints)
+
+    def objective(self, trial):
+        """Optuna objective: sample, validate, simulate; prune what cannot be evaluated."""
+        import optuna
+        from pydantic import ValidationError
+
+        from ..spec import Case
+
+        names = constraint_names(self.constraints)
+        try:
+            data, params = sample(trial, self.dims, self.base)
+        except optuna.TrialPruned as exc:
+            self._prune(trial, names, str(exc))
+        trial.set_user_attr("params", params)
+        try:
+            Case.model_validate(data)
+            m = design_metrics(data)
+        except ValidationError as exc:
+            err = exc.errors()[0]
+            loc = ".".join(str(p) for p in err["loc"] if not str(p).startswith(("function-", "literal")))
+            self._prune(trial, names, f"{loc}: {err['msg'].removeprefix('Value error, ')}")
+        except AdeptError as exc:
+            self._prune(trial, names, str(exc))
+        cons = constraint_values(m, self.constraints)
+        trial.set_user_attr("metrics", m)
+        trial.set_user_attr("constraints", cons)
+        for name, value in zip(names, cons):
+            trial.set_constraint(name, value)
+        return tuple(m[o] for o in self.objectives)
+
+    @staticmethod
+    def _prune(trial, names: list[str], reason: str):
+        """Prune a design that cannot be evaluated; it counts as far infeasible for the sampler."""
+        import optuna
+
+        trial.set_user_attr("reason", reason)
+        for name in names:
+            trial.set_constraint(name, PRUNED_VIOLATION)
+        raise optuna.TrialPruned(reason)
+
+
+def make_sampler(case, worker: int = 0):
+    """TPE for one objective, NSGA-II for several (``optimize.sampler``), seeded; worker ``i``
+    of a ``--jobs`` run gets seed + i so that the processes do not draw the same designs."""
+    import optuna
+
+    opt = case.optimize
+    kind = opt.sampler
+    if kind == "auto":
+        kind = "tpe" if len(opt.objectives) == 1 else "nsga2"
+    seed = opt.seed + worker
+    if kind == "tpe":
+        return optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(20, max(5, opt.trials // 10)))
+    if kind == "nsga2":
+        return optuna.samplers.NSGAIISampler(seed=seed,
+                                             population_size=min(40, max(8, opt.trials // 8)))
+    return optuna.samplers.RandomSampler(seed=seed)
+
+
+def open_storage(url: str):
+    """An Optuna RDB storage for ``url``; :class:`InputError` (``--storage``) if it cannot be opened."""
+    import optuna
+
+    import warnings
+
+    kwargs = {"connect_args": {"timeout": 120}} if url.startswith("sqlite") else {}
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            return optuna.storages.RDBStorage(url, engine_kwargs=kwargs, heartbeat_interval=30, grace_period=120)
+    except Exception as exc:  # sqlalchemy/driver errors of every kind: a user's URL
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        raise InputError("--storage", f"cannot open storage '{url}' ({exc.__class__.__name__}: {first[:160]})") from None
+
+
+def check_study(storage, name: str, fp: str, url: str) -> bool:
+    """True if study ``name`` exists in ``storage`` with fingerprint ``fp``, False if absent;
+    :class:`InputError` if it exists with another problem (nothing is written)."""
+    try:
+        sid = storage.get_study_id_from_name(name)
+    except KeyError:
+        return False
+    attrs = storage.get_study_user_attrs(sid)
+    if attrs.get("fingerprint") != fp:
+        raise InputError("--storage", f"{url}: study '{name}' was created with another problem "
+                                      f"(fingerprint {attrs.get('fingerprint')}, this case {fp}: the space, "
+                                      f"objectives, constraints or base case differ); give another --storage or --study")
+    return True
+
+
+def load_or_create(case, storage, name: str, worker: int = 0):
+    import optuna
+
+    opt = case.optimize
+    study = optuna.create_study(study_name=name, storage=storage, sampler=make_sampler(case, worker),
+                                directions=["minimize"] * len(opt.objectives), load_if_exists=True)
+    if "fingerprint" not in study.user_attrs:
+        study.set_user_attr("fingerprint", fingerprint(case))
+        study.set_user_attr("objectives", list(opt.objectives))
+        study.set_user_attr("constraints", constraint_names(opt.constraints))
+    return study
+
+
+def finished(study) -> int:
+    from optuna.trial import TrialState
+
+    return len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.PRUNED)))
+
+
+def best_feasible(study) -> float | None:
+    """Smallest first objective over the feasible complete trials (None if none)."""
+    from optuna.trial import TrialState
+
+    vals = [t.values[0] for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+            if all(c <= 0 for c in t.user_attrs.get("constraints", []))]
+    return min(vals) if vals else None
+
+
+def run_trials(case, storage, name: str, *, worker: int = 0,
+               progress: Callable[[int, int, float | None], None] | None = None) -> None:
+    """Run trials on study ``name`` until ``optimize.trials`` are finished (complete or pruned),
+    counting those of earlier runs and of other processes on the same storage."""
+    import optuna
+    from optuna.study import MaxTrialsCallback
+    from optuna.trial import TrialState
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    total = case.optimize.trials
+    study = load_or_create(case, storage, name, worker)
+    remaining = total - finished(study)
+    if remaining <= 0:
+        return
+    problem = Problem.of(case)
+    callbacks = [MaxTrialsCallback(total, states=(TrialState.COMPLETE, TrialState.PRUNED))]
+    if progress is not None:
+        def cb(st, ft):
+            progress(finished(st), total, best_feasible(st))
+        callbacks.append(cb)
+        progress(total - remaining, total, best_feasible(study))
+    study.optimize(problem.objective, n_trials=remaining, callbacks=callbacks, catch=())
+
+
+def _worker(data: dict, url: str, name: str, worker: int) -> None:  # pragma: no cover - other process
+    """Entry point of a ``--jobs`` process: the same case, storage and study."""
+    from ..spec import Case
+
+    case = Case.model_validate(data)
+    run_trials(case, open_storage(url), name, worker=worker)
+
+
+def start_workers(case, url: str, name: str, jobs: int) -> list:
+    """Start ``jobs - 1`` extra processes on the storage (the caller is the first)."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")
+    procs = []
+    data = copy.deepcopy(case.model_dump(mode="json"))
+    for i in range(1, jobs):
+        p = ctx.Process(target=_worker, args=(data, url, name, i), daemon=True)
+        p.start()
+        procs.append(p)
+    return procs

@@ -1,0 +1,206 @@
+"""The body of ``adeptsim optimize``: open (or resume) the study, run its trials (``--jobs``
+processes on one storage), then write what it found: ``optimize.h5`` (every trial), the
+Pareto front ``pareto.csv``, the best design ``best.yaml`` and the figures.  Every file is
+written under a temporary name and renamed into place."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from ..errors import ArtifactError, InputError
+from .optimize import METRICS, check_study, finished, fingerprint, open_storage, run_trials, start_workers
+from .optimize_results import Results, best_case_yaml, collect, dominated_by_front, evaluate_references, row_json
+
+BEST_MARK = "# written by adeptsim optimize"
+
+
+def default_storage(out_dir: Path) -> str:
+    return f"sqlite:///{Path(out_dir) / 'study.db'}"
+
+
+def write_text_atomic(target: Path, text: str) -> Path:
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, target)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return target
+
+
+def _stage_of(path: Path) -> str | None:
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            return str(f.attrs.get("stage"))
+    except (OSError, KeyError, ValueError, TypeError):
+        return None
+
+
+def guard_outputs(out_dir: Path) -> None:
+    """Refuse to overwrite a ``best.yaml``/``pareto.csv``/``optimize.h5`` that this command did
+    not write (a user's file would be lost)."""
+    out_dir = Path(out_dir)
+    best = out_dir / "best.yaml"
+    if best.exists() and not best.read_text(errors="replace").startswith(BEST_MARK):
+        raise ArtifactError(f"{best}: exists and was not written by adeptsim optimize; refusing to overwrite it")
+    h5 = out_dir / "optimize.h5"
+    if h5.exists() and _stage_of(h5) != "optimize":
+        raise ArtifactError(f"{h5}: exists and is not an optimize artefact; refusing to overwrite it")
+    if (out_dir / "pareto.csv").is_dir() or (out_dir / "figures").is_file():
+        raise ArtifactError(f"{out_dir}: pareto.csv or figures is in the way; give another --out")
+
+
+def prepare(case, out_dir: Path, storage_url: str | None, study_name: str | None):
+    """Check everything a run needs before anything is written: the outputs, the storage and
+    the study's fingerprint.  Returns (storage, url, name)."""
+    guard_outputs(out_dir)
+    name = study_name or case.name
+    if storage_url is None:
+        url = default_storage(out_dir)
+        db = Path(out_dir) / "study.db"
+        if db.exists() and db.is_dir():
+            raise ArtifactError(f"{db}: is a directory; give --storage")
+        Path(out_dir).mkdir(parents=True, exist_ok=True)
+    else:
+        url = storage_url
+    storage = open_storage(url)
+    check_study(storage, name, fingerprint(case), url)
+    return storage, url, name
+
+
+def run(case, out_dir: Path, *, storage_url: str | None = None, study_name: str | None = None, jobs: int = 1,
+        figures: bool = True, progress: Callable[[int, int, float | None], None] | None = None,
+        log: Callable[[str], None] | None = None) -> dict:
+    """Run (or resume) the study of ``case`` and write its outputs in ``out_dir``; return the
+    JSON summary (``best``, ``n_trials``, ``n_feasible``, ``pareto``, ...)."""
+    import optuna
+
+    if case.optimize is None:
+        raise InputError("optimize", "this case has no optimize section (space, objectives, constraints, trials)")
+    if jobs < 1:
+        raise InputError("--jobs", f"must be >= 1, got {jobs}")
+    out_dir = Path(out_dir)
+    storage, url, name = prepare(case, out_dir, storage_url, study_name)
+    procs = start_workers(case, url, name, jobs) if jobs > 1 else []
+    try:
+        run_trials(case, storage, name, worker=0, progress=progress)
+        for p in procs:
+            p.join()
+    finally:
+        for p in procs:
+            if p.is_alive():
+                p.terminate()
+                p.join(5)
+    study = optuna.load_study(study_name=name, storage=storage)
+    res = collect(study, case)
+    refs = []
+    if figures:
+        if log:
+            log("simulating the twelve thesis trajectories of this case for comparison")
+        refs = evaluate_references(case)
+    summary = summarise(case, res, refs, url, name)
+    write_outputs(case, res, refs, summary, out_dir, url, name)
+    if figures:
+        from ..plot.optimize_figures import draw_all
+
+        summary["figures"] = [str(p) for p in draw_all(case, res, refs, out_dir)]
+    return summary
+
+
+def summarise(case, res: Results, refs: list[dict], url: str, name: str) -> dict:
+    from ..artifacts import jsonable
+
+    obj = res.objectives
+    out: dict[str, Any] = {
+        "study": name, "storage": url, "objectives": obj, "constraints": res.constraint_names,
+        "n_trials": sum(r.state in ("COMPLETE", "PRUNED") for r in res.rows),
+        "n_complete": sum(r.state == "COMPLETE" for r in res.rows),
+        "n_pruned": sum(r.state == "PRUNED" for r in res.rows),
+        "n_feasible": res.n_feasible,
+        "best": row_json(res.best, obj) if res.best else None,
+        "pareto": [row_json(r, obj) for r in res.pareto],
+    }
+    if refs:
+        dom = dominated_by_front(res, refs)
+        out["references"] = [{"label": r["label"], "total_time_s": r["total_time"],
+                              "max_torque_nm": r["max_torque"], "dominated": d} for r, d in zip(refs, dom)]
+    return jsonable(out)
+
+
+def pareto_csv(res: Results) -> str:
+    keys = sorted({k for r in res.pareto for k in r.params})
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["trial"] + keys + [f"{m} [{u}]" for m, u in METRICS.items()])
+    for r in res.pareto:
+        w.writerow([r.number] + [r.params.get(k, "") for k in keys]
+                   + [repr(r.metrics.get(m, math.nan)) for m in METRICS])
+    return buf.getvalue()
+
+
+def _column(values: list) -> np.ndarray:
+    import h5py
+
+    if all(v is None or isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+        return np.array([math.nan if v is None else float(v) for v in values])
+    return np.array(["" if v is None else str(v) for v in values], dtype=h5py.string_dtype())
+
+
+def write_outputs(case, res: Results, refs: list[dict], summary: dict, out_dir: Path, url: str, name: str) -> None:
+    import h5py
+
+    from ..artifacts import Quantity, StageResult, write_artifact
+
+    rows = res.rows
+    ds: dict[str, Quantity] = {
+        "trials/number": Quantity(np.array([r.number for r in rows], dtype=int), "1"),
+        "trials/state": Quantity(np.array([r.state for r in rows], dtype=h5py.string_dtype()), "1",
+                                 "COMPLETE, PRUNED (cannot be evaluated: see reason), FAIL (interrupted), RUNNING"),
+        "trials/feasible": Quantity(np.array([r.feasible for r in rows], dtype=np.uint8), "1"),
+        "trials/reason": Quantity(np.array([r.reason for r in rows], dtype=h5py.string_dtype()), "1"),
+        "trials/constraints": Quantity(
+            np.array([r.constraints if len(r.constraints) == len(res.constraint_names) else
+                      [math.nan] * len(res.constraint_names) for r in rows], dtype=float).reshape(len(rows), -1),
+            "1", "normalised violations (<= 0 feasible), columns: " + ", ".join(res.constraint_names)),
+    }
+    for key in sorted({k for r in rows for k in r.params}):
+        ds[f"trials/params/{key}"] = Quantity(_column([r.params.get(key) for r in rows]), "SI",
+                                              "sampled case key (NaN or empty: not set by this trial)")
+    for m, unit in METRICS.items():
+        ds[f"trials/metrics/{m}"] = Quantity(np.array([r.metrics.get(m, math.nan) for r in rows], dtype=float), unit)
+    ds["pareto/trial"] = Quantity(np.array([r.number for r in res.pareto], dtype=int), "1")
+    if refs:
+        ds["reference/label"] = Quantity(np.array([r["label"] for r in refs], dtype=h5py.string_dtype()), "1",
+                                         "the thesis's twelve trajectories of this case at its t_f")
+        for m, unit in METRICS.items():
+            ds[f"reference/{m}"] = Quantity(np.array([r[m] for r in refs], dtype=float), unit)
+    summ = {"n_trials": Quantity(summary["n_trials"], "1"), "n_feasible": Quantity(summary["n_feasible"], "1")}
+    if res.best is not None:
+        for o in res.objectives:
+            summ[f"best_{o}"] = Quantity(res.best.metrics[o], METRICS[o])
+    result = StageResult(datasets=ds, summary=summ, json=summary,
+                         attrs={"study": name, "storage": url, "objectives": list(res.objectives),
+                                "constraint_names": list(res.constraint_names), "fingerprint": fingerprint(case)})
+    out_dir = Path(out_dir)
+    write_artifact(out_dir / "optimize.h5", stage="optimize", case_yaml=case.to_yaml(),
+                   case_hash=case.full_hash(), input_hash=fingerprint(case), upstream={}, result=result)
+    write_text_atomic(out_dir / "pareto.csv", pareto_csv(res))
+    if res.best is not None:
+        write_text_atomic(out_dir / "best.yaml", best_case_yaml(case, res.best))
+    elif (out_dir / "best.yaml").exists():  # ours (guard_outputs): no feasible design any more
+        (out_dir / "best.yaml").unlink()
+
+
+__all__ = ["run", "prepare", "default_storage", "finished"]
