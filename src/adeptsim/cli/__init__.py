@@ -301,10 +301,12 @@ def reproduce_cmd(
         _guards.check_writable(out, kind="folder", option="--out")
         runs = thesis_runs()
         root = out / "artefacts"
-        with ProgressBar("reproduce") as bar:
+        n = len(runs)
+        with ProgressBar("reproduce", lines=True) as bar:
             for i, run in enumerate(runs):
+                bar(i / n, note=f"run {i + 1}/{n}: {run.stage} {run.label}")
                 execute(run, cases_dir, root)
-                bar((i + 1) / len(runs))
+                bar((i + 1) / n, note=f"{i + 1}/{n} runs done")
         log(f"{len(runs)} runs done in {time.monotonic() - t0:.1f} s; writing the report")
         summary = write_report([root], out, figures=figures, title="adeptsim: reproduction of the thesis",
                                log=log, wall_time_s=time.monotonic() - t0)
@@ -330,7 +332,7 @@ def version_cmd() -> None:
 
 def main() -> None:  # console-script entry point
     _guards.run_main(app)
-from . import sweep_cmd  # noqa: E402,F401
-from . import plot_cmd  # noqa: E402,F401
-from . import fecheck_cmd  # noqa: E402,F401
 from . import optimize_cmd  # noqa: E402,F401
+from . import sweep_cmd  # noqa: E402,F401
+from . import fecheck_cmd  # noqa: E402,F401
+from . import plot_cmd  # noqa: E402,F401
