@@ -75,7 +75,7 @@ def _validate(data: dict, source: str):
         err = exc.errors()[0]
         field = ".".join(str(p) for p in err["loc"] if not str(p).startswith(("function-after", "literal")))
         fmt = getattr(spec, "_format_validation_error", None)
-        msg = fmt(source, exc) if fmt else f"{source}: {field}: {err['msg']}"
+        msg = fmt(source, [], exc) if fmt else f"{source}: {field}: {err['msg']}"
         raise InputError(field, msg) from None
 
 
