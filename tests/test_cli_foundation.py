@@ -69,7 +69,7 @@ def test_profile_runs_missing_upstream_and_reuses_fresh(workdir, runner):
     # changing the cycle time must not redo the path (the path does not depend on it)
     res2 = run(runner, "profile", SET1, "--set", "profile.cycle_time=0.5", "--json")
     assert res2.exit_code == 0, res2.stderr
-    assert "running upstream stage 'path'" in res2.stderr  # new override folder
+    assert "running upstream stage 'path'" not in res2.stderr  # path does not read the key: reused
     res3 = run(runner, "profile", SET1, "--json")
     assert "running upstream" not in res3.stderr
     assert (workdir / "outputs/set1/path.h5").stat().st_mtime_ns == mtime
@@ -80,19 +80,28 @@ def test_set_overrides_get_their_own_folder(workdir, runner):
     run(runner, "path", SET1)
     res = run(runner, "path", SET1, "--set", "path.blend.type=polar", "--json")
     assert res.exit_code == 0, res.stderr
-    dirs = sorted(p.name for p in (workdir / "outputs").iterdir())
+    dirs = sorted(p.name for p in (workdir / "outputs").iterdir() if not p.name.startswith("."))  # .store
     assert dirs[0] == "set1" and len(dirs) == 2 and dirs[1].startswith("set1-")
     assert json.loads(res.stdout)["blend_length_m"] == pytest.approx(0.041106, abs=1e-5)
 
 
 def test_stale_upstream_is_rerun(workdir, runner):
+    # the case folder shows artefacts of the store; a view that holds other inputs (here a
+    # polar path copied over the Lame one) is kept in the store and replaced by the right one
+    import shutil
+
     out = workdir / "outputs/set1"
     run(runner, "profile", SET1)
-    # overwrite the path artefact with one of another case at the default location
-    run(runner, "path", SET1, "--set", "path.blend.type=polar", "-o", out / "path.h5")
+    run(runner, "path", SET1, "--set", "path.blend.type=polar", "-o", "polar.h5")
+    shutil.copyfile("polar.h5", "tmp.h5")
+    Path("tmp.h5").replace(out / "path.h5")  # a new file, not a write into the stored one
     res = run(runner, "profile", SET1)
     assert res.exit_code == 0
-    assert "running upstream stage 'path'" in res.stderr
+    assert "held other inputs" in res.stderr
+    with h5py.File(out / "path.h5") as f, h5py.File(out / "profile.h5") as g:
+        assert json.loads(g.attrs["upstream_hashes"])["path"] == f.attrs["input_hash"]
+    with h5py.File("polar.h5") as f:
+        assert (workdir / "outputs/.store/path" / f"{f.attrs['input_hash']}.h5").is_file()
 
 
 def test_explicit_upstream_checked(workdir, runner):

@@ -43,7 +43,7 @@ def test_ik_workspace_map(workdir, runner):
     assert res.exit_code == 0, res.stderr
     out = json.loads(res.stdout)
     assert out["reachable_points"] > 0
-    with h5py.File(workdir / "outputs/set1/workspace.h5") as f:
+    with h5py.File(workdir / "outputs/set1/workspace-grid41.h5") as f:  # --grid is in the name
         assert f["workspace/reachable"].shape == (41, 41)
 
 

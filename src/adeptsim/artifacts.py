@@ -241,12 +241,15 @@ def peek_input_hash(path: Path, stage: str) -> str | None:
         return None
 
 
-def peek_identity(path: Path) -> tuple[str, str] | None:
-    """``(stage, input_hash)`` of an existing artefact of this schema, or None."""
+def peek_attrs(path: Path) -> dict[str, str] | None:
+    """``stage``, ``input_hash`` and ``case_hash`` of an existing artefact of this schema (read
+    without loading its datasets), or None when ``path`` is missing or not such an artefact."""
     try:
+        if not Path(path).is_file():
+            return None
         with h5py.File(path, "r") as f:
             if int(f.attrs.get("schema_version", -1)) != SCHEMA_VERSION or "stage" not in f.attrs:
                 return None
-            return str(f.attrs["stage"]), str(f.attrs.get("input_hash"))
+            return {k: str(f.attrs.get(k, "")) for k in ("stage", "input_hash", "case_hash")}
     except (OSError, KeyError, ValueError, TypeError):
         return None

@@ -15,15 +15,11 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from .artifacts import (SCHEMA_VERSION, Artifact, StageResult, jsonable, memory_artifact, peek_identity,
-                        peek_input_hash, read_artifact, restamp_case, write_artifact)
-from .errors import ArtifactError
+from .artifacts import SCHEMA_VERSION, StageResult, jsonable
 from .spec import Case
 
 StageFn = Callable[..., StageResult]
@@ -191,210 +187,12 @@ def in_store(path: Path) -> bool:
     return STORE in Path(path).parts
 
 
-# ---- running -------------------------------------------------------------------------------------
-
-
-@dataclass
-class Context:
-    """How :func:`obtain` finds and keeps artefacts.  ``write=False``: nothing touches the disk
-    (upstream results live in ``cache`` only)."""
-
-    root: Path = Path("outputs")
-    folder: Path | None = None
-    write: bool = True
-    explicit: dict[str, Path] = field(default_factory=dict)
-    log: Callable[[str], None] | None = None
-    cache: Any = None  # mapping identity -> Artifact (e.g. an LRU); None: no memory cache
-    runs: dict[str, int] = field(default_factory=dict)  # stage -> times it was computed here
-
-    def say(self, msg: str) -> None:
-        if self.log:
-            self.log(msg)
-
-
-def check_artifact(path: Path, stage: str, case: Case, options: dict | None = None) -> Artifact:
-    """Read an artefact given explicitly and refuse it if it was made from other inputs."""
-    art = read_artifact(path, stage)
-    expected = identity(stage, case, options)
-    if art.input_hash != expected:
-        secs = ", ".join(STAGES[stage].sections)
-        raise ArtifactError(
-            f"{path}: this '{stage}' artefact was made from a different case or options "
-            f"(sections {secs}; identity {art.input_hash}, this case needs {expected}); "
-            f"re-run `adeptsim {stage}` for this case or drop the option"
-        )
-    return art
-
-
-def _from_store(stage: str, ident: str, ctx: Context) -> Artifact | None:
-    if not ctx.write:
-        return None
-    sp = store_path(ctx.root, stage, ident)
-    if peek_input_hash(sp, stage) != ident:
-        return None
-    try:
-        return read_artifact(sp, stage)
-    except ArtifactError:
-        return None
-
-
-def _compute(stage: str, case: Case, options: dict, upstream: dict[str, Artifact], ident: str,
-             ctx: Context, run_options: dict) -> Artifact:
-    st = STAGES[stage]
-    key = option_key(stage, case, options)
-    result = st.run(case, upstream, **options, **run_options)
-    ctx.runs[stage] = ctx.runs.get(stage, 0) + 1
-    prov = dict(stage=stage, case_yaml=case.to_yaml(), case_hash=case.full_hash(), input_hash=ident,
-                upstream={u: a.input_hash for u, a in upstream.items()}, options=key)
-    if not ctx.write:
-        return memory_artifact(result=result, **prov)
-    path = write_artifact(store_path(ctx.root, stage, ident), result=result, **prov)
-    return read_artifact(path, stage)
-
-
-def obtain(stage: str, case: Case, ctx: Context, options: dict | None = None, *,
-           reuse: bool = True, **run_options: Any) -> Artifact:
-    """The artefact of ``stage`` for ``case`` and ``options``: an explicit file (checked), the
-    memory cache, the store, or computed now (after its upstream, recursively).  ``run_options``
-    (e.g. ``progress``) reach the stage function but not the identity."""
-    options = dict(options or {})
-    if stage in ctx.explicit:
-        return check_artifact(ctx.explicit[stage], stage, case, options)
-    ident = identity(stage, case, options)
-    if reuse and ctx.cache is not None and ident in ctx.cache:
-        return ctx.cache[ident]
-    art = _from_store(stage, ident, ctx) if reuse else None
-    if art is None:
-        upstream = {}
-        for u in upstream_of(stage, options):
-            u_ident = identity(u, case)
-            fresh = (u in ctx.explicit or (ctx.cache is not None and u_ident in ctx.cache)
-                     or (ctx.write and peek_input_hash(store_path(ctx.root, u, u_ident), u) == u_ident))
-            show_it = ctx.write and ctx.folder is not None and u not in ctx.explicit
-            if not fresh:
-                where = ctx.folder / view_name(u, case) if show_it else f"identity {u_ident}"
-                ctx.say(f"running upstream stage '{u}' -> {where}")
-            upstream[u] = obtain(u, case, ctx)
-            if show_it and upstream[u].path is not None:
-                upstream[u] = show(upstream[u], ctx.folder / view_name(u, case), case, ctx)
-        art = _compute(stage, case, options, upstream, ident, ctx, run_options)
-    if ctx.cache is not None and stage in cached_stages():
-        ctx.cache[ident] = art
-    return art
-
-
 def cached_stages() -> set[str]:
-    """Stages whose results other stages read (worth keeping in memory)."""
+    """Stages whose results other stages read (worth keeping in memory across cases)."""
     ups = {u for st in STAGES.values() for u in st.upstream}
-    ups |= {u for st in STAGES.values() for us in st.option_upstream.values() for u in us}
-    return ups
+    return ups | {u for st in STAGES.values() for us in st.option_upstream.values() for u in us}
 
 
-# ---- showing an artefact in a case folder (or at -o) ----------------------------------------------
+# ---- running (in adeptsim.store; re-exported here) --------------------------------------------------
 
-
-def guard_target(target: Path, ident: str | None = None) -> None:
-    """Refuse a target that would lose something: a folder, a file that is not an adeptsim
-    artefact, a file in the store, or an artefact of other inputs (``ident`` given)."""
-    target = Path(target)
-    if in_store(target):
-        raise ArtifactError(f"{target}: is inside the artefact store ({STORE}/); choose another output")
-    if not target.exists() and not target.is_symlink():
-        return
-    if target.is_dir():
-        raise ArtifactError(f"{target}: output is a directory; give a file name with -o")
-    found = peek_identity(target)
-    if found is None:
-        raise ArtifactError(f"{target}: exists and is not an adeptsim artefact; refusing to overwrite it")
-    if ident is not None and found[1] != ident:
-        raise ArtifactError(f"{target}: holds a '{found[0]}' artefact of other inputs (identity {found[1]}); refusing to "
-                            f"replace it: choose another -o or remove the file")
-
-
-def _adopt(path: Path, root: Path) -> None:
-    """Keep the artefact at ``path`` in the store before its name is reused (nothing is lost)."""
-    found = peek_identity(path)
-    if found is not None:
-        sp = store_path(root, *found)
-        if not sp.exists():
-            sp.parent.mkdir(parents=True, exist_ok=True)
-            _link_or_copy(path, sp)
-
-
-def _link_or_copy(src: Path, dst: Path) -> None:
-    tmp = dst.with_name(f".{dst.name}.tmp-{os.getpid()}")
-    try:
-        try:
-            os.link(src, tmp)
-        except OSError:
-            shutil.copy2(src, tmp)
-        os.replace(tmp, dst)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
-def show(art: Artifact, target: Path, case: Case, ctx: Context) -> Artifact:
-    """Make ``target`` show the stored artefact ``art`` (a hard link when it was made for this very
-    case, else a copy stamped with this case's YAML); returns the artefact read at ``target``."""
-    target = Path(target)
-    if target.exists() and peek_input_hash(target, art.stage) == art.input_hash:
-        try:
-            shown = read_artifact(target, art.stage)
-            if shown.case_hash == case.full_hash():
-                return shown
-        except ArtifactError:
-            pass
-    if target.exists():
-        guard_target(target)  # a user's file or a folder is never replaced
-        _adopt(target, ctx.root)
-        ctx.say(f"{target} held other inputs (kept in the store); now showing {art.input_hash}")
-    target.parent.mkdir(parents=True, exist_ok=True)
-    if art.case_hash == case.full_hash():
-        _link_or_copy(art.path, target)
-    else:
-        restamp_case(art.path, target, case.to_yaml(), case.full_hash())
-    return read_artifact(target, art.stage)
-
-
-def run_stage(stage: str, case: Case, *, root: Path = Path("outputs"), folder: Path | None = None,
-              output: Path | None = None, options: dict | None = None, explicit: dict[str, Path] | None = None,
-              log: Callable[[str], None] | None = None, cache: Any = None, reuse: bool = True,
-              **run_options: Any) -> Artifact:
-    """Run ``stage`` for ``case`` as the CLI does: upstream from the store (computed when
-    missing), the stage itself reused when its identity is stored (``reuse``), shown in the case
-    folder (``folder``, default ``<root>/<name>``) or written to ``output``.  Returns the artefact
-    read at the path shown."""
-    folder = Path(folder) if folder is not None else Path(root) / case.name
-    ctx = Context(root=Path(root), folder=folder, explicit={k: Path(v) for k, v in (explicit or {}).items() if v},
-                  log=log, cache=cache)
-    ident = identity(stage, case, options)
-    target = Path(output) if output is not None else folder / view_name(stage, case, options)
-    if output is not None:
-        guard_target(target, ident)
-    elif target.exists():
-        guard_target(target)
-    if reuse and _from_store(stage, ident, ctx) is not None:
-        ctx.say(f"up to date: {target} (identity {ident}, same inputs)")
-    art = obtain(stage, case, ctx, options, reuse=reuse, **run_options)
-    return show(art, target, case, ctx)
-
-
-#: Keyword arguments of a stage call that do not change its result (never in the identity).
-RUN_OPTIONS = ("progress", "log")
-
-
-def run_for_cli(stage: str, case_file: Path, sets: list[str], output: Path | None,
-                explicit: dict[str, Path] | None = None, log: Callable[[str], None] | None = None,
-                root: Path = Path("outputs"), **options: Any) -> Artifact:
-    """The body of a stage command: load the case (with ``--set`` overrides), run the stage
-    into its case folder (``<root>/<name>``, or ``<root>/<name>-<hash>`` when the overrides
-    change the case) or to ``output``; the artefact returned has the path shown."""
-    from .spec import load_case
-
-    case = load_case(case_file, sets)
-    base = load_case(case_file) if sets else case
-    run_opts = {k: options.pop(k) for k in RUN_OPTIONS if k in options}
-    opts = {k: v for k, v in options.items() if v is not None and v is not False}
-    return run_stage(stage, case, root=root, folder=case_folder(case, root, base), output=output,
-                     options=opts, explicit=explicit, log=log, **run_opts)
+from .store import Context, check_artifact, guard_target, obtain, run_for_cli, run_stage  # noqa: E402,F401

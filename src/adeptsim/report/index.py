@@ -123,12 +123,15 @@ def _get(d: dict, dotted: str):
 
 
 def collect_artifacts(paths: list[Path]) -> list[Path]:
-    """Every ``*.h5`` under the given files/folders (sorted, deterministic)."""
+    """Every ``*.h5`` under the given files/folders (sorted, deterministic), skipping hidden
+    files and folders (temporary files, the artefact store ``.store/``, whose artefacts the
+    case folders show)."""
     files: list[Path] = []
     for p in paths:
         p = Path(p)
         if p.is_dir():
-            files.extend(sorted(q for q in p.rglob("*.h5") if not q.name.startswith(".")))
+            files.extend(sorted(q for q in p.rglob("*.h5")
+                                if not any(part.startswith(".") for part in q.relative_to(p).parts)))
         elif p.exists():
             files.append(p)
         else:

@@ -11,53 +11,13 @@ import numpy as np
 from ..artifacts import Quantity, StageResult
 from ..dynamics.ddm import direct_dynamics
 from ..dynamics.simulate import psd_peaks, simulate_cycle
-from ..errors import InputError
+from ..errors import ClosureError, InputError
 from ..pipeline import register
 from ..spec import Case
 from .ik_stage import _Traj
+from .torques import file_digest, on_case_grid
 
 SECTIONS = ("robot", "gravity", "payload", "path", "profile", "sampling", "ik", "simulation")
-
-
-def load_torques(path: Path, n: int) -> tuple[np.ndarray | None, np.ndarray]:
-    """Torques for ``--direct --torques FILE``: CSV/TXT with columns (t, tau_left, tau_right) or
-    (tau_left, tau_right), ``.npy`` (n, 2) or (n, 3), or a ``simulate`` artefact."""
-    from ..artifacts import read_artifact
-
-    p = Path(path)
-    if not p.is_file():
-        raise InputError("--torques", f"{p}: file not found")
-    try:
-        if p.suffix == ".h5":
-            art = read_artifact(p, "simulate")
-            arr = np.column_stack([art["sim/t"], art["sim/tau"]])
-        elif p.suffix == ".npy":
-            arr = np.load(p)
-        else:
-            arr = np.loadtxt(p, delimiter="," if p.suffix == ".csv" else None, ndmin=2, comments="#")
-    except (ValueError, OSError) as exc:
-        raise InputError("--torques", f"{p}: cannot read torques ({exc})") from None
-    arr = np.asarray(arr, dtype=float)
-    if arr.ndim != 2 or arr.shape[1] not in (2, 3):
-        raise InputError("--torques", f"{p}: expected columns (t, tau_left, tau_right) or (tau_left, tau_right) "
-                                      f"[s, N m], got shape {arr.shape}")
-    if arr.shape[0] != n:
-        raise InputError("--torques", f"{p}: {arr.shape[0]} samples, the simulation of this case has {n} "
-                                      f"time nodes (write them from `adeptsim simulate` or match its time grid)")
-    if not np.all(np.isfinite(arr)):
-        raise InputError("--torques", f"{p}: non-finite values")
-    return (arr[:, 0], arr[:, 1:]) if arr.shape[1] == 3 else (None, arr)
-
-
-def file_digest(path: Path) -> str:
-    """SHA-256 (16 hex) of a file's bytes: the identity of a ``--torques`` file is its content."""
-    import hashlib
-
-    p = Path(path)
-    try:
-        return hashlib.sha256(p.read_bytes()).hexdigest()[:16]
-    except OSError as exc:
-        raise InputError("--torques", f"{p}: cannot read torques ({exc.__class__.__name__})") from None
 
 
 def simulate_key(case: Case, o: dict) -> dict:
@@ -69,6 +29,19 @@ def simulate_key(case: Case, o: dict) -> dict:
     return key
 
 
+def _driven_metrics(m: dict, res, d, tau, band: float, h: float, torques: Path) -> dict:
+    """The metrics of the run driven by a torque file as the main ones (the same definitions,
+    docs/metrics.md, against the same desired motion); the IDM run's under ``idm_``."""
+    from ..dynamics.metrics import compute_metrics
+
+    driven = compute_metrics(res.t, tau, d.q_e, res.X_desired, res.V_desired, res.A_desired, d.X, d.V, d.A,
+                             res.X_static, res.i_f, band, res.uniform, h)
+    head = {k: m[k] for k in ("formulation", "direct")}
+    head.update({"metrics_run": "direct", "torques": str(torques), "torques_sha256": file_digest(torques)})
+    idm = {f"idm_{k}": v for k, v in m.items() if k not in head and k != "metrics_run"}
+    return {**head, **driven, **idm}
+
+
 def simulate_variant(key: dict) -> str:
     parts = ["nonlinear"] if key["formulation"] == "nonlinear" else []
     if key["direct"]:
@@ -78,19 +51,45 @@ def simulate_variant(key: dict) -> str:
     return "-".join(parts) or "linearised"
 
 
+def _at(exc: ClosureError) -> str:
+    return f"t = {exc.t:.3f} s" if getattr(exc, "t", None) is not None else "a time the model does not report"
+
+
+def _idm_closure(exc: ClosureError, case: Case) -> InputError:
+    """A loop-closure failure of the inverse model, in the case's terms."""
+    return InputError("profile.cycle_time",
+                      f"the elastic robot cannot follow this motion (loop closure lost at {_at(exc)} of the "
+                      f"{case.profile.cycle_time:g} s cycle, payload {case.payload:g} kg): lengthen "
+                      f"profile.cycle_time or lower the payload")
+
+
+def _ddm_closure(exc: ClosureError, torques: Path | None) -> InputError:
+    """A loop-closure failure of the direct model driven by a torque file, in the user's terms."""
+    src = f"--torques {torques}" if torques is not None else "--direct"
+    return InputError(src, f"the mechanism cannot follow these torques (loop closure lost at {_at(exc)})")
+
+
 @register("simulate", sections=SECTIONS, upstream=("profile", "ik"), key=simulate_key, variant=simulate_variant)
 def run_simulate(case: Case, upstream: dict, *, direct: bool = False, torques: Path | None = None,
-                 nonlinear: bool = False, progress=None) -> StageResult:
+                 nonlinear: bool = False, progress=None, log=None) -> StageResult:
+    """The IDM run (perfect joint controller) and, with ``direct``, the direct model driven by
+    the IDM's torques or by ``torques`` (a file; its run's metrics are then the main ones and
+    the IDM's carry the prefix ``idm_``)."""
     robot = case.robot.to_core()
     traj = _Traj(upstream["profile"])
     sim = case.simulation
-    res = simulate_cycle(robot, traj, payload=case.payload, gravity=case.gravity,
-                         settle_time=sim.settle_time, damping_ratio=sim.damping_ratio,
-                         settle_band=sim.settle_band, nonlinear=nonlinear,
-                         progress=None if progress is None else (lambda x: progress(x * (0.5 if direct else 1.0))))
-    m = dict(res.metrics)
-    m["formulation"] = "nonlinear" if nonlinear else "linearised"
-    m["direct"] = bool(direct)
+    try:
+        res = simulate_cycle(robot, traj, payload=case.payload, gravity=case.gravity,
+                             settle_time=sim.settle_time, damping_ratio=sim.damping_ratio,
+                             settle_band=sim.settle_band, nonlinear=nonlinear,
+                             progress=None if progress is None else (lambda x: progress(x * (0.5 if direct else 1.0))))
+    except ClosureError as exc:
+        raise _idm_closure(exc, case) from None
+    m = {"formulation": "nonlinear" if nonlinear else "linearised", "direct": bool(direct),
+         "metrics_run": "inverse"}
+    m.update(res.metrics)
+    prof = upstream["profile"].json  # issue 10: every simulate JSON carries the cycle time and shaper duration
+    m.update({k: prof[k] for k in ("cycle_time_s", "shaper_duration_s", "path_deviation_m") if k in prof})
     ds = {
         "sim/t": Quantity(res.t, "s", "time nodes (a repeated time marks a jump of the acceleration)"),
         "sim/q_a": Quantity(res.q_a, "rad", "actuated coordinates (q11, q21)"),
@@ -120,15 +119,13 @@ def run_simulate(case: Case, upstream: dict, *, direct: bool = False, torques: P
     attrs = {"formulation": m["formulation"], "cycle_time_s": res.cycle_time, "i_f": int(res.i_f),
              "settle_time_s": res.settle_time}
     if direct:
-        if torques is not None:
-            t_file, tau = load_torques(torques, res.t.size)
-            if t_file is not None and np.max(np.abs(t_file - res.t)) > 1e-9:
-                raise InputError("--torques", f"{torques}: its time column does not match this case's time nodes")
-        else:
-            tau = res.tau
-        d = direct_dynamics(robot, res.t, tau, res.initial_state(), payload=case.payload, gravity=case.gravity,
-                            damping_ratio=sim.damping_ratio, nonlinear=nonlinear,
-                            progress=None if progress is None else (lambda x: progress(0.5 + 0.5 * x)))
+        tau = res.tau if torques is None else on_case_grid(torques, res.t, log)
+        try:
+            d = direct_dynamics(robot, res.t, tau, res.initial_state(), payload=case.payload, gravity=case.gravity,
+                                damping_ratio=sim.damping_ratio, nonlinear=nonlinear,
+                                progress=None if progress is None else (lambda x: progress(0.5 + 0.5 * x)))
+        except ClosureError as exc:
+            raise _ddm_closure(exc, torques) from None
         ds.update({
             "direct/q_a": Quantity(d.q_a, "rad"), "direct/qd_a": Quantity(d.qd_a, "rad/s"),
             "direct/q_e": Quantity(d.q_e, "m"), "direct/X": Quantity(d.X, "m"),
@@ -139,6 +136,8 @@ def run_simulate(case: Case, upstream: dict, *, direct: bool = False, torques: P
         m["direct_max_q_a_deviation_rad"] = float(np.max(np.abs(d.q_a[cyc] - res.q_a[cyc])))
         m["direct_max_position_deviation_m"] = float(np.max(np.linalg.norm(d.X[cyc] - res.X_actual[cyc], axis=1)))
         attrs["direct_torques"] = str(torques) if torques is not None else "IDM"
+        if torques is not None:
+            m = _driven_metrics(m, res, d, tau, sim.settle_band, h, torques)
     summary = {
         "max_torque": Quantity(np.asarray(m["max_torque_nm"]), "N m"),
         "rms_accel_error": Quantity(m["rms_accel_error_m_s2"], "m/s^2", "eq. 4.1 over 0..t_f"),

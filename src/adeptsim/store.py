@@ -1,0 +1,269 @@
+"""The artefact store: obtain a stage's artefact by its identity, compute it when missing, and
+show it in a case folder (layout in ``docs/artifacts.md``).
+
+``<root>/.store/<stage>/<identity>.h5`` holds one artefact per identity
+(:func:`adeptsim.pipeline.identity`); the case folder ``<root>/<case>/`` shows each stage a
+run used under a readable name (:func:`adeptsim.pipeline.view_name`): a hard link to the stored
+file when it was made for this very case, else a copy stamped with this case's YAML.  A view
+is only ever replaced by another view of the same stage after the artefact it showed is in the
+store, so no run loses an artefact of other inputs; ``-o FILE`` writes the requested artefact
+to FILE only and refuses a FILE that holds an artefact of other inputs.
+"""
+
+from __future__ import annotations
+
+import inspect
+import os
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from .artifacts import (Artifact, memory_artifact, peek_attrs, read_artifact, restamp_case,
+                        write_artifact)
+from .errors import ArtifactError
+from .pipeline import (STAGES, STORE, case_folder, cached_stages, identity, in_store, option_key, store_path,
+                       upstream_of, view_name)
+from .spec import Case
+
+
+@dataclass
+class Context:
+    """How :func:`obtain` finds and keeps artefacts.  ``write=False``: nothing touches the disk
+    (results live in ``cache`` only)."""
+
+    root: Path = Path("outputs")
+    folder: Path | None = None
+    write: bool = True
+    explicit: dict[str, Path] = field(default_factory=dict)
+    log: Callable[[str], None] | None = None
+    cache: Any = None  # mapping identity -> Artifact (e.g. an LRU); None: no memory cache
+
+    def say(self, msg: str) -> None:
+        if self.log:
+            self.log(msg)
+
+    def stored(self, stage: str, ident: str) -> Path | None:
+        """The stored file of ``ident``, or None."""
+        if not self.write:
+            return None
+        sp = store_path(self.root, stage, ident)
+        a = peek_attrs(sp)
+        return sp if a is not None and a["stage"] == stage and a["input_hash"] == ident else None
+
+
+def check_artifact(path: Path, stage: str, case: Case, options: dict | None = None) -> Artifact:
+    """Read an artefact given explicitly and refuse it if it was made from other inputs."""
+    art = read_artifact(path, stage)
+    expected = identity(stage, case, options)
+    if art.input_hash != expected:
+        secs = ", ".join(STAGES[stage].sections)
+        raise ArtifactError(
+            f"{path}: this '{stage}' artefact was made from a different case or options "
+            f"(sections {secs}; identity {art.input_hash}, this case needs {expected}); "
+            f"re-run `adeptsim {stage}` for this case or drop the option")
+    return art
+
+
+def _read_stored(stage: str, ident: str, ctx: Context) -> Artifact | None:
+    sp = ctx.stored(stage, ident)
+    if sp is None:
+        return None
+    try:
+        return read_artifact(sp, stage)
+    except ArtifactError:
+        return None
+
+
+def _upstream(stage: str, case: Case, options: dict, ctx: Context) -> dict[str, Artifact]:
+    """The upstream artefacts of ``stage`` (computed when missing), shown in the case folder."""
+    ups = {}
+    for u in upstream_of(stage, options):
+        u_ident = identity(u, case)
+        fresh = u in ctx.explicit or (ctx.cache is not None and u_ident in ctx.cache) or ctx.stored(u, u_ident)
+        view = ctx.folder / view_name(u, case) if ctx.write and ctx.folder is not None else None
+        if not fresh:
+            ctx.say(f"running upstream stage '{u}' -> {view if view is not None else f'identity {u_ident}'}")
+        ups[u] = obtain(u, case, ctx)
+        if view is not None and u not in ctx.explicit and ups[u].path is not None:
+            link_view(ups[u].path, view, case, ctx)
+    return ups
+
+
+def _compute(stage: str, case: Case, options: dict, ctx: Context, dest: Path | None,
+             run_options: dict) -> Artifact:
+    """Run ``stage`` (after its upstream) and write it to ``dest`` (None: in memory only)."""
+    upstream = _upstream(stage, case, options, ctx)
+    fn = STAGES[stage].run
+    if ctx.log is not None and "log" not in run_options and "log" in inspect.signature(fn).parameters:
+        run_options = {**run_options, "log": ctx.log}
+    result = fn(case, upstream, **options, **run_options)
+    prov = dict(stage=stage, case_yaml=case.to_yaml(), case_hash=case.full_hash(),
+                input_hash=identity(stage, case, options), options=option_key(stage, case, options),
+                upstream={u: a.input_hash for u, a in upstream.items()})
+    if dest is None:
+        return memory_artifact(result=result, **prov)
+    path = write_artifact(dest, result=result, **prov)
+    if in_store(path):
+        path.chmod(0o444)  # a stored artefact (and its hard-linked views) is not written in place
+    return read_artifact(path, stage)
+
+
+def obtain(stage: str, case: Case, ctx: Context, options: dict | None = None, *,
+           reuse: bool = True, **run_options: Any) -> Artifact:
+    """The artefact of ``stage`` for ``case`` and ``options``: an explicit file (checked), the
+    memory cache, the store, or computed now into the store (after its upstream, recursively).
+    ``run_options`` (e.g. ``progress``) reach the stage function but not the identity."""
+    options = dict(options or {})
+    if stage in ctx.explicit:
+        return check_artifact(ctx.explicit[stage], stage, case, options)
+    ident = identity(stage, case, options)
+    if reuse and ctx.cache is not None and ident in ctx.cache:
+        return ctx.cache[ident]
+    art = _read_stored(stage, ident, ctx) if reuse else None
+    if art is None:
+        dest = store_path(ctx.root, stage, ident) if ctx.write else None
+        art = _compute(stage, case, options, ctx, dest, run_options)
+    if ctx.cache is not None and stage in cached_stages():
+        ctx.cache[ident] = art
+    return art
+
+
+# ---- case folders and -o ---------------------------------------------------------------------------
+
+
+def guard_target(target: Path, ident: str | None = None) -> None:
+    """Refuse a target that would lose something: a folder, a file that is not an adeptsim
+    artefact, a file in the store, or (``ident`` given) an artefact of other inputs."""
+    target = Path(target)
+    if in_store(target):
+        raise ArtifactError(f"{target}: is inside the artefact store ({STORE}/); choose another output")
+    if not target.exists() and not target.is_symlink():
+        return
+    if target.is_dir():
+        raise ArtifactError(f"{target}: output is a directory; give a file name with -o")
+    found = peek_attrs(target)
+    if found is None:
+        raise ArtifactError(f"{target}: exists and is not an adeptsim artefact; refusing to overwrite it")
+    if ident is not None and found["input_hash"] != ident:
+        raise ArtifactError(f"{target}: holds a '{found['stage']}' artefact of other inputs (identity "
+                            f"{found['input_hash']}); refusing to replace it: choose another -o or remove the file")
+
+
+def _link_or_copy(src: Path, dst: Path) -> None:
+    tmp = dst.with_name(f".{dst.name}.tmp-{os.getpid()}")
+    try:
+        try:
+            os.link(src, tmp)
+        except OSError:
+            shutil.copy2(src, tmp)
+        os.replace(tmp, dst)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _adopt(path: Path, root: Path) -> None:
+    """Keep the artefact at ``path`` in the store before its name is reused (nothing is lost)."""
+    a = peek_attrs(path)
+    if a is not None:
+        sp = store_path(root, a["stage"], a["input_hash"])
+        if not sp.exists():
+            sp.parent.mkdir(parents=True, exist_ok=True)
+            _link_or_copy(path, sp)
+
+
+def link_view(src: Path, target: Path, case: Case, ctx: Context) -> None:
+    """Make ``target`` show the artefact at ``src`` for ``case``: a hard link when ``src`` was
+    made for this very case, else a copy stamped with this case's YAML (same identity)."""
+    src, target = Path(src), Path(target)
+    a = peek_attrs(src)
+    if a is None:
+        raise ArtifactError(f"{src}: cannot read artefact")
+    t = peek_attrs(target)
+    if t is not None and t["input_hash"] == a["input_hash"] and t["case_hash"] == case.full_hash():
+        return
+    if target.exists():
+        guard_target(target)  # a user's file or a folder is never replaced
+        _adopt(target, ctx.root)
+        if t is not None and t["input_hash"] != a["input_hash"]:
+            ctx.say(f"{target} held other inputs (kept in {ctx.root / STORE}); it now shows {a['input_hash']}")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    if a["case_hash"] == case.full_hash():
+        _link_or_copy(src, target)
+    else:
+        restamp_case(src, target, case.to_yaml(), case.full_hash())
+
+
+def _show_upstream(stage: str, case: Case, options: dict, ctx: Context) -> None:
+    """Show in the case folder every stored upstream artefact of ``stage`` (recursively)."""
+    for u in upstream_of(stage, options):
+        if u in ctx.explicit:
+            continue
+        sp = ctx.stored(u, identity(u, case))
+        if sp is not None:
+            link_view(sp, ctx.folder / view_name(u, case), case, ctx)
+            _show_upstream(u, case, {}, ctx)
+
+
+def _all_upstream(stage: str, options: dict) -> set[str]:
+    out = set()
+    for u in upstream_of(stage, options):
+        out |= {u} | _all_upstream(u, {})
+    return out
+
+
+def run_stage(stage: str, case: Case, *, root: Path = Path("outputs"), folder: Path | None = None,
+              output: Path | None = None, options: dict | None = None, explicit: dict[str, Path] | None = None,
+              log: Callable[[str], None] | None = None, cache: Any = None, reuse: bool = True,
+              **run_options: Any) -> Artifact:
+    """Run ``stage`` for ``case`` as the CLI does: upstream from the store (computed when
+    missing), the stage itself reused when its identity is stored (``reuse``), shown in the case
+    folder (``folder``, default ``<root>/<name>``) or written to ``output`` only.  Returns the
+    artefact read at the path shown."""
+    options = dict(options or {})
+    folder = Path(folder) if folder is not None else Path(root) / case.name
+    ctx = Context(root=Path(root), folder=folder, explicit={k: Path(v) for k, v in (explicit or {}).items() if v},
+                  log=log, cache=cache)
+    ident = identity(stage, case, options)
+    for u in sorted(_all_upstream(stage, options) & set(ctx.explicit)):
+        check_artifact(ctx.explicit[u], u, case)  # an explicit upstream is always checked
+    target = Path(output) if output is not None else folder / view_name(stage, case, options)
+    guard_target(target, ident if output is not None else None)
+    stored = ctx.stored(stage, ident) if reuse else None
+    if output is None:
+        if stored is not None:
+            ctx.say(f"up to date: {target} (identity {ident}, same inputs)")
+        art = obtain(stage, case, ctx, options, reuse=reuse, **run_options)
+        link_view(art.path, target, case, ctx)
+    else:
+        if reuse and peek_attrs(target) is not None:
+            ctx.say(f"up to date: {target} (identity {ident}, same inputs)")
+        elif stored is not None:
+            ctx.say(f"{target}: copied from {stored} (identity {ident}, same inputs)")
+            target.parent.mkdir(parents=True, exist_ok=True)
+            restamp_case(stored, target, case.to_yaml(), case.full_hash())
+        else:
+            _compute(stage, case, options, ctx, target, run_options)
+    _show_upstream(stage, case, options, ctx)
+    return read_artifact(target, stage)
+
+
+#: Keyword arguments of a stage call that do not change its result (never in the identity).
+RUN_OPTIONS = ("progress", "log")
+
+
+def run_for_cli(stage: str, case_file: Path, sets: list[str], output: Path | None,
+                explicit: dict[str, Path] | None = None, log: Callable[[str], None] | None = None,
+                root: Path = Path("outputs"), **options: Any) -> Artifact:
+    """The body of a stage command: load the case (with ``--set`` overrides), run the stage
+    into its case folder (``<root>/<name>``, or ``<root>/<name>-<hash>`` when the overrides
+    change the case) or to ``output``; the artefact returned has the path shown."""
+    from .spec import load_case
+
+    case = load_case(case_file, sets)
+    base = load_case(case_file) if sets else case
+    run_opts = {k: options.pop(k) for k in RUN_OPTIONS if k in options}
+    opts = {k: v for k, v in options.items() if v is not None and v is not False}
+    return run_stage(stage, case, root=root, folder=case_folder(case, root, base), output=output,
+                     options=opts, explicit=explicit, log=log, **run_opts)
