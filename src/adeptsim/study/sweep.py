@@ -103,6 +103,19 @@ def identity_of(sweep: Sweep, case: SweepCase) -> str | None:
         return None
 
 
+def invalid_case(sweep: Sweep, case: SweepCase) -> str | None:
+    """The one-line message if ``case`` does not validate (checked on the client, cheaply), else None."""
+    from .evaluate import resolve_case
+
+    try:
+        resolve_case(sweep.base_data, list(case.overrides))
+    except AdeptError as exc:
+        return " ".join(str(exc).split())
+    except Exception as exc:  # noqa: BLE001  a validator's own failure is this case's failure
+        return f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+    return None
+
+
 def fresh_rows(sweep: Sweep, out_dir: Path, ids: dict[int, str]) -> list[dict]:
     """Rows of an earlier run of this sweep that need no new evaluation: ``ok``, the same
     ``case_id``, and an artefact that still holds the identity this case has now."""
@@ -231,7 +244,13 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, schedu
     ids = {c.index: c.case_id(sweep.base_data, sweep.stage, sweep.options) for c in sweep.cases}
     kept = fresh_rows(sweep, out_dir, ids) if resume else []
     done_ids = {r["case"] for r in kept}
-    todo = [c for c in sweep.cases if c.index not in done_ids]
+    todo, invalid = [], []
+    for c in sweep.cases:
+        if c.index in done_ids:
+            continue
+        err = invalid_case(sweep, c)
+        (invalid if err else todo).append((c, err))
+    todo = [c for c, _ in todo]
     client = cluster = None
     if todo:
         try:
@@ -247,6 +266,12 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, schedu
     futures: dict = {}
     try:
         table.start(kept)
+        for case, err in invalid:  # a bad combination of values: recorded without a worker
+            table.add(_row(case, ids[case.index], _failed(err)))
+            summary.done += 1
+            summary.failed += 1
+            if len(summary.failures) < 20:
+                summary.failures.append(f"case {case.index}: {err}")
         if log and kept:
             log(f"resuming: {len(kept)} cases already done with fresh artefacts, {len(todo)} to run")
         if client is not None:

@@ -1,0 +1,129 @@
+"""adeptsim sweep: bad input ends in one line and exit 2 with nothing written; a small sweep
+on a local Dask cluster equals the same cases run one by one with `adeptsim simulate --json`;
+a failed case is recorded and the sweep goes on; resume; a dead worker's case is re-run."""
+
+from __future__ import annotations
+
+import json
+import socket
+from pathlib import Path
+
+import pytest
+import yaml
+
+from cli_helpers import failed_cleanly, run
+
+from adeptsim.study.sweep_table import read_h5, read_rows
+
+
+def sweep_file(data: dict, name: str = "s.yaml") -> Path:
+    p = Path(name)
+    p.write_text(yaml.safe_dump(data))
+    return p
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def nothing_written(root: Path) -> bool:
+    return not (root / "outputs").exists()
+
+
+BAD = [
+    ({"base": "cases/thesis/set2.yaml", "grid": {"payload": [1.0], "profile.lawz": ["poly7"]}}, [],
+     ["s.yaml", "grid.profile.lawz", "unknown key 'lawz'"]),
+    ({"base": "cases/thesis/set2.yaml", "zip": {"payload": [1.0, 2.0], "profile.cycle_time": [0.3]}}, [],
+     ["s.yaml", "zip", "equal lengths", "payload: 2", "profile.cycle_time: 1"]),
+    ({"base": "cases/thesis/set2.yaml", "stage": "ik", "grid": {"payload": [1.0]}},
+     ["--scheduler", "tcp://127.0.0.1:{port}", "--timeout", "1"], ["--scheduler", "cannot reach", "127.0.0.1"]),
+    ({"base": "cases/thesis/set2.yaml", "stage": "ik", "grid": {"payload": [1.0]}},
+     ["--out", "/proc/adeptsim-sweep"], ["--out", "/proc/adeptsim-sweep", "not writable"]),
+    ({"base": "cases/thesis/set2.yaml", "stage": "ik", "grid": {"payload": [1.0]}},
+     ["--out", "cases/thesis/set2.yaml/sub"], ["--out", "not writable"]),
+    ({"base": "cases/thesis/set2.yaml", "stage": "ik", "grid": {"payload": [1.0]}},
+     ["--plot", "payload", "profile.law", "max_torque_nm_0"], ["--plot KEY_Y", "'profile.law' is not a swept key"]),
+]
+
+
+@pytest.mark.parametrize("data, args, needles", BAD)
+def test_bad_input_one_line_exit_2_nothing_written(workdir, runner, data, args, needles):
+    port = free_port()
+    p = sweep_file(data)
+    args = [a.format(port=port) for a in args]
+    res = run(runner, "sweep", p, *args)
+    failed_cleanly(res, *[n.format(port=port) for n in needles])
+    assert nothing_written(workdir)
+    assert not Path("/proc/adeptsim-sweep").exists()
+
+
+def test_a_users_table_is_not_overwritten(workdir, runner):
+    p = sweep_file({"base": "cases/thesis/set2.yaml", "stage": "ik", "grid": {"payload": [1.0]}})
+    Path("mine").mkdir()
+    Path("mine/sweep.csv").write_text("a,b\n1,2\n")
+    failed_cleanly(run(runner, "sweep", p, "--out", "mine"), "mine/sweep.csv", "not a sweep table")
+    assert Path("mine/sweep.csv").read_text() == "a,b\n1,2\n"
+
+
+@pytest.mark.slow
+def test_sweep_equals_one_by_one_records_failures_and_resumes(workdir, runner):
+    """Three simulate cases (one a bad combination of values) on 2 local workers, then each
+    case with `adeptsim simulate --set ... --json`: the same numbers; the failed case is a row
+    with its message; exit 1; a second run evaluates nothing again."""
+    short = {"simulation.settle_time": 0.02}
+    base = yaml.safe_load(Path("cases/thesis/set1.yaml").read_text())
+    base.update(name="sw")
+    base.setdefault("simulation", {})["settle_time"] = short["simulation.settle_time"]
+    Path("base.yaml").write_text(yaml.safe_dump(base))
+    p = sweep_file({"base": "base.yaml", "stage": "simulate",
+                    "zip": {"payload": [0.1, 3.0, 0.1], "profile.accel_fraction": [None, None, 0.2]}})
+    res = run(runner, "sweep", p, "--workers", "2", "--json")
+    assert res.exit_code == 1, res.stderr
+    summary = json.loads(res.stdout)
+    assert summary["cases"] == 3 and summary["ok"] == 2 and summary["failed"] == 1
+    rows = read_rows(Path("outputs/s/sweep.csv"))
+    assert [r["case"] for r in rows] == [0, 1, 2]
+    assert [r["status"] for r in rows] == ["ok", "ok", "failed"]
+    assert "accel_fraction" in rows[2]["error"] and "trapezoid" in rows[2]["error"]
+    cols, h5 = read_h5(Path("outputs/s/sweep.h5"))
+    assert list(h5["status"]) == ["ok", "ok", "failed"]
+    for r in rows[:2]:
+        assert Path(r["artifact"]).is_file()
+        one = run(runner, "simulate", "base.yaml", "--set", f"payload={r['payload']}", "--json")
+        assert one.exit_code == 0, one.stderr
+        ref = json.loads(one.stdout)
+        for key in ("rms_accel_error_m_s2", "max_deflection_m", "residual_vibration_m", "n_steps"):
+            assert r[key] == pytest.approx(ref[key], rel=1e-12), key
+        assert [r["max_torque_nm_0"], r["max_torque_nm_1"]] == pytest.approx(ref["max_torque_nm"], rel=1e-12)
+        assert h5["max_deflection_m"][r["case"]] == pytest.approx(ref["max_deflection_m"], rel=1e-12)
+    # a heavier payload deflects more (a physical check that the keys reached the cases)
+    assert rows[1]["max_deflection_m"] > rows[0]["max_deflection_m"]
+    again = run(runner, "sweep", p, "--workers", "1", "--json")  # nothing to run: no cluster
+    assert again.exit_code == 1
+    s2 = json.loads(again.stdout)
+    assert s2["reused"] == 2 and s2["failed"] == 1
+    assert [r["max_deflection_m"] for r in read_rows(Path("outputs/s/sweep.csv"))][:2] == \
+        [r["max_deflection_m"] for r in rows[:2]]
+
+
+@pytest.mark.slow
+def test_a_dead_workers_case_is_run_again(workdir):
+    """The evaluator kills its worker on the first attempt at a case; Dask re-runs the case on
+    a live worker and the row is ok.  A case that leaves the workspace fails on its worker and
+    is recorded with its message."""
+    from adeptsim.study.sweep import run_sweep
+    from adeptsim.study.sweep_spec import load_sweep
+
+    import test_sweep_helpers
+
+    p = sweep_file({"base": "cases/thesis/set2.yaml", "stage": "modal",
+                    "zip": {"payload": [1.0, 1.0], "path.pick": [[-0.175, 0.325], [0.0, 0.9]]}})
+    s = run_sweep(load_sweep(p), Path("outputs/s"), workers=2, evaluator=test_sweep_helpers.die_once,
+                  out_root=Path("outputs"))
+    rows = read_rows(Path("outputs/s/sweep.csv"))
+    assert s.failed == 1 and [r["status"] for r in rows] == ["ok", "failed"], rows
+    assert len(list(Path("outputs").glob("died-*"))) == 2        # each case killed one worker first
+    assert rows[0]["frequencies_hz_0_0"] > 0 and Path(rows[0]["artifact"]).is_file()
+    assert "0.9" in rows[1]["error"] or "reach" in rows[1]["error"].lower(), rows[1]["error"]

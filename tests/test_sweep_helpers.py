@@ -1,0 +1,19 @@
+"""Evaluators for the sweep tests (imported by the Dask workers, which get the test process's
+sys.path): a worker that dies on its first attempt at a case.  No tests here."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+
+def die_once(case, *, overrides=None, stage="simulate", options=None, write=False, out_root="outputs"):
+    """Kill this worker process the first time a case is seen (marker file), then evaluate it."""
+    from adeptsim.study.evaluate import evaluate
+
+    marker = Path(out_root) / f"died-{abs(hash(tuple(overrides or ()))) % 10**8}"
+    if not marker.exists():
+        marker.parent.mkdir(parents=True, exist_ok=True)
+        marker.write_text(str(os.getpid()))
+        os._exit(1)
+    return evaluate(case, overrides=overrides, stage=stage, options=options, write=write, out_root=out_root)
