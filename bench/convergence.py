@@ -3,6 +3,10 @@
 Run: ``.venv/bin/python bench/convergence.py > /tmp/conv.md`` and paste into
 ``docs/convergence.md``.  The same number of modes ``n`` is used on every link (``n`` bending
 modes on each proximal link, ``n`` axial modes on each distal link, ``n_e = 4 n``).
+
+``--distal``: instead, the first four frequencies with ``robot.distal.bending_modes`` = 0..6
+(3 proximal bending and 3 distal axial modes), next to the FE model of ``adeptsim fecheck``
+with 8 and 16 ANCF elements per link when Exudyn is installed (issue 14).
 """
 
 from __future__ import annotations
@@ -12,6 +16,8 @@ import numpy as np
 from adeptsim import reference
 from adeptsim.model import modal
 from adeptsim.robot import Link, Robot
+
+import sys
 
 
 def main() -> None:
@@ -39,5 +45,37 @@ def main() -> None:
         print("| 3 vs 6 modes [%] | " + " | ".join(f"{v:+.3f}" for v in d6) + " |")
 
 
+def distal() -> None:
+    ref = reference.load()["table_2_3"]
+    X = np.array(ref["points"], dtype=float)
+    base = Robot()
+    f = {}
+    for nb in range(0, 7):
+        r = Robot(distal=Link(base.distal.length, base.distal.diameter, 3, nb))
+        f[nb] = modal.frequencies(r, X, n=4)
+    fe = {}
+    try:
+        from adeptsim.fe.model import build_fe
+        from adeptsim.fe.modal import fe_modes
+
+        for ne in (8, 16):
+            fe[ne] = np.array([fe_modes(build_fe(base, x, n_elements=ne), base, 4)["frequencies_hz"] for x in X])
+    except ImportError:
+        pass
+    heads = " | ".join(f"[{x:g}, {y:g}]" for x, y in X)
+    for i in range(4):
+        print(f"\n**f{i + 1} [Hz]**\n")
+        print(f"| distal bending modes | {heads} |")
+        print("|---" * (len(X) + 1) + "|")
+        for nb in f:
+            print(f"| {nb} | " + " | ".join(f"{v:.2f}" for v in f[nb][:, i]) + " |")
+        for ne in fe:
+            print(f"| FE, {ne} elements/link | " + " | ".join(f"{v:.2f}" for v in fe[ne][:, i]) + " |")
+        if 16 in fe:
+            for nb in (0, 2, 3):
+                d = (f[nb][:, i] / fe[16][:, i] - 1) * 100
+                print(f"| {nb} modes vs FE 16 [%] | " + " | ".join(f"{v:+.2f}" for v in d) + " |")
+
+
 if __name__ == "__main__":
-    main()
+    distal() if "--distal" in sys.argv[1:] else main()

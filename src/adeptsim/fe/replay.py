@@ -110,7 +110,9 @@ def replay(robot: Robot, t: np.ndarray, q_a: np.ndarray, qd_a: np.ndarray, *, X_
     from scipy.interpolate import CubicHermiteSpline
 
     t = np.asarray(t, dtype=float)
-    spline = CubicHermiteSpline(t, q_a, qd_a, axis=0)
+    # a repeated time marks a jump of the acceleration (q_a, qd_a are continuous there): keep one
+    keep = np.concatenate([[True], np.diff(t) > 0])
+    spline = CubicHermiteSpline(t[keep], np.asarray(q_a)[keep], np.asarray(qd_a)[keep], axis=0)
     # static equilibrium at the place pose: a second model built there
     place = build_fe(robot, X_place, n_elements=n_elements, payload=payload, gravity=gravity)
     q_end = np.asarray(q_a[-1], dtype=float)
@@ -138,7 +140,7 @@ def replay(robot: Robot, t: np.ndarray, q_a: np.ndarray, qd_a: np.ndarray, *, X_
             sens[f"l{c}{leg}"] = mbs.AddSensor(ii.SensorObject(objectNumber=obj, storeInternal=True,
                                                                 outputVariableType=exu.OutputVariableType.Force))
     mbs.Assemble()
-    h = float(np.median(np.diff(t))) if dt is None else float(dt)
+    h = float(np.median(np.diff(t[keep]))) if dt is None else float(dt)
     n_steps = int(round(t_end / h))
     settings = _settings(exu, end_time=t_end, n_steps=n_steps)
     if progress is not None:
