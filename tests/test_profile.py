@@ -17,7 +17,7 @@ laws = st.one_of(st.just(Poly7()), st.just(BangBang()), taus.map(lambda tau: Tra
 
 
 def test_registry():
-    assert set(LAWS) == {"poly7", "trapezoid", "bangbang"}
+    assert {"poly7", "trapezoid", "bangbang"} <= set(LAWS)  # + jerk_limited, time_optimal (issue 10)
     assert isinstance(get_law("trapezoid", accel_fraction=0.125), Trapezoid)
     assert get_law("trapezoid").accel_fraction == 0.25
     assert isinstance(get_law("poly7"), Poly7) and isinstance(get_law("bangbang"), BangBang)

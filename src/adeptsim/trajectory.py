@@ -25,7 +25,8 @@ from scipy.optimize import brentq, minimize_scalar
 
 from adeptsim.errors import InputError
 
-__all__ = ["Trajectory", "Peaks", "evaluate_trajectory", "sample_trajectory", "trajectory_peaks"]
+__all__ = ["Trajectory", "Peaks", "evaluate_trajectory", "sample_trajectory", "trajectory_peaks", "jump_grid",
+           "path_deviation"]
 
 
 @dataclass(frozen=True)
@@ -94,10 +95,16 @@ def evaluate_trajectory(path, law, cycle_time: float, t) -> Trajectory:
     velocity = tangent * sigma_dot[:, None]
     normal_accel = curvature * sigma_dot**2
     acceleration = tangent * sigma_ddot[:, None] + normal * normal_accel[:, None]
+    speed, accel_norm = np.abs(sigma_dot), np.hypot(sigma_ddot, normal_accel)
+    if getattr(law, "space", "path") == "task":
+        # shaped in task space (adeptsim.profile.shaped): the position is the convolution of
+        # the base trajectory's positions; sigma(t) stays the path-space shaped coordinate
+        position, velocity, acceleration = law.task_motion(path, t)
+        speed, accel_norm = np.linalg.norm(velocity, axis=1), np.linalg.norm(acceleration, axis=1)
     return Trajectory(
         t=t, eta=eta, sigma=sigma, sigma_dot=sigma_dot, sigma_ddot=sigma_ddot, sigma_dddot=sigma_dddot,
-        position=position, velocity=velocity, acceleration=acceleration, speed=np.abs(sigma_dot),
-        accel_norm=np.hypot(sigma_ddot, normal_accel), curvature=curvature,
+        position=position, velocity=velocity, acceleration=acceleration, speed=speed,
+        accel_norm=accel_norm, curvature=curvature,
     )
 
 
@@ -120,7 +127,27 @@ def sample_trajectory(path, law, cycle_time: float, rate: float) -> Trajectory:
     if n < 2:
         raise InputError("sampling.rate", f"rate = {rate:g} Hz gives fewer than 2 samples in t_f = {t_f:g} s")
     t = np.arange(n) / rate  # uniform grid; a last time past t_f is at rest at the place point
+    if getattr(law, "jump_nodes", False):
+        t = jump_grid(t, np.asarray(law.breakpoints, dtype=float) * t_f, t_f, rate)
     return evaluate_trajectory(path, law, t_f, t)
+
+
+def jump_grid(t: np.ndarray, jumps: np.ndarray, t_f: float, rate: float) -> np.ndarray:
+    """The uniform grid ``t`` cut at ``t_f`` and with ``t_f`` and every jump time as nodes.
+
+    For laws that are not one of the analytic laws (shaped, jerk-limited, time-optimal): their
+    breakpoints fall anywhere, and a node at each one lets the simulation carry the
+    acceleration jump exactly (a breakpoint is sampled with the piece before it, the left
+    limit; :func:`adeptsim.dynamics.simulate.desired_motion` recovers the right limit from the
+    sampled velocity).  A jump within ``1e-6`` of a sample spacing of a grid node replaces it.
+    """
+    h = 1.0 / rate
+    t = t[t < t_f - 1e-6 * h]
+    extra = np.concatenate([jumps[(jumps > 0) & (jumps < t_f)], [t_f]])
+    near = np.abs(t[np.clip(np.rint(extra * rate).astype(int), 0, t.size - 1)] - extra) <= 1e-6 * h
+    keep = np.ones(t.size, bool)
+    keep[np.clip(np.rint(extra[near] * rate).astype(int), 0, t.size - 1)] = False
+    return np.unique(np.concatenate([t[keep], extra]))
 
 
 def _eta_of_sigma(law, path_length: float, sigma: float) -> float:
@@ -178,3 +205,16 @@ def trajectory_peaks(path, law, cycle_time: float) -> Peaks:
     best_eta = min(x for v, x in found if v >= best_val * (1.0 - 1e-12))  # earliest of equal peaks
     return Peaks(max_speed=L * s1_max / t_f, max_accel=best_val / t_f**2,
                  t_max_speed=eta_v * t_f, t_max_accel=best_eta * t_f)
+
+
+def path_deviation(path, position, sigma_guess) -> np.ndarray:
+    """Distance [m] from each point of ``position`` ``(n, 2)`` to the geometric path: the foot
+    point is found by Newton steps on the arc length from ``sigma_guess`` (``(n,)`` [m])
+    (``sigma += (X - P(sigma)) . T(sigma)``, projected to ``[0, L]``)."""
+    L = path.length
+    sig = np.clip(np.asarray(sigma_guess, dtype=float), 0.0, L)
+    X = np.asarray(position, dtype=float)
+    for _ in range(8):
+        P_, T_, _ = path.evaluate(sig)
+        sig = np.clip(sig + np.einsum("ij,ij->i", X - P_, T_), 0.0, L)
+    return np.linalg.norm(X - path.evaluate(sig)[0], axis=1)

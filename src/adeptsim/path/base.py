@@ -32,7 +32,6 @@ from abc import ABC, abstractmethod
 from typing import ClassVar
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline
 
 from adeptsim.errors import InputError
 
@@ -136,6 +135,8 @@ class PhiBlend(Blend):
         panel = (b - a) * (self._speed(nodes) @ self._gl_w)
         self._cum = np.concatenate([[0.0], np.cumsum(panel)])
         self._length = float(self._cum[-1])
+        from scipy.interpolate import CubicHermiteSpline  # lazy: keeps `import adeptsim.spec` light
+
         self._guess = CubicHermiteSpline(self._cum, edges, 1.0 / self._speed(edges))
 
     # -- quadrant-frame curve, supplied by subclasses ------------------------------------

@@ -5,14 +5,24 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import brentq
-from scipy.special import fresnel
 
 from adeptsim.errors import InputError
 
 from .base import Blend, _check_ray, register_blend
 
 __all__ = ["ClothoidBlend", "fresnel_thesis", "ray_ratio_limit", "admissible_e"]
+
+
+def fresnel(z):  # scipy imported on first use: keeps `import adeptsim.spec` light
+    from scipy.special import fresnel as _fresnel
+
+    return _fresnel(z)
+
+
+def brentq(*args, **kwargs):
+    from scipy.optimize import brentq as _brentq
+
+    return _brentq(*args, **kwargs)
 
 ALPHA = 0.5 * math.pi  #: turning angle of an Adept-cycle corner [rad]
 

@@ -11,8 +11,15 @@ from .base import Law, MotionLaw, get_law, numeric_peak_rate
 from .poly7 import Poly7
 from .trapezoid import Trapezoid
 from .bangbang import BangBang
+from .jerk_limited import JerkLimited
+from .time_optimal import TimeOptimal
+from .shapers import EI, MZV, ZV, ZVD, Shaper, TwoHumpEI, get_shaper, sensitivity
+from .shaped import ShapedLaw, shape_law
+from .context import LawContext, Motors
 
 __all__ = [
     "LAWS", "SHAPERS", "law_names", "shaper_names", "register_law", "register_shaper",
     "Law", "MotionLaw", "get_law", "numeric_peak_rate", "Poly7", "Trapezoid", "BangBang",
+    "JerkLimited", "TimeOptimal", "Shaper", "ZV", "ZVD", "MZV", "EI", "TwoHumpEI", "get_shaper",
+    "sensitivity", "ShapedLaw", "shape_law", "LawContext", "Motors",
 ]

@@ -29,10 +29,19 @@ def cell_md(c: Cell) -> str:
     return f"{_num(c.ours)} / {_num(c.thesis)}{d}"
 
 
+def _verdict_text(t: Table) -> str:
+    """The verdict without a leading repetition of the status (``differs: ...``)."""
+    v = t.verdict
+    for word in (t.status, "differs", "qualitative"):
+        if v.lower().startswith(word + ":"):
+            return v[len(word) + 1:].lstrip()
+    return v
+
+
 def table_md(t: Table, figure_dir: str | None = None, figures: dict[str, str] | None = None) -> str:
     out = [f"### Table {t.id}: {t.title}", ""]
     badge = t.status.upper()
-    out.append(f"**Verdict: {badge}.** {t.verdict}" + (f" (tolerance: {t.tolerance})" if t.tolerance else ""))
+    out.append(f"**Verdict: {badge}.** {_verdict_text(t)}" + (f" (tolerance: {t.tolerance})" if t.tolerance else ""))
     out.append("")
     for b in t.blocks:
         out.append(f"*{b.quantity} [{b.unit}]: ours / thesis (deviation)*")
@@ -71,7 +80,7 @@ def table_csv(t: Table) -> str:
 def summary_md(tables: list[Table]) -> str:
     out = ["| table | title | verdict |", "|---|---|---|"]
     for t in tables:
-        out.append(f"| {t.id} | {t.title} | **{t.status}**: {t.verdict} |")
+        out.append(f"| {t.id} | {t.title} | **{t.status}**: {_verdict_text(t)} |")
     return "\n".join(out)
 
 

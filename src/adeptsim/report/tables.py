@@ -55,19 +55,39 @@ class Table:
     notes: list[str] = field(default_factory=list)
     figures: list[str] = field(default_factory=list)
     partial: bool = False  # reproduced within its tolerance on a stated part of the table only
+    #: cells compared against a tolerance that have no artefact (``ours`` missing) while every
+    #: computed one is within it: the table is "incomplete", not "differs"
+    missing: int = 0
 
     @property
     def status(self) -> str:
+        if self.missing and self.reproduced is not None:
+            return "incomplete"
         if self.reproduced and self.partial:
             return "partly reproduced"
         return {True: "reproduced", False: "differs", None: "qualitative"}[self.reproduced]
+
+
+def _completeness(t: Table, checked: list[Cell], ok_present: bool) -> Table:
+    """Mark ``t`` incomplete when the cells ``checked`` against its tolerance are all within it
+    where computed but some were not computed; the verdict says how many."""
+    missing = sum(c.ours is None for c in checked)
+    if missing and ok_present:
+        t.missing = missing
+        t.verdict = (f"{len(checked) - missing} of {len(checked)} compared cells computed, all within the "
+                     f"tolerance; the other cells need their cases run (`adeptsim reproduce` runs them all)")
+    return t
 
 
 def _missing(tid: str, title: str, what: str) -> Table:
     return Table(tid, title, [], False, f"not computed: no {what} artefact in the report's input")
 
 
-def _within(cells, rel_pct: float, abs_tol: float = 0.0) -> bool:
+def _within(cells, rel_pct: float, abs_tol: float = 0.0, present_only: bool = False) -> bool:
+    """Every cell within ``rel_pct`` % of the thesis (or ``abs_tol`` absolute); a missing cell
+    fails, unless ``present_only`` (then only the computed cells are judged)."""
+    if present_only:
+        cells = [c for c in cells if c.ours is not None]
     ok = True
     for c in cells:
         if c.ours is None or not np.isfinite(c.ours):
@@ -157,6 +177,7 @@ def table_3_1(idx: Index) -> Table:
                   [[Cell(r[1], r[2])] for r in rows])
     exact = [block.cells[i][0] for i in (0, 2, 3)]
     ok = all(c.ours is not None and abs(c.ours - c.thesis) <= 0.01 for c in exact)
+    ok_present = all(abs(c.ours - c.thesis) <= 0.01 for c in exact if c.ours is not None)
     clo = block.cells[1][0]
     notes = [
         f"Symmetric clothoid: exact Fresnel integrals (scipy.special.fresnel, eq. 3.2 normalisation) "
@@ -167,9 +188,10 @@ def table_3_1(idx: Index) -> Table:
         "(eqs. 3.12-3.13; `adeptsim path` refuses it and names the largest admissible e), so the "
         "project evaluates e = 44 mm, the value section 4.4 uses.",
     ]
-    return Table("3.1", title, [block], ok,
-                 "Lamé, polar and extended Lamé within 0.01 mm: " + ("yes" if ok else "no")
-                 + "; clothoid rows differ for the reasons below", "0.01 mm", notes, ["fig_3_5", "fig_3_6"])
+    return _completeness(Table("3.1", title, [block], ok,
+                               "Lamé, polar and extended Lamé within 0.01 mm: " + ("yes" if ok else "no")
+                               + "; clothoid rows differ for the reasons below", "0.01 mm", notes,
+                               ["fig_3_5", "fig_3_6"]), exact, ok_present)
 
 
 def _matrix(idx: Index, stage: str, study: str, paths: list[str], getter) -> list[list[float | None]]:
@@ -202,15 +224,17 @@ def table_3_4(idx: Index) -> Table:
     polar18 = ba.cells[3][2]
     strict = [c for c in _flat(bs, lp) + _flat(ba, lp) if c is not polar18]
     ok = _within(strict, 0.5) and _within([polar18], 1.5)
+    ok_present = _within(strict, 0.5, present_only=True) and _within([polar18], 1.5, present_only=True)
     clo = [abs(c.deviation) for c in _flat(bs, ["clothoid"]) + _flat(ba, ["clothoid"]) if c.deviation is not None]
     notes = ["Speed = s' L_total, acceleration = |T s'' L_total + kappa N (s' L_total)^2|, both found "
              "analytically (refined between samples), not on the sample grid.",
              f"Clothoid column: deviations up to {max(clo):.1f} % because the thesis's clothoid length "
              "(Table 3.1, 41.333 mm) is not what exact Fresnel integrals give (41.998 mm)."
              if clo else "clothoid column not computed"]
-    return Table("3.4", title, [bs, ba], ok,
-                 "Lamé and polar within 0.5 % (polar 1/8 trapezoid within 1.5 %): " + ("yes" if ok else "no"),
-                 "0.5 % (1.5 % polar 1/8)", notes, ["fig_3_7", "fig_3_8", "fig_3_9", "fig_3_10"])
+    return _completeness(Table("3.4", title, [bs, ba], ok,
+                               "Lamé and polar within 0.5 % (polar 1/8 trapezoid within 1.5 %): "
+                               + ("yes" if ok else "no"), "0.5 % (1.5 % polar 1/8)", notes,
+                               ["fig_3_7", "fig_3_8", "fig_3_9", "fig_3_10"]), strict + [polar18], ok_present)
 
 
 def table_3_5(idx: Index) -> Table:
@@ -332,7 +356,9 @@ def table_peaks(idx: Index, tid: str, study: str) -> Table:
     ba = _block("peak acceleration", "m/s^2", paths, acc, ref["accel"])
     speed_des = _sim(idx, study, "max_speed_desired_m_s")
     smooth = [i for i, p in enumerate(PROFILES) if p in SMOOTH_SPEED_LAWS]
-    ok_speed = _within([c for i in smooth for c in bs.cells[i]], SMOOTH_SPEED_TOL_PCT)
+    smooth_cells = [c for i in smooth for c in bs.cells[i]]
+    ok_speed = _within(smooth_cells, SMOOTH_SPEED_TOL_PCT)
+    ok_speed_present = _within(smooth_cells, SMOOTH_SPEED_TOL_PCT, present_only=True)
     excess = [100 * (a / d - 1) for ra, rd in zip(acc, acc_des) for a, d in zip(ra, rd) if a and d]
 
     def over(values, i):
@@ -362,12 +388,13 @@ def table_peaks(idx: Index, tid: str, study: str) -> Table:
              "smaller than this closed form by a factor of 2 or more (its 10 MHz Simulink model is not available; "
              "NOTES.md)."]
     effect = bool(excess) and min(excess) > 0
-    return Table(tid, title, [bs, ba], ok_speed and effect,
+    table = Table(tid, title, [bs, ba], ok_speed and effect,
                  f"peak speeds of the smooth laws within {SMOOTH_SPEED_TOL_PCT:g} %: {'yes' if ok_speed else 'no'}; "
                  f"actual accelerations above the desired ones on every run: {'yes' if effect else 'no'}; "
                  "trapezoid speeds differ (vibration, see notes)",
                  f"{SMOOTH_SPEED_TOL_PCT:g} % on the peak speeds of the 7th-degree polynomial and bang-bang laws",
                  notes, ["fig_4_3"] if study == "set1" else ["fig_4_10"], partial=True)
+    return _completeness(table, smooth_cells, ok_speed_present and effect)
 
 
 def _torque_block(idx, study, paths, ref):

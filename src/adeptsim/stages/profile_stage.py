@@ -1,27 +1,53 @@
 """Stage ``profile``: the motion law sampled along the path, i.e. the task-space trajectory
-X(t), X'(t), X''(t) (sections 3.2-3.3)."""
+X(t), X'(t), X''(t) (sections 3.2-3.3), optionally input-shaped, jerk-limited (Ruckig) or
+time-optimal under motor limits (TOPP-RA); see docs/shaping.md."""
 
 from __future__ import annotations
+
+import numpy as np
 
 from ..artifacts import Quantity, StageResult
 from ..pipeline import register
 from ..spec import Case
-from ..trajectory import sample_trajectory, trajectory_peaks
-from .common import build_law, build_path
+from ..trajectory import path_deviation, sample_trajectory, trajectory_peaks
+from .common import build_law, build_path, cycle_time_of
+
+#: The robot, payload and gravity enter through time_optimal (rigid dynamics) and the modal
+#: model of ``frequency: auto`` / ``jerk_time: auto``.
+SECTIONS = ("path", "profile", "sampling", "robot", "gravity", "payload")
 
 
-@register("profile", sections=("path", "profile", "sampling"), upstream=("path",))
+def profile_summary(case: Case, law, path, traj) -> dict:
+    """The JSON numbers of a sampled trajectory (shared with ``adeptsim shape``)."""
+    t_f = cycle_time_of(case, law)
+    if getattr(law, "space", "path") == "task":
+        k = int(np.argmax(traj.speed))
+        j = int(np.argmax(traj.accel_norm))
+        peaks = (float(traj.speed[k]), float(traj.accel_norm[j]), float(traj.t[k]), float(traj.t[j]))
+    else:
+        p = trajectory_peaks(path, law, t_f)
+        peaks = (p.max_speed, p.max_accel, p.t_max_speed, p.t_max_accel)
+    dev = path_deviation(path, traj.position, traj.sigma)
+    return {"max_speed_m_s": float(peaks[0]), "max_accel_m_s2": float(peaks[1]),
+            "t_max_speed_s": float(peaks[2]), "t_max_accel_s": float(peaks[3]),
+            "cycle_time_s": t_f, "total_length_m": float(path.length),
+            "shaper_duration_s": float(getattr(law, "shaper_duration", 0.0)),
+            "path_deviation_m": float(np.max(dev))}
+
+
+@register("profile", sections=SECTIONS, upstream=("path",))
 def run_profile(case: Case, upstream: dict) -> StageResult:
     # The path artefact has been checked against this case's path section (same hash), so the
     # exact evaluator rebuilt from the case is the one that made it.
     path = build_path(case.path)
-    law = build_law(case)
-    t_f = case.profile.cycle_time
+    law = build_law(case, path)
+    t_f = cycle_time_of(case, law)
     traj = sample_trajectory(path, law, t_f, case.sampling.rate)
-    peaks = trajectory_peaks(path, law, t_f)
+    js = profile_summary(case, law, path, traj)
     return StageResult(
         datasets={
-            "trajectory/t": Quantity(traj.t, "s", "time"),
+            "trajectory/t": Quantity(traj.t, "s", "time (uniform grid; shaped and time-optimal laws add "
+                                                  "a node at every acceleration jump)"),
             "trajectory/eta": Quantity(traj.eta, "1", "normalised time t / t_f"),
             "trajectory/sigma": Quantity(traj.sigma, "m", "arc length sigma(t)"),
             "trajectory/sigma_dot": Quantity(traj.sigma_dot, "m/s"),
@@ -36,13 +62,15 @@ def run_profile(case: Case, upstream: dict) -> StageResult:
             "trajectory/curvature": Quantity(traj.curvature, "1/m"),
         },
         summary={
-            "max_speed": Quantity(peaks.max_speed, "m/s"),
-            "max_accel": Quantity(peaks.max_accel, "m/s^2"),
-            "t_max_speed": Quantity(peaks.t_max_speed, "s"),
-            "t_max_accel": Quantity(peaks.t_max_accel, "s"),
+            "max_speed": Quantity(js["max_speed_m_s"], "m/s"),
+            "max_accel": Quantity(js["max_accel_m_s2"], "m/s^2"),
+            "t_max_speed": Quantity(js["t_max_speed_s"], "s"),
+            "t_max_accel": Quantity(js["t_max_accel_s"], "s"),
             "cycle_time": Quantity(t_f, "s"),
             "total_length": Quantity(path.length, "m"),
+            "shaper_duration": Quantity(js["shaper_duration_s"], "s", "t_f minus the base law's duration"),
+            "path_deviation": Quantity(js["path_deviation_m"], "m", "max distance of X(t) from the path"),
         },
-        json={"max_speed_m_s": float(peaks.max_speed), "max_accel_m_s2": float(peaks.max_accel),
-              "cycle_time_s": float(t_f), "total_length_m": float(path.length)},
+        json={k: js[k] for k in ("max_speed_m_s", "max_accel_m_s2", "cycle_time_s", "total_length_m",
+                                 "shaper_duration_s", "path_deviation_m")},
     )

@@ -1,0 +1,47 @@
+"""What a law may need beyond its own parameters: the path, the cycle time, the robot.
+
+The stage layer (:mod:`adeptsim.stages.common`) fills a :class:`LawContext` from the case;
+the analytic laws ignore it, ``jerk_limited`` reads the path length (and the modal period for
+``jerk_time: auto``), ``time_optimal`` the path, robot, payload, gravity and motor limits, and
+``frequency: auto`` shaping the modal frequencies along the path.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+__all__ = ["LawContext", "Motors"]
+
+
+@dataclass(frozen=True)
+class Motors:
+    """Actuator limits, left and right motor: torque [N m], speed [rad/s], acceleration [rad/s^2]."""
+
+    max_torque: tuple[float, float]
+    max_speed: tuple[float, float]
+    max_accel: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class LawContext:
+    """path : :class:`~adeptsim.path.CyclePath`; cycle_time [s]; robot
+    (:class:`~adeptsim.robot.Robot`); payload [kg]; gravity ``(2,)`` [m/s^2]; motors or None;
+    frequencies : callable ``positions (n, 2) [m] -> (n, n_e) [Hz]`` (lowest first) of the
+    modal model with the payload; n_modes : number of modes the model has."""
+
+    path: Any
+    cycle_time: float
+    robot: Any = None
+    payload: float = 0.0
+    gravity: tuple[float, float] = (0.0, 9.81)
+    motors: Motors | None = None
+    frequencies: Callable[[np.ndarray], np.ndarray] | None = None
+    n_modes: int = 0
+
+    def position_of_s(self, s) -> np.ndarray:
+        """End-effector position ``(n, 2)`` at normalised path coordinates ``s``."""
+        L = self.path.length
+        return self.path.evaluate(np.clip(np.asarray(s, dtype=float) * L, 0.0, L))[0]

@@ -1,0 +1,102 @@
+"""Jerk-limited law from Ruckig (``law: jerk_limited``; Berscheid and Kroeger 2021).
+
+Ruckig plans the time-optimal third-order profile of the arc length ``sigma`` from 0 to the
+path length ``L`` under ``|sigma_dot| <= max_speed``, ``|sigma_ddot| <= max_accel``,
+``|sigma_dddot| <= max_jerk``, with the case's cycle time as its *minimum duration*: when the
+limits allow a faster motion Ruckig stretches it to exactly ``t_f``; when they do not, the
+duration is Ruckig's minimum (the law's ``duration``, reported as ``cycle_time_s``).
+
+``jerk_time`` sets the jerk limit from the duration of the jerk phases instead,
+``max_jerk = max_accel / jerk_time``; ``jerk_time: auto`` makes it one period of the lowest
+mode at the pick pose (the acceleration then ramps over exactly one period, a moving average
+whose transfer function vanishes at that frequency: the ramp itself does not excite the mode).
+
+Ruckig's profile is piecewise cubic in time (up to seven phases, constant jerk in each): its
+phases become the pieces of a :class:`~adeptsim.profile.base.MotionLaw`, exact to rounding.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from adeptsim.errors import InputError
+
+from .base import MotionLaw
+from .registry import register_law
+
+__all__ = ["JerkLimited"]
+
+
+def _positive(field: str, value) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"profile.{field}", f"{field} = {value!r} is not a number") from None
+    if not (math.isfinite(x) and x > 0):
+        raise InputError(f"profile.{field}", f"{field} = {value!r}; a finite positive value is required")
+    return x
+
+
+@register_law("jerk_limited")
+class JerkLimited(MotionLaw):
+    """Ruckig's third-order profile along the path (module doc).
+
+    Parameters
+    ----------
+    length : path length L [m]; cycle_time : minimum duration [s];
+    max_speed [m/s], max_accel [m/s^2], max_jerk [m/s^3] along the path; or jerk_time [s]
+    (``max_jerk = max_accel / jerk_time``).
+    """
+
+    parameters = ("max_speed", "max_accel", "max_jerk", "jerk_time")
+    jump_nodes = True
+
+    @classmethod
+    def build(cls, params, context):
+        p = dict(params)
+        if p.get("jerk_time") == "auto":
+            if context.frequencies is None:
+                raise InputError("profile.jerk_time", "jerk_time: auto needs the modal model of the robot")
+            f1 = float(np.asarray(context.frequencies(np.atleast_2d(context.position_of_s([0.0]))))[0, 0])
+            p["jerk_time"] = 1.0 / f1
+        return cls(context.path.length, context.cycle_time, **p)
+
+    def __init__(self, length: float, cycle_time: float, max_speed=None, max_accel=None, max_jerk=None,
+                 jerk_time=None):
+        from ruckig import InputParameter, Result, Ruckig, Trajectory
+
+        if max_speed is None or max_accel is None:
+            raise InputError("profile.max_speed" if max_speed is None else "profile.max_accel",
+                             "law 'jerk_limited' needs max_speed [m/s] and max_accel [m/s^2] along the path")
+        self.max_speed, self.max_accel = _positive("max_speed", max_speed), _positive("max_accel", max_accel)
+        if (max_jerk is None) == (jerk_time is None):
+            raise InputError("profile.max_jerk", "law 'jerk_limited' needs exactly one of max_jerk [m/s^3] "
+                             "and jerk_time [s] (or jerk_time: auto)")
+        self.jerk_time = None if jerk_time is None else _positive("jerk_time", jerk_time)
+        self.max_jerk = (self.max_accel / self.jerk_time) if jerk_time is not None else _positive("max_jerk", max_jerk)
+        L, t_min = float(length), float(cycle_time)
+        inp = InputParameter(1)
+        inp.current_position, inp.current_velocity, inp.current_acceleration = [0.0], [0.0], [0.0]
+        inp.target_position, inp.target_velocity, inp.target_acceleration = [L], [0.0], [0.0]
+        inp.max_velocity, inp.max_acceleration, inp.max_jerk = [self.max_speed], [self.max_accel], [self.max_jerk]
+        inp.minimum_duration = t_min
+        traj = Trajectory(1)
+        res = Ruckig(1).calculate(inp, traj)
+        if res not in (Result.Working, Result.Finished):
+            raise InputError("profile.max_speed", f"Ruckig found no profile for these limits ({res})")
+        T = float(traj.duration)
+        prof = traj.profiles[0][0]
+        starts = np.concatenate([[0.0], np.cumsum(prof.t)])
+        pieces, bps = [], []
+        for k, dt in enumerate(prof.t):
+            if dt <= 1e-12 * T:
+                continue
+            c = np.array([prof.p[k], prof.v[k] * T, 0.5 * prof.a[k] * T**2, prof.j[k] * T**3 / 6.0]) / L
+            pieces.append((starts[k] / T, c))
+            bps.append(starts[k + 1] / T)
+        self.breakpoints = np.array(bps[:-1])
+        self._pieces = pieces
+        self.duration = T
+        self.length = L

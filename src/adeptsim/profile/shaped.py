@@ -1,0 +1,305 @@
+"""Input shaping of a motion law with a phase that follows the local frequency of each mode.
+
+Constant frequency
+    The shaped law is the convolution ``s(t) = sum_i A_i s_b(t - t_i)`` of the base law
+    ``s_b`` with the impulse sequence of :mod:`adeptsim.profile.shapers` (``t_i = theta_i /
+    omega_d``); a mode of angular frequency ``omega_d`` driven by ``s`` receives the sum of the
+    responses to the copies, which cancel after the last impulse because
+    ``sum_i A_i exp(j theta_i) = 0`` (undamped ZV: two equal copies half a period apart).
+
+Time-varying frequency (``frequency: auto``)
+    On the five-bar the frequency of a mode changes with the pose along the path (mode 2 of
+    set 2 from 73 to 86 Hz), so no single delay is half a period everywhere.  With the phase
+    of the mode ``phi(t) = int omega_d(t) dt`` (``omega_d`` taken from the modal model at the
+    pose of the trajectory at time ``t``), copy ``i`` is delayed so that it lags by the
+    *phase* ``theta_i`` rather than by a fixed time::
+
+        s(t) = sum_i A_i s_b(u_i(t)),     phi(u_i(t)) = phi(t) - theta_i.
+
+    For a slowly varying mode (WKB: the response to a force at ``tau`` oscillates as
+    ``exp(j (phi(t) - phi(tau)))``, amplitude varying slowly) the residual vibration is
+    proportional to ``int F(tau) exp(-j phi(tau)) dtau``; the substitution ``tau = u_i(t)``
+    turns the contribution of copy ``i`` into ``exp(-j theta_i)`` times that of the base law,
+    so the copies cancel exactly as for a constant frequency, up to terms of the order of the
+    change of the frequency over one shaper duration (``u_i' = omega(t) / omega(u_i)`` differs
+    from 1 by that much).  The impulse spacing thus follows the local period.  With a
+    constant ``omega_d``, ``u_i = t - theta_i / omega_d`` is the ordinary shaper.
+    Because the pose depends on the shaped law, the phase is found by a fixed-point iteration
+    (:data:`ITERATIONS` passes; the shaped law moves the pose by a few ms of travel only).
+
+Several modes
+    The convolution of one shaper per mode: ``u = u^(1)_i(u^(2)_j(t))`` with amplitude
+    ``A_i B_j``; derivatives by the chain rule (Faa di Bruno to third order).
+
+Duration
+    The last copy ends at ``t_end = u_last^-1(T_b)``.  With ``fit="total"`` (the analytic laws:
+    ``profile.cycle_time`` stays the total duration) ``T_b`` is chosen so that ``t_end = t_f``,
+    i.e. ``T_b = u_last(t_f)``; with ``fit="base"`` (laws with their own duration) ``T_b`` is kept
+    and the total is ``t_end``.  The shaper duration is ``t_f - T_b``.
+
+Everything is evaluated in closed form from the base law (its pieces), the phase splines
+and their derivatives: ``s, s', s'', s'''`` at any time, no resampling.  Each jump of the
+base law's ``s''`` (at its breakpoints and ends) reappears once per copy, at the times
+returned in ``breakpoints``; they are put on sample nodes (``jump_nodes``).
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Sequence
+
+import numpy as np
+
+from adeptsim.errors import InputError
+
+from .base import Law
+from .shapers import Shaper
+
+__all__ = ["Phase", "ShapedLaw", "shape_law", "ITERATIONS", "PHASE_KNOTS"]
+
+#: Fixed-point passes of the pose-dependent phase.
+ITERATIONS = 4
+#: Knots of the frequency spline over the total duration.
+PHASE_KNOTS = 161
+
+
+class Phase:
+    """Phase ``phi(t) = int omega(t) dt`` [rad] of a mode whose angular frequency ``omega``
+    [rad/s] is sampled at times ``t``: a clamped cubic spline (zero slope at the ends), held
+    constant before the first and after the last sample."""
+
+    def __init__(self, t, omega):
+        from scipy.interpolate import CubicSpline
+
+        t = np.asarray(t, dtype=float)
+        w = np.asarray(omega, dtype=float)
+        if np.any(~np.isfinite(w)) or np.any(w <= 0):
+            raise InputError("profile.shaper.frequency", "the frequency of a shaped mode must be finite and > 0")
+        self.t0, self.t1 = float(t[0]), float(t[-1])
+        self.w0, self.w1 = float(w[0]), float(w[-1])
+        self.spline = CubicSpline(t, w, bc_type="clamped")
+        self.Phi = self.spline.antiderivative()
+        self.P1 = float(self.Phi(self.t1))
+        self._tab_t = np.linspace(self.t0, self.t1, 8 * t.size + 1)
+        self._tab_p = self.Phi(self._tab_t)
+
+    @classmethod
+    def constant(cls, omega: float, t1: float) -> "Phase":
+        return cls([0.0, t1 / 2, t1], [omega, omega, omega])
+
+    def omega(self, t, d: int = 0) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        inside = (t >= self.t0) & (t <= self.t1)
+        out = np.where(t < self.t0, self.w0 if d == 0 else 0.0, self.w1 if d == 0 else 0.0)
+        return np.where(inside, self.spline(np.clip(t, self.t0, self.t1), d), out)
+
+    def phi(self, t) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        inside = self.Phi(np.clip(t, self.t0, self.t1))
+        return np.where(t < self.t0, self.w0 * (t - self.t0),
+                        np.where(t > self.t1, self.P1 + self.w1 * (t - self.t1), inside))
+
+    def inverse(self, p) -> np.ndarray:
+        """``t`` with ``phi(t) = p`` (interpolated table, then Newton steps)."""
+        p = np.asarray(p, dtype=float)
+        x = np.interp(p, self._tab_p, self._tab_t)
+        x = np.where(p < 0.0, self.t0 + p / self.w0, np.where(p > self.P1, self.t1 + (p - self.P1) / self.w1, x))
+        for _ in range(3):
+            x = x - (self.phi(x) - p) / self.omega(x)
+        return x
+
+    def warp(self, t, theta: float):
+        """``u(t)`` with ``phi(u) = phi(t) - theta`` and ``u', u'', u'''``."""
+        t = np.asarray(t, dtype=float)
+        u = self.inverse(self.phi(t) - theta)
+        W0, W1, W2 = self.omega(t), self.omega(t, 1), self.omega(t, 2)
+        w0, w1, w2 = self.omega(u), self.omega(u, 1), self.omega(u, 2)
+        u1 = W0 / w0
+        u2 = (W1 - w1 * u1**2) / w0
+        u3 = (W2 - w2 * u1**3 - 3.0 * w1 * u1 * u2) / w0
+        return u, u1, u2, u3
+
+    def unwarp(self, u, theta: float) -> np.ndarray:
+        """``t`` with ``phi(t) = phi(u) + theta`` (the inverse of :meth:`warp`)."""
+        return self.inverse(self.phi(np.asarray(u, dtype=float)) + theta)
+
+
+def _compose(t, chain):
+    """``u(t)`` and its three derivatives for the warps ``chain = [(phase, theta), ...]`` (the
+    first applied to ``t`` first)."""
+    u = np.asarray(t, dtype=float)
+    d1, d2, d3 = np.ones_like(u), np.zeros_like(u), np.zeros_like(u)
+    for phase, theta in chain:
+        g, g1, g2, g3 = phase.warp(u, theta)
+        d1, d2, d3 = g1 * d1, g2 * d1**2 + g1 * d2, g3 * d1**3 + 3.0 * g2 * d1 * d2 + g1 * d3
+        u = g
+    return u, d1, d2, d3
+
+
+def _uncompose(u, chain):
+    t = np.asarray(u, dtype=float)
+    for phase, theta in reversed(chain):
+        t = phase.unwarp(t, theta)
+    return t
+
+
+def _copies(shapers: Sequence[Shaper], phases: Sequence[Phase]):
+    """All ``(amplitude, chain)`` of the convolution of one shaper per mode."""
+    out = [(1.0, [])]
+    for sh, ph in zip(shapers, phases):
+        out = [(a * ai, chain + [(ph, float(th))]) for a, chain in out for ai, th in zip(sh.amplitudes, sh.phases)]
+    return out
+
+
+def _base_jumps(base: Law) -> np.ndarray:
+    """Normalised times of the jumps of the base law's ``s''`` (its ends included)."""
+    edges = np.concatenate([[0.0], base.breakpoints, [1.0]])
+    n = len(edges) - 1
+    left = np.array([0.0] + [float(base.evaluate([edges[k]], piece=k - 1)[2][0]) for k in range(1, n + 1)])
+    right = np.array([float(base.evaluate([edges[k]], piece=k)[2][0]) for k in range(n)] + [0.0])
+    scale = max(float(np.max(np.abs(np.concatenate([left, right])))), 1e-300)
+    return edges[np.abs(right - left) > 1e-9 * scale]
+
+
+class ShapedLaw(Law):
+    """A base law convolved with one (time-varying) shaper per mode (module doc).
+
+    ``base`` runs over ``base_duration`` [s]; the shaped law over ``total`` [s]; ``copies`` is
+    the list of ``(amplitude, chain)`` of :func:`_copies`.  ``space = "task"`` marks a law whose
+    copies are to be combined in task space (:meth:`task_motion`).
+    """
+
+    jump_nodes = True
+
+    def __init__(self, base: Law, base_duration: float, total: float, copies, *, space: str = "path",
+                 shaper_names: Sequence[str] = (), frequencies_hz=None):
+        self.base, self.base_duration, self.total = base, float(base_duration), float(total)
+        self.copies, self.space = copies, space
+        self.duration = self.total if base.duration is not None else None
+        self.shaper_names = tuple(shaper_names)
+        self.frequencies_hz = frequencies_hz
+        jumps = _base_jumps(base) * self.base_duration
+        times = [_uncompose(jumps, chain) for _, chain in copies]
+        bp = np.unique(np.concatenate(times)) / self.total if times else np.empty(0)
+        bp = bp[(bp > 1e-12) & (bp < 1.0 - 1e-12)]
+        if bp.size:
+            bp = bp[np.concatenate([[True], np.diff(bp) > 1e-12])]
+        self.breakpoints = bp
+
+    @property
+    def shaper_duration(self) -> float:
+        return self.total - self.base_duration
+
+    def __repr__(self) -> str:
+        return f"ShapedLaw({self.base!r}, shapers={self.shaper_names}, T_b={self.base_duration:.6g}, T={self.total:.6g})"
+
+    def _base_pieces(self, piece: int) -> list:
+        """Per copy: the base piece (``-1`` before, ``n`` after the base motion) inside ``piece``."""
+        a, b = self.intervals[piece]
+        mid = 0.5 * (a + b) * self.total
+        out = []
+        for _, chain in self.copies:
+            u = float(_compose([mid], chain)[0][0]) / self.base_duration
+            out.append(-1 if u < 0 else (self.base.n_pieces if u > 1 else int(self.base.piece_index(u))))
+        return out
+
+    def warped(self, eta, piece: int | None = None):
+        """Per copy: ``(amplitude, u, u', u'', u''', base piece or None)`` at normalised times."""
+        t = np.atleast_1d(np.asarray(eta, dtype=float)) * self.total
+        pieces = self._base_pieces(piece) if piece is not None else [None] * len(self.copies)
+        for (amp, chain), bk in zip(self.copies, pieces):
+            u, u1, u2, u3 = _compose(t, chain)
+            yield amp, u, u1, u2, u3, bk
+
+    def _base_eval(self, eta_b, bk):
+        if bk is None:
+            return self.base.evaluate(eta_b)
+        if bk < 0 or bk >= self.base.n_pieces:
+            z = np.zeros_like(eta_b)
+            return (z if bk < 0 else z + 1.0), z, z, z
+        return self.base.evaluate(eta_b, piece=bk)
+
+    def evaluate(self, eta, piece: int | None = None):
+        eta = np.atleast_1d(np.asarray(eta, dtype=float))
+        Tb, T = self.base_duration, self.total
+        s, s1, s2, s3 = (np.zeros_like(eta) for _ in range(4))
+        for amp, u, u1, u2, u3, bk in self.warped(eta, piece):
+            b0, b1, b2, b3 = self._base_eval(u / Tb, bk)
+            b1, b2, b3 = b1 / Tb, b2 / Tb**2, b3 / Tb**3
+            s += amp * b0
+            s1 += amp * b1 * u1
+            s2 += amp * (b2 * u1**2 + b1 * u2)
+            s3 += amp * (b3 * u1**3 + 3.0 * b2 * u1 * u2 + b1 * u3)
+        if piece is None:  # exact rest outside [0, 1]
+            s = np.where(eta > 1.0, 1.0, np.where(eta < 0.0, 0.0, s))
+            for arr in (s1, s2, s3):
+                arr[(eta > 1.0) | (eta < 0.0)] = 0.0
+        return s, s1 * T, s2 * T**2, s3 * T**3
+
+    def task_motion(self, path, t):
+        """``space: task``: ``X = sum_c A_c X_b(u_c(t))`` with the base trajectory ``X_b`` over
+        ``T_b``, and its velocity and acceleration by the chain rule, at times ``t`` [s]."""
+        from adeptsim.trajectory import evaluate_trajectory
+
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        X, V, A = (np.zeros((t.size, 2)) for _ in range(3))
+        for amp, u, u1, u2, _, _ in self.warped(t / self.total):
+            b = evaluate_trajectory(path, self.base, self.base_duration, u)
+            X += amp * b.position
+            V += amp * b.velocity * u1[:, None]
+            A += amp * (b.acceleration * (u1**2)[:, None] + b.velocity * u2[:, None])
+        return X, V, A
+
+
+def shape_law(base: Law, shapers: Sequence[Shaper], *, duration: float, fit: str,
+              frequencies: Callable[[np.ndarray], np.ndarray] | Sequence[float],
+              position_of_s: Callable[[np.ndarray], np.ndarray] | None = None,
+              space: str = "path", names: Sequence[str] = ()) -> ShapedLaw:
+    """Shape ``base`` with ``shapers`` (one per mode), module doc.
+
+    duration : ``t_f`` [s]: the total duration (``fit="total"``) or the base law's (``fit="base"``).
+    frequencies : constant natural frequencies [Hz] per mode, or a callable mapping positions
+        ``(n, 2)`` [m] to frequencies ``(n, n_modes)`` [Hz] (``frequency: auto``, with
+        ``position_of_s`` mapping ``s`` to the end-effector position).
+    """
+    damp = [np.sqrt(1.0 - sh.damping**2) for sh in shapers]
+    span = sum(sh.phase_span for sh in shapers)
+    if callable(frequencies):
+        if position_of_s is None:
+            raise ValueError("position_of_s is needed with frequency-dependent shaping")
+        f_fun = frequencies
+    else:
+        f_const = np.asarray(frequencies, dtype=float)
+        f_fun = None
+
+    def phases_for(T, law):
+        if f_fun is None:
+            return [Phase.constant(2 * np.pi * f * d, T) for f, d in zip(f_const, damp)]
+        tk = np.linspace(0.0, T, PHASE_KNOTS)
+        s = law.evaluate(tk / T)[0] if law is not None else base.evaluate(tk / T)[0]
+        f = np.asarray(f_fun(position_of_s(s)), dtype=float)
+        return [Phase(tk, 2 * np.pi * f[:, i] * d) for i, d in enumerate(damp)]
+
+    T = float(duration)
+    law = None
+    for _ in range(ITERATIONS if f_fun is not None else 1):
+        if fit == "total":
+            phases = phases_for(T, law)
+            copies = _copies(shapers, phases)
+            last = copies[-1][1]
+            Tb = float(_compose([T], last)[0][0])
+            if Tb <= 0.2 * T:
+                raise InputError("profile.shaper", f"the shaper lasts {T - max(Tb, 0.0):.4g} s, longer than "
+                                 f"the cycle time allows (t_f = {T:g} s); shorten it (fewer modes, a ZV shaper) "
+                                 "or lengthen profile.cycle_time")
+            law = ShapedLaw(base, Tb, T, copies, space=space, shaper_names=names)
+        else:
+            Tb = T
+            if law is None:
+                f_end = f_const if f_fun is None else np.asarray(f_fun(position_of_s(np.array([1.0]))), float).ravel()
+                total = Tb + span / min(2 * np.pi * f * d for f, d in zip(f_end, damp))
+            else:
+                total = law.total
+            copies = _copies(shapers, phases_for(total, law))
+            total = float(_uncompose([Tb], copies[-1][1])[0])
+            law = ShapedLaw(base, Tb, total, copies, space=space, shaper_names=names)
+    return law
