@@ -41,6 +41,8 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .errors import InputError
+from .path.base import BLENDS
+from .profile.registry import law_names, shaper_names
 from .robot import Link, Robot
 from .study.optimize_spec import OptimizeSpec
 
@@ -57,6 +59,11 @@ MAX_SAMPLES = 500_000
 (each is a Newmark step of ``simulate``; 500 000 hold a 25 s cycle at 20 kHz)."""
 
 _ROBOT = Robot()  # the defaults of Table 2.2 (adeptsim.robot holds them)
+_LAW_NAMES = law_names()        # registry-derived choices (adeptsim.profile, adeptsim.path)
+_SHAPER_NAMES = shaper_names()
+_BLEND_NAMES = tuple(BLENDS)
+#: ProfileSpec keys that belong to one law (checked against the law's ``parameters``).
+_LAW_KEYS = ("accel_fraction", "max_speed", "max_accel", "max_jerk", "jerk_time")
 
 
 def _default(cls: type, name: str) -> Any:
@@ -136,6 +143,17 @@ class LinkSpec(_Model):
     )
 
 
+class MotorSpec(_Model):
+    """Actuator limits of the left and right motor (the ``time_optimal`` law; issue 10)."""
+
+    max_torque: tuple[Annotated[float, Field(gt=0, le=1e5)], Annotated[float, Field(gt=0, le=1e5)]] = Field(
+        description="torque limit of each motor [N m]")
+    max_speed: tuple[Annotated[float, Field(gt=0, le=1e4)], Annotated[float, Field(gt=0, le=1e4)]] = Field(
+        description="speed limit of each motor [rad/s]")
+    max_accel: tuple[Annotated[float, Field(gt=0, le=1e7)], Annotated[float, Field(gt=0, le=1e7)]] | None = Field(
+        None, description="acceleration limit of each motor [rad/s^2] (optional)")
+
+
 class RobotSpec(_Model):
     """The five-bar mechanism (Table 2.2; the defaults are those of :class:`adeptsim.robot.Robot`).
 
@@ -152,6 +170,7 @@ class RobotSpec(_Model):
     working_mode: tuple[Literal[1, -1], Literal[1, -1]] = Field(
         _ROBOT.working_mode, description="eps of the left and right leg in eqs. 2.61/2.63 (NOTES.md: (+1, -1))"
     )
+    motors: MotorSpec | None = Field(None, description="motor limits (time_optimal law); not part of the elastic model")
 
     @model_validator(mode="after")
     def _proximal_bending(self):
@@ -175,7 +194,7 @@ class RobotSpec(_Model):
 class BlendSpec(_Model):
     """Corner blend of the Adept cycle (section 3.1)."""
 
-    type: Literal["lame", "clothoid", "polar", "sharp"] = "lame"
+    type: Literal[_BLEND_NAMES] = "lame"
     d: float = Field(0.025, gt=0, le=MAX_LENGTH, description="ray length along the vertical leg [m] (d <= lift)")
     e: float = Field(0.025, gt=0, le=MAX_LENGTH, description="ray length along the horizontal leg [m] (2 e <= traverse)")
     degree: float = Field(3.0, ge=2.0, le=100.0, description="degree m of the Lame curve (eq. 3.14), 2 to 100; lame only")
@@ -205,26 +224,65 @@ class PathSpec(_Model):
         return self
 
 
-class ProfileSpec(_Model):
-    """Motion law s(eta), eta = t / t_f, over the whole one-way path (section 3.2)."""
+class ShaperSpec(_Model):
+    """Input shaper of the motion law (issue 10; docs/shaping.md).  The choices of ``type`` are
+    the registry :data:`adeptsim.profile.SHAPERS`."""
 
-    law: Literal["poly7", "trapezoid", "bangbang"] = "poly7"
-    cycle_time: float = Field(0.3, gt=0, le=3600.0, description="t_f: time of the one-way cycle [s], at most 1 h")
+    type: Literal[_SHAPER_NAMES] = Field(description="impulse sequence: zv, zvd, mzv, ei, 2hump_ei")
+    modes: tuple[Annotated[int, Field(ge=1, le=64)], ...] = Field(
+        (1, 2), min_length=1, max_length=4, description="modes to cancel, 1 = the lowest (one shaper each, convolved)")
+    frequency: Literal["auto"] | tuple[Annotated[float, Field(gt=0, le=1e5)], ...] = Field(
+        "auto", description="'auto': the modal model's frequencies along the trajectory with the payload "
+        "(a time-varying shaper); or one frequency per mode [Hz]")
+    damping: float = Field(0.0, ge=0, lt=1, description="damping ratio the shaper is designed for")
+    space: Literal["path", "task"] = Field(
+        "path", description="shape the path coordinate s(t) (stays on the path) or the task-space X(t)")
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "ShaperSpec":
+        if len(set(self.modes)) != len(self.modes):
+            raise ValueError(f"modes = {list(self.modes)} repeats a mode")
+        if self.frequency != "auto" and len(self.frequency) != len(self.modes):
+            raise ValueError(f"frequency lists {len(self.frequency)} values for {len(self.modes)} modes; "
+                             "give one frequency [Hz] per mode or 'auto'")
+        return self
+
+
+class ProfileSpec(_Model):
+    """Motion law s(eta), eta = t / t_f, over the whole one-way path (section 3.2), optionally
+    shaped.  The choices of ``law`` are the registry :data:`adeptsim.profile.LAWS`."""
+
+    law: Literal[_LAW_NAMES] = "poly7"
+    cycle_time: float = Field(0.3, gt=0, le=3600.0, description="t_f: time of the one-way cycle [s], at most 1 h "
+                              "(with a shaper: the total, shaper included; jerk_limited: the minimum duration; "
+                              "time_optimal: not used, the cycle time is an output)")
     accel_fraction: float | None = Field(
         None, gt=0, le=0.5, description="tau in (0, 0.5]: acceleration fraction (trapezoid only; default 0.25)"
     )
+    max_speed: float | None = Field(None, gt=0, le=100.0, description="jerk_limited: speed limit along the path [m/s]")
+    max_accel: float | None = Field(None, gt=0, le=1e4, description="jerk_limited: acceleration limit along the path [m/s^2]")
+    max_jerk: float | None = Field(None, gt=0, le=1e9, description="jerk_limited: jerk limit along the path [m/s^3]")
+    jerk_time: Literal["auto"] | Annotated[float, Field(gt=0, le=10.0)] | None = Field(
+        None, description="jerk_limited: duration of the jerk phases [s] (max_jerk = max_accel / jerk_time), "
+        "or 'auto' = one period of the lowest mode at the pick pose")
+    shaper: ShaperSpec | None = Field(None, description="input shaper (default none: the thesis's laws unchanged)")
 
     @model_validator(mode="after")
-    def _tau_only_for_trapezoid(self) -> "ProfileSpec":
-        if self.accel_fraction is not None and self.law != "trapezoid":
-            raise ValueError(f"accel_fraction applies only to law 'trapezoid', not '{self.law}'")
+    def _params_of_the_law(self) -> "ProfileSpec":
+        from .profile import LAWS
+
+        takes = LAWS[self.law].parameters
+        for key in _LAW_KEYS:
+            if getattr(self, key) is not None and key not in takes:
+                users = [n for n, c in LAWS.items() if key in c.parameters]
+                raise ValueError(f"{key} applies only to law {' or '.join(repr(u) for u in users)}, not '{self.law}'")
         return self
 
     @property
-    def law_params(self) -> dict[str, float]:
+    def law_params(self) -> dict[str, Any]:
         if self.law == "trapezoid":
             return {"accel_fraction": 0.25 if self.accel_fraction is None else self.accel_fraction}
-        return {}
+        return {k: getattr(self, k) for k in _LAW_KEYS if getattr(self, k) is not None}
 
 
 class SamplingSpec(_Model):
@@ -262,7 +320,6 @@ class Case(_Model):
     ik: IkSpec = IkSpec()
     simulation: SimulationSpec = SimulationSpec()
     optimize: OptimizeSpec | None = Field(None, description="what `adeptsim optimize` searches (read by that stage only)")
-
 
     @field_validator("name")
     @classmethod
