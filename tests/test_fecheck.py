@@ -130,3 +130,24 @@ def test_short_cycle_replayed_in_fe_gives_the_amm_torques(tmp_path):
     assert all(abs(v) < 0.05 for v in out["rel_peak_torque"]), out["rel_peak_torque"]
     # the static equilibria of the two models at the place pose agree to a few percent of the deflection
     assert abs(out["fe_static_offset_m"] / out["amm_static_offset_m"] - 1) < 0.05
+
+
+def test_report_section_renders_the_bench_results_and_judges_the_bounds(tmp_path):
+    from adeptsim.report.fe_check import fe_check_section
+
+    def run(rel_tq, rel_vib):
+        side = {"fe_peak_torque_nm": [10.0, 8.0], "fe_residual_vibration_m": 2e-5, "fe_hold_max_deviation_m": 3e-5,
+                "fe_rms_accel_error_m_s2": 1.0, "amm_peak_torque_nm": [10.0 * (1 + rel_tq), 8.0],
+                "amm_residual_vibration_m": 2e-5 * (1 + rel_vib), "amm_hold_max_deviation_m": 3e-5,
+                "amm_rms_accel_error_m_s2": 1.1, "rel_peak_torque": [rel_tq, 0.0], "rel_residual_vibration": rel_vib}
+        return side
+
+    data = {"n_elements": 4, "runs": {"set1-poly7": {"bending_0": run(0.12, 0.3), "bending_2": run(0.01, 0.04)}}}
+    (tmp_path / "fe_check.json").write_text(json.dumps(data))
+    text = "\n".join(fe_check_section([tmp_path], tmp_path / "rep", figures=False))
+    assert "## The model against finite elements" in text
+    assert "+12.0 %" in text and "+1.0 %" in text and "met)" in text
+    data["runs"]["set1-poly7"]["bending_2"] = run(0.06, 0.04)
+    (tmp_path / "fe_check.json").write_text(json.dumps(data))
+    assert "NOT met" in "\n".join(fe_check_section([tmp_path], tmp_path / "rep", figures=False))
+    assert fe_check_section([tmp_path / "none"], tmp_path / "rep") == []
