@@ -1,8 +1,21 @@
 #!/usr/bin/env bash
 # `make demo`: the main job on a thesis case, with a short human-readable summary.
 set -euo pipefail
-adeptsim=${1:-adeptsim}
+ADEPTSIM=${1:-${ADEPTSIM:-}}
+# The adeptsim command: $ADEPTSIM if set, else this clone's .venv (made by `make demo` or
+# `make test`), else adeptsim on PATH; no venv needs to be activated.
+repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+if [[ -z ${ADEPTSIM:-} ]]; then
+  if [[ -x $repo/.venv/bin/adeptsim ]]; then ADEPTSIM=$repo/.venv/bin/adeptsim
+  elif command -v adeptsim >/dev/null 2>&1; then ADEPTSIM=adeptsim
+  else echo "adeptsim not found: run 'make demo' in $repo (creates .venv) or set ADEPTSIM" >&2; exit 127
+  fi
+fi
+adeptsim=$ADEPTSIM
+[[ $adeptsim == */* ]] && adeptsim=$(cd "$(dirname "$adeptsim")" && pwd)/$(basename "$adeptsim")
 py=$(dirname "$(command -v "$adeptsim")")/python
+cd "$repo"
+mkdir -p outputs
 case_file=cases/thesis/set1.yaml
 echo "== adeptsim simulate $case_file (simulation set 1: 0.1 kg, t_f = 0.3 s, Lame blend, 7th-degree law)"
 start=$(date +%s.%N)
@@ -31,4 +44,7 @@ print(f"settling to 10 um, 2 % damping   {settle(d)}")
 print(f"spectrum peaks of q_e            {', '.join(f'{f:.0f}' for f in m['psd_peaks_hz'][:4])} Hz")
 print(f"{m['n_steps']} time steps of {1e6 * m['dt_s']:.0f} us; both runs (with upstream stages) took {t1 - t0:.1f} s")
 PY
+echo "== figure of the run (torques, end-effector error, elastic coordinates, spectrum):"
+"$adeptsim" plot outputs/set1/simulate.h5 | sed 's/^wrote //'
 echo "== artefacts: outputs/set1/ (path, profile, ik, simulate .h5), JSON in outputs/demo-set1*.json"
+echo "   draw any of them with: $adeptsim plot outputs/set1/<stage>.h5"
