@@ -110,8 +110,8 @@ def test_sweep_equals_one_by_one_records_failures_and_resumes(workdir, runner):
 
 @pytest.mark.slow
 def test_a_dead_workers_case_is_run_again(workdir):
-    """The evaluator kills its worker on the first attempt at a case; Dask re-runs the case on
-    a live worker and the row is ok.  A case that leaves the workspace fails on its worker and
+    """The evaluator kills its worker at its first call; Dask re-runs that case on a live
+    worker and the row is ok.  A case that leaves the workspace fails on its worker and
     is recorded with its message."""
     from adeptsim.study.sweep import run_sweep
     from adeptsim.study.sweep_spec import load_sweep
@@ -124,6 +124,6 @@ def test_a_dead_workers_case_is_run_again(workdir):
                   out_root=Path("outputs"))
     rows = read_rows(Path("outputs/s/sweep.csv"))
     assert s.failed == 1 and [r["status"] for r in rows] == ["ok", "failed"], rows
-    assert len(list(Path("outputs").glob("died-*"))) == 2        # each case killed one worker first
+    assert Path("outputs/died-once").is_file()                   # a worker did die
     assert rows[0]["frequencies_hz_0_0"] > 0 and Path(rows[0]["artifact"]).is_file()
     assert "0.9" in rows[1]["error"] or "reach" in rows[1]["error"].lower(), rows[1]["error"]

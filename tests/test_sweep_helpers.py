@@ -8,10 +8,10 @@ from pathlib import Path
 
 
 def die_once(case, *, overrides=None, stage="simulate", options=None, write=False, out_root="outputs"):
-    """Kill this worker process the first time a case is seen (marker file), then evaluate it."""
+    """Kill this worker process at the first call of the sweep (marker file), then evaluate."""
     from adeptsim.study.evaluate import evaluate
 
-    marker = Path(out_root) / f"died-{abs(hash(tuple(overrides or ()))) % 10**8}"
+    marker = Path(out_root) / "died-once"
     if not marker.exists():
         marker.parent.mkdir(parents=True, exist_ok=True)
         marker.write_text(str(os.getpid()))

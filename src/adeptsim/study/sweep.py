@@ -62,12 +62,7 @@ def evaluate_case(case_data: dict, overrides: list[str], stage: str, options: di
         res = dict(evaluator(case_data, overrides=list(overrides), stage=stage, options=options or None,
                              write=True, out_root=out_root))
         art = res.pop("artifact", None)
-        ih = None
-        if art:
-            from ..artifacts import peek_identity
-
-            found = peek_identity(Path(art))
-            ih = found[1] if found else None
+        ih = artifact_identity(art, stage, options) if art else None
         return {"status": "ok", "error": "", "artifact": art, "input_hash": ih, "metrics": res,
                 "wall_time_s": time.perf_counter() - t0}
     except AdeptError as exc:
@@ -87,6 +82,14 @@ def _row(case: SweepCase, case_id: str, res: dict) -> dict:
     flatten("", res["metrics"], metrics)
     row.update({k: v for k, v in metrics.items() if k not in row})
     return row
+
+
+def artifact_identity(path: str, stage: str, options: dict) -> str | None:
+    """The identity (input hash) recorded in the artefact at ``path``, None if it is missing."""
+    from ..artifacts import peek_input_hash
+    from .evaluate import stage_options
+
+    return peek_input_hash(Path(path), stage_options(stage, options)[0])
 
 
 def identity_of(sweep: Sweep, case: SweepCase) -> str | None:
@@ -119,16 +122,14 @@ def invalid_case(sweep: Sweep, case: SweepCase) -> str | None:
 def fresh_rows(sweep: Sweep, out_dir: Path, ids: dict[int, str]) -> list[dict]:
     """Rows of an earlier run of this sweep that need no new evaluation: ``ok``, the same
     ``case_id``, and an artefact that still holds the identity this case has now."""
-    from ..artifacts import peek_identity
-
     want = {ids[c.index]: c for c in sweep.cases}
     kept = []
     for r in read_rows(Path(out_dir) / "sweep.csv"):
         case = want.get(str(r.get("case_id")))
         if case is None or r.get("status") != "ok" or not r.get("artifact"):
             continue
-        found = peek_identity(Path(str(r["artifact"])))
-        if found is None or found[1] != r.get("input_hash") or found[1] != identity_of(sweep, case):
+        found = artifact_identity(str(r["artifact"]), sweep.stage, sweep.options)
+        if found is None or found != r.get("input_hash") or found != identity_of(sweep, case):
             continue
         r["case"] = case.index
         kept.append(r)
