@@ -146,7 +146,7 @@ def test_report_section_renders_the_bench_results_and_judges_the_bounds(tmp_path
     (tmp_path / "fe_check.json").write_text(json.dumps(data))
     text = "\n".join(fe_check_section([tmp_path], tmp_path / "rep", figures=False))
     assert "## The model against finite elements" in text
-    assert "+12.0 %" in text and "+1.0 %" in text and "met)" in text
+    assert "+12.0 %" in text and "+1.0 %" in text and ": met)" in text
     data["runs"]["set1-poly7"]["bending_2"] = run(0.06, 0.04)
     (tmp_path / "fe_check.json").write_text(json.dumps(data))
     assert "NOT met" in "\n".join(fe_check_section([tmp_path], tmp_path / "rep", figures=False))

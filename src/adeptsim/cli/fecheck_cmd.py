@@ -13,7 +13,24 @@ from typing import Annotated, Optional
 
 import typer
 
-from . import CaseArg, JsonOpt, OutOpt, SetOpt, app, fail, run_stage_cli, user_errors
+from . import CaseArg, JsonOpt, OutOpt, SetOpt, app, fail, log, run_stage_cli, user_errors
+
+
+def frequency_table(result: dict) -> str:
+    """The ``--point`` result as aligned text: mode, FE and AMM frequency and label, AMM/FE - 1."""
+    lines = [f"FE: {result['n_elements']} ANCF elements per link; AMM: {result['distal_bending_modes']} distal "
+             f"bending modes; tool mass {result['tool_mass_kg']:g} kg"]
+    for row in result["points"]:
+        x, y = row["point"]
+        lines.append(f"point ({x:g}, {y:g}) m")
+        lines.append(f"  {'mode':>4}  {'FE [Hz]':>10}  {'FE mode':<17} {'AMM [Hz]':>10}  {'AMM mode':<17} {'AMM/FE-1':>9}")
+        for k, (ff, lf) in enumerate(zip(row["fe_frequencies_hz"], row["fe_modes"])):
+            if k < len(row["amm_frequencies_hz"]):
+                fa, la = row["amm_frequencies_hz"][k], row["amm_modes"][k]
+                lines.append(f"  {k + 1:>4}  {ff:>10.2f}  {lf:<17} {fa:>10.2f}  {la:<17} {100 * (fa / ff - 1):>+8.2f}%")
+            else:
+                lines.append(f"  {k + 1:>4}  {ff:>10.2f}  {lf:<17}")
+    return "\n".join(lines)
 
 
 @app.command("fecheck")
@@ -46,7 +63,17 @@ def fecheck_cmd(
             raise InputError("--dt", f"must be > 0 s, got {dt:g}")
         points = [_pair(p, "--point") for p in point] if point else None
     if points is not None:
-        run_stage_cli("fecheck", case, set_, output, as_json, points=points, n_elements=elements, tool_mass=tool_mass)
+        if as_json:
+            run_stage_cli("fecheck", case, set_, output, as_json, points=points, n_elements=elements,
+                          tool_mass=tool_mass)
+            return
+        from ..pipeline import run_for_cli
+
+        with user_errors(case):
+            art = run_for_cli("fecheck", case, set_ or [], output, None, log=log, points=points,
+                              n_elements=elements, tool_mass=tool_mass)
+        typer.echo(f"wrote {art.path}")
+        typer.echo(frequency_table(art.json))
         return
     from .progress import ProgressBar
 
