@@ -1,6 +1,6 @@
 """Joint-space study of thesis section 3.3 (Table 3.5, figures 3.11-3.16).
 
-Trajectories are the default placement (NOTES.md): pick (-0.175, 0.325), lift 25 mm towards
+Trajectories are the default placement (docs/thesis_account.md): pick (-0.175, 0.325), lift 25 mm towards
 the base, traverse 350 mm at y = 0.30, d = e = 25 mm, sampled at 20 kHz.  Joint values come
 from the rigid IGM and kinematic model (eqs. 2.58-2.65, 2.80-2.85) via
 :func:`adeptsim.kinematics.joint_trajectory`.
@@ -116,7 +116,7 @@ def test_table_3_5_joint_peaks():
     # columns Lame, clothoid, polar:
     #   rate  3.594 3.591 3.574 | 3.258 3.255 3.240 | 2.226 2.224 2.214 | 1.908 1.906 1.897
     #   accel 38.82 37.20 37.96 | 25.82 24.57 24.13 | 34.43 32.75 32.17 | 59.02 56.15 52.55
-    # Table 3.5 prints 0.84 rad/s for poly7/Lame; NOTES.md: not reproducible with the
+    # Table 3.5 prints 0.84 rad/s for poly7/Lame; docs/thesis_account.md: not reproducible with the
     # Table 2.2 geometry at any reachable placement (>= 1.38 rad/s).  Not tuned to it.
     ref = reference.load()["table_3_5"]
     thesis_rate, thesis_accel = np.array(ref["rate"]), np.array(ref["accel"])

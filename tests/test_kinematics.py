@@ -22,7 +22,7 @@ from adeptsim.kinematics import (
 )
 from adeptsim.robot import Robot
 
-ROBOT = Robot()  # Table 2.2 geometry, working mode (+1, -1) (NOTES.md)
+ROBOT = Robot()  # Table 2.2 geometry, working mode (+1, -1) (docs/thesis_account.md)
 L1, L2, A = ROBOT.proximal.length, ROBOT.distal.length, ROBOT.base_offset
 MODES = [(1, -1), (-1, 1), (1, 1), (-1, -1)]
 SETTINGS = settings(max_examples=150, derandomize=True, deadline=None,
@@ -240,7 +240,7 @@ def test_workspace_map_shapes_and_nan():
 
 # ------------------------------------------------------------------ check_reachable
 def thesis_placement(n_per_mm: int = 4):
-    """Default placement (NOTES.md): traverse y = 0.30 m, x in [-0.175, 0.175], pick/place at y = 0.325."""
+    """Default placement (docs/thesis_account.md): traverse y = 0.30 m, x in [-0.175, 0.175], pick/place at y = 0.325."""
     up = np.linspace(0.325, 0.30, 25 * n_per_mm + 1)
     tr = np.linspace(-0.175, 0.175, 350 * n_per_mm + 1)
     X = np.vstack([

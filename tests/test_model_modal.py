@@ -50,7 +50,7 @@ def test_linear_deflection_is_reciprocal_and_close():
     np.testing.assert_allclose(dx[:, 1], dy[:, 0], rtol=1e-10, atol=1e-18)
     dxn, _ = modal.static_deflection(ROBOT, X, [100.0, 0.0])
     np.testing.assert_allclose(dxn, dx, atol=2e-8)  # geometric nonlinearity ~0.01 um
-    # example of NOTES.md: [0.5, 0.1], Fx = 100 N -> (15.08, -14.05) um
+    # example of docs/thesis_account.md: [0.5, 0.1], Fx = 100 N -> (15.08, -14.05) um
     np.testing.assert_allclose(dx[0] * 1e6, [15.08, -14.05], atol=0.01)
     # q_e = K^-1 J_x^T F, energy balance F.dX = q_e^T K q_e
     K = mm.build_mechanism(ROBOT).stiffness
@@ -68,7 +68,7 @@ def test_static_deflection_with_gravity_adds_the_weight():
 
 
 def _thesis_path(n=121):
-    """Adept cycle placement of NOTES.md: traverse y = 0.30 from x = -0.175 to 0.175, pick and
+    """Adept cycle placement of docs/thesis_account.md: traverse y = 0.30 from x = -0.175 to 0.175, pick and
     place 25 mm further from the base (y = 0.325), sharp corners."""
     leg = np.linspace(0.325, 0.30, 11)
     return np.vstack([

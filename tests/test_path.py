@@ -49,7 +49,7 @@ def test_table_3_1_polar():
 def test_table_3_1_symmetric_clothoid():
     # Table 3.1 prints 41.333 mm for the clothoid.  With the exact Fresnel integrals of eq. 3.2 the
     # symmetric pair of eq. 3.4 (d = e = 25 mm, alpha = pi/2) is sqrt(2) a = 41.998 mm long, and
-    # 41.998 mm is what the total path lengths of Tables 4.3 and 4.12 imply (NOTES.md), so the
+    # 41.998 mm is what the total path lengths of Tables 4.3 and 4.12 imply (docs/thesis_account.md), so the
     # 41.333 of Table 3.1 is not reproduced on purpose.
     blend = ClothoidBlend(25 * MM, 25 * MM)
     assert blend.length / MM == pytest.approx(41.998, abs=0.01)
@@ -59,14 +59,14 @@ def test_table_3_1_symmetric_clothoid():
 
 
 def test_unsymmetric_clothoid_e44():
-    # NOTES.md: d = 25 mm, e = 44 mm gives "about 56.7 mm" (loose check).
+    # docs/thesis_account.md: d = 25 mm, e = 44 mm gives "about 56.7 mm" (loose check).
     assert ClothoidBlend(25 * MM, 44 * MM).length / MM == pytest.approx(56.7, abs=0.2)
 
 
 def test_clothoid_ray_ratio_limit():
     # Eq. 3.12 at alpha = pi/2: k* = C(pi/2)/S(pi/2), so e_max = d k* = 44.488 mm for d = 25 mm.
     # Section 3.1.1 of the thesis: "If the vertical ray is chosen as d = h = 25mm, we can find
-    # e = 44.5" -- the same limit, rounded.  NOTES.md quotes "about 44.2 mm"; the root of eq. 3.11
+    # e = 44.5" -- the same limit, rounded.  An earlier estimate was "about 44.2 mm"; the root of eq. 3.11
     # exists for every e below 44.488 mm (checked here by the sign change of f, which is what the
     # existence argument rests on), so the project uses 44.488 mm and reports the difference.
     e_min, e_max = admissible_e(25 * MM)

@@ -28,7 +28,7 @@ def chapter3_path(blend: str):
 
 
 def table_speed_accel(path, law, t_f=1.0):
-    """Table 3.4's definitions (NOTES.md): speed = s' L_total, acceleration =
+    """Table 3.4's definitions (docs/thesis_account.md): speed = s' L_total, acceleration =
     sqrt((s'' L)^2 + (kappa (s' L)^2)^2), maximised exactly."""
     p = trajectory_peaks(path, law, t_f)
     return p.max_speed, p.max_accel
@@ -40,7 +40,7 @@ def table_speed_accel(path, law, t_f=1.0):
 @pytest.mark.parametrize("col", [0, 2], ids=["lame", "polar"])
 def test_table_3_4_lame_and_polar(row, col):
     # Table 3.4, t_f = 1 s.  Lamé and polar entries within 0.5 %; polar with the 1/8 trapezoid
-    # within 1.5 % (1.05 % here: the peak is the one-sided limit at eta = 1/8, NOTES.md ~1 %).
+    # within 1.5 % (1.05 % here: the peak is the one-sided limit at eta = 1/8, docs/thesis_account.md ~1 %).
     ref = load()["table_3_4"]
     name, params = PROFILES[row]
     speed, accel = table_speed_accel(chapter3_path(PATHS[col]), get_law(name, **params))

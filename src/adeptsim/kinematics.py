@@ -18,7 +18,7 @@ Conventions (fixed for the whole package)
 
 Working mode
 ------------
-Eqs. 2.61/2.63 are used in the form checked in ``shared/thesis/NOTES.md``::
+Eqs. 2.61/2.63 are used in the form checked in ``docs/thesis_account.md``::
 
     q_i1 = 2 atan((-B + eps_i sqrt(A^2 + B^2 - C^2)) / (C - A)),
     A = -2 l1 (x - b),  B = -2 l1 y,  C = (x - b)^2 + y^2 + l1^2 - l2^2,

@@ -1,7 +1,7 @@
 """Case specification: the YAML file a user writes, validated by pydantic (v2).
 
 Every model forbids unknown keys.  SI units and radians throughout; defaults are those of the
-thesis (Table 2.2 for the robot, NOTES.md for the placement of the Adept cycle and gravity).
+thesis (Table 2.2 for the robot, docs/thesis_account.md for the placement of the Adept cycle and gravity).
 The key names are a public interface (scripts and sweeps rely on them): add keys, never
 rename them.
 
@@ -168,7 +168,7 @@ class RobotSpec(_Model):
     youngs_modulus: float = Field(_ROBOT.youngs_modulus, ge=1e6, le=1e13,
                                   description="Young's modulus Y [Pa], 1e6 (rubber) to 1e13 (above diamond)")
     working_mode: tuple[Literal[1, -1], Literal[1, -1]] = Field(
-        _ROBOT.working_mode, description="eps of the left and right leg in eqs. 2.61/2.63 (NOTES.md: (+1, -1))"
+        _ROBOT.working_mode, description="eps of the left and right leg in eqs. 2.61/2.63 (docs/thesis_account.md: (+1, -1))"
     )
     motors: MotorSpec | None = Field(None, description="motor limits (time_optimal law); not part of the elastic model")
 

@@ -1,6 +1,6 @@
 """Task-space trajectory: a geometric path traversed with a motion law (section 3.3).
 
-``sigma(t) = L_total s(t / t_f)`` (the law drives the whole one-way path, NOTES.md), so with
+``sigma(t) = L_total s(t / t_f)`` (the law drives the whole one-way path, docs/thesis_account.md), so with
 ``s', s'', s'''`` the eta-derivatives of the law::
 
     sigma_dot = L s'/t_f,   sigma_ddot = L s''/t_f^2,   sigma_dddot = L s'''/t_f^3

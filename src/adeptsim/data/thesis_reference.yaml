@@ -1,4 +1,4 @@
-# Values printed in the thesis (../shared/thesis/thesis.txt), transcribed once, used ONLY to
+# Values printed in the thesis (errata and inferred inputs: docs/thesis_account.md), transcribed once, used ONLY to
 # compare against computed values (tests and the report).  Never import these as results.
 # Units as printed in the thesis table unless a key says otherwise; each block names its unit.
 
@@ -31,10 +31,10 @@ table_2_6:   # Static deflection (dx, dy) [um] of the end effector under Fy = 10
 table_3_1:   # Blend length of one corner [mm], d = e = 25 mm unless stated
   unit: mm
   lame: 42.156
-  clothoid: 41.333            # NOTES.md: exact Fresnel integrals give 41.998
+  clothoid: 41.333            # docs/thesis_account.md: exact Fresnel integrals give 41.998
   polar: 41.106
   extended_lame: 59.307       # d = 25, e = 44.5 mm
-  extended_clothoid: 57.015   # NOTES.md: e = 44.5 mm exceeds the ratio limit (~44.2 mm)
+  extended_clothoid: 57.015   # docs/thesis_account.md: e = 44.5 mm exceeds the ratio limit (44.488 mm)
 
 # Tables 3.4 and 3.5: t_f = 1 s, rows = motion profiles, columns = paths.
 profiles: [poly7, bangbang, trapezoid_1_4, trapezoid_1_8]
@@ -54,7 +54,7 @@ table_3_5:   # Peak actuated joint rate [rad/s] and acceleration [rad/s^2] at t_
 
 # ---------------------------------------------------------------- chapter 4
 # Reference values transcribed from thesis chapter 4 (Simulation), Tables 4.1-4.13,
-# /work/shared/thesis/thesis.txt lines ~1592-1975. Numbers are as printed, in the
+# of the thesis's text. Numbers are as printed, in the
 # units printed (see each table's `unit`/`units` key). Defects are recorded as comments;
 # no printed number has been "corrected" except where a row was garbled (commented).
 #
@@ -68,7 +68,7 @@ table_3_5:   # Peak actuated joint rate [rad/s] and acceleration [rad/s^2] at t_
 #   set 4: payload 6 kg,   t_f = 0.43 s,  extended curves        -> Tables 4.12-4.13
 #     extended Lame: d = 25 mm, e = 175 mm (conclusion, line 2014; the section 4.4 text
 #     says e = 125 mm, but Table 4.12's total length 0.3687 m needs e = 175 mm, which
-#     leaves no straight traverse; e = 125 mm would give 0.3712 m; see NOTES.md)
+#     leaves no straight traverse; e = 125 mm would give 0.3712 m; see docs/thesis_account.md)
 #     extended clothoid: d = 25 mm, e = 44 mm
 #
 # Several captions are wrong (Tables 4.4 and 4.8 are captioned "Task space velocity and
@@ -98,7 +98,7 @@ table_4_2:   # Terminal end-effector state at t_f = 0.3 s, 100 g (averaged per m
 table_4_3:   # Peak task-space speed and acceleration of the simulated motion, set 1
   # 1/8 row label garbled in the text ("\frac{\hat{1}}{8}").
   # Speeds match the desired trajectory (e.g. 35/16 * 0.3843 m / 0.3 s = 2.80 m/s);
-  # accelerations are those of the elastic motion (above the desired ones; NOTES.md).
+  # accelerations are those of the elastic motion (above the desired ones; docs/thesis_account.md).
   set: 1
   paths: [lame, clothoid, polar]
   units: {speed: m/s, accel: m/s^2}
@@ -225,7 +225,7 @@ table_4_8:   # Peak joint torque, RMS acceleration error, max elastic deflection
     - [0.16540, 0.16408, 0.13813]   # polar cell suspect (see above)
 
 table_4_9:   # Residual error norms at end-effector end points, set 2 (6 kg, 0.43 s)
-  # KNOWN DEFECT (NOTES.md): this table repeats most of Table 4.5. Cell by cell:
+  # KNOWN DEFECT (docs/thesis_account.md): this table repeats most of Table 4.5. Cell by cell:
   #   position lame column: differs from 4.5 (only genuinely new position column);
   #   position clothoid and polar: identical to 4.5 (row 1 polar printed 0.310 vs 0.3109);
   #   velocity: all 12 cells identical to 4.5 (lame column included);
@@ -312,7 +312,7 @@ table_4_12:  # Short vs extended curves: path length, peak torque, RMS accel err
   # (0.3843 m = 2*25 + 350 - 4*25 + 2*42.156 mm for the Lame path). Recorded as printed,
   # unit m. Not per profile (row label "N/A"), so stored as a flat list over paths.
   # lame_ext is e = 175 mm (conclusion), not the 125 mm of the section 4.4 text; 0.3687 m
-  # needs e = 175 mm (NOTES.md). clothoid_ext is e = 44 mm.
+  # needs e = 175 mm (docs/thesis_account.md). clothoid_ext is e = 44 mm.
   # The lame and clothoid columns are identical to Table 4.8's (same set-2 simulation).
   # Text says the extended Lame curve is best "on all counts"; not true for 1/8 torque
   # (70.937 vs 70.39) and 1/8 deflection (0.10245 vs 0.09252).

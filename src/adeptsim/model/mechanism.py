@@ -313,7 +313,7 @@ def gravity_forces(mech: Mechanism, q_a, q_e, q_p, gravity, tool_mass: float = 0
 
     ``V_g = -sum_j m_j g.(r_A,j + R(theta_j) c_j(q_e)) - m_tool g.X`` with ``c_j`` the first
     moment of :meth:`LinkModel.first_moment` and ``g`` the gravitational acceleration vector
-    ``gravity`` (2,) [m/s^2] (the thesis's case default is ``(0, +9.81)``, see NOTES.md).
+    ``gravity`` (2,) [m/s^2] (the thesis's case default is ``(0, +9.81)``, see docs/thesis_account.md).
     Eq. 2.32 prints the special case ``g = (0, -g)`` for the rigid part only.
     """
     qa, qe, qp = _coords(mech, q_a, q_e, q_p)

@@ -97,7 +97,7 @@ class ClothoidBlend(Blend):
 
     With exact Fresnel integrals the symmetric pair for d = e = 25 mm is 41.998 mm long, not
     the 41.333 mm of Table 3.1; 41.998 mm is what Tables 4.3 and 4.12 imply
-    (``shared/thesis/NOTES.md``).  For d = 25 mm the admissible e is below
+    (``docs/thesis_account.md``).  For d = 25 mm the admissible e is below
     ``25 k* = 44.488`` mm (the thesis rounds it to 44.5 mm); e = 44 mm gives 56.692 mm.
 
     Parameters

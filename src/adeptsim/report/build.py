@@ -37,7 +37,8 @@ def write_report(inputs: list[Path], out_dir: Path, *, figures: bool = True, tit
              f"adeptsim {__version__}; {len(idx.entries)} artefacts from {', '.join(map(str, inputs))}.",
              "Each cell: **ours / thesis (deviation)**. Thesis values come from "
              "`src/adeptsim/data/thesis_reference.yaml`; the known defects of the printed tables are in "
-             "`../shared/thesis/NOTES.md` and in that file's comments.", ""]
+             "`docs/thesis_account.md` (the project's account of the thesis's errata and inferred inputs) "
+             "and in that file's comments.", ""]
     if wall_time_s is not None:
         lines += [f"Computed in {wall_time_s:.0f} s of wall time.", ""]
     lines += ["## Verdicts", "", summary_md(present), ""]

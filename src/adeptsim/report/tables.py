@@ -124,7 +124,7 @@ def table_2_3(idx: Index) -> Table:
     block = Block("frequency", "Hz", rows, cols, cells)
     ok = _within(_flat(block), 0.1)
     notes = ["The thesis compares the AMM's third frequency with the FEA's 5th or 6th mode. An "
-             "independent beam FE model (NOTES.md) shows that FE modes at 1.4-2.1 kHz are mostly bending "
+             "independent beam FE model (docs/thesis_account.md) shows that FE modes at 1.4-2.1 kHz are mostly bending "
              "modes and axial modes only appear at 4.2-5.1 kHz, so that comparison is between different "
              "physical modes; the FEA column is not a target here."]
     return Table("2.3", title, [block], ok,
@@ -183,7 +183,7 @@ def table_3_1(idx: Index) -> Table:
         f"Symmetric clothoid: exact Fresnel integrals (scipy.special.fresnel, eq. 3.2 normalisation) "
         f"give {clo.ours:.3f} mm, not 41.333 mm; 41.998 mm is what the total path lengths of "
         "Tables 4.3 and 4.12 imply, so the printed 41.333 mm is inconsistent with the rest of the "
-        "thesis (NOTES.md)." if clo.ours is not None else "clothoid not computed",
+        "thesis (docs/thesis_account.md)." if clo.ours is not None else "clothoid not computed",
         "Extended clothoid: e = 44.5 mm lies beyond the ray-length ratio limit of the unsymmetric pair "
         "(eqs. 3.12-3.13; `adeptsim path` refuses it and names the largest admissible e), so the "
         "project evaluates e = 44 mm, the value section 4.4 uses.",
@@ -245,7 +245,7 @@ def table_3_5(idx: Index) -> Table:
     acc = _matrix(idx, "ik", "ch3", paths, lambda e: max(e.art.json["max_joint_accel_rad_s2"]))
     if all(v is None for r in rate for v in r):
         return _missing("3.5", title, "chapter 3 ik")
-    notes = ["NOTES.md: no reachable placement of the cycle with the Table 2.2 geometry gives a peak "
+    notes = ["docs/thesis_account.md: no reachable placement of the cycle with the Table 2.2 geometry gives a peak "
              "joint rate below 1.38 rad/s, while the table lists 0.84 rad/s (a 0.84 m/s end effector on a "
              "0.24 m proximal link already needs about 3.5 rad/s). The table cannot be reproduced and was "
              "not tuned to. The profile ranking of the accelerations (1/8 > poly7 > 1/4 > bang-bang) and "
@@ -297,8 +297,8 @@ def _big_deviations(block: Block, limit: float) -> list[str]:
 
 
 TORQUE_CAUSES = (
-    "Likely causes of torque deviations (inputs held at NOTES.md's values, not tuned): the "
-    "placement of the cycle (figure 4.1 is missing; NOTES.md's placement reproduces the frequency "
+    "Likely causes of torque deviations (inputs held at docs/thesis_account.md's values, not tuned): the "
+    "placement of the cycle (figure 4.1 is missing; docs/thesis_account.md's placement reproduces the frequency "
     "bands of 4.1.1/4.2.1), the gravity direction and the payload's inertia model (a point mass "
     "here), and the thesis's 10 MHz fixed-step integration of a model whose printed matrices contain "
     "errata. The peak torque includes the vibration torques, so it is sensitive to the excitation "
@@ -386,7 +386,7 @@ def table_peaks(idx: Index, tid: str, study: str) -> Table:
              "dA sets off a vibration of acceleration amplitude about J / omega_1 or dA (at the Lamé and polar "
              "junctions with the traverse the curvature derivative jumps). The thesis's vibration amplitudes are "
              "smaller than this closed form by a factor of 2 or more (its 10 MHz Simulink model is not available; "
-             "NOTES.md)."]
+             "docs/thesis_account.md)."]
     effect = bool(excess) and min(excess) > 0
     table = Table(tid, title, [bs, ba], ok_speed and effect,
                  f"peak speeds of the smooth laws within {SMOOTH_SPEED_TOL_PCT:g} %: {'yes' if ok_speed else 'no'}; "
@@ -488,7 +488,7 @@ def table_residual(idx: Index, tid: str, study: str) -> Table:
              "does not define its residual norms.",
              "Known defects of the printed tables: Table 4.9 repeats most of Table 4.5's clothoid and polar "
              "columns; Table 4.5 repeats cells internally and its polar positions exceed the maximum "
-             "deflections of Table 4.4 tenfold (NOTES.md, thesis_reference.yaml)."]
+             "deflections of Table 4.4 tenfold (docs/thesis_account.md, thesis_reference.yaml)."]
     return Table(tid, title, blocks, False, "differs: undefined in the thesis and its printed tables are "
                  "internally inconsistent; ours are given for reference", "", notes,
                  {"set1": ["fig_4_8"], "set2": ["fig_4_15"], "set3": [], "set4": []}[study])
