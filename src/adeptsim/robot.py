@@ -1,7 +1,9 @@
 """Plain, immutable description of the five-bar robot used by the numerical core.
 
 The pydantic case model (:mod:`adeptsim.spec`) converts to this; the core never sees YAML.
-Defaults are those of Table 2.2 of the thesis.
+Defaults are those of Table 2.2 of the thesis, and this module is their one place: the case
+schema (:class:`adeptsim.spec.RobotSpec`, :class:`adeptsim.spec.LinkSpec`) reads its defaults
+from these dataclasses (``tests/test_spec_properties.py`` checks that they agree).
 """
 
 from __future__ import annotations

@@ -36,6 +36,7 @@ import hashlib
 import json
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Callable
 
 from ..errors import AdeptError, InputError
@@ -176,6 +177,8 @@ class Problem:
 def make_sampler(case, worker: int = 0):
     """TPE for one objective, NSGA-II for several (``optimize.sampler``), seeded; worker ``i``
     of a ``--jobs`` run gets seed + i so that the processes do not draw the same designs."""
+    import warnings
+
     import optuna
 
     opt = case.optimize
@@ -184,7 +187,12 @@ def make_sampler(case, worker: int = 0):
         kind = "tpe" if len(opt.objectives) == 1 else "nsga2"
     seed = opt.seed + worker
     if kind == "tpe":
-        return optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(20, max(5, opt.trials // 10)))
+        # multivariate + group: the conditional space (keys that apply to some choices only)
+        # is modelled per group of co-occurring keys instead of key by key
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            return optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(20, max(5, opt.trials // 10)),
+                                              multivariate=True, group=True)
     if kind == "nsga2":
         return optuna.samplers.NSGAIISampler(seed=seed,
                                              population_size=min(40, max(8, opt.trials // 8)))
@@ -197,14 +205,39 @@ def open_storage(url: str):
 
     import warnings
 
-    kwargs = {"connect_args": {"timeout": 120}} if url.startswith("sqlite") else {}
+    sqlite = url.startswith("sqlite")
+    kwargs = {"connect_args": {"timeout": 120}} if sqlite else {}
+    db = Path(url.split(":///", 1)[1]) if sqlite and ":///" in url else None
+    new_db = db is not None and str(db) not in ("", ":memory:") and not db.exists()
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            return optuna.storages.RDBStorage(url, engine_kwargs=kwargs, heartbeat_interval=30, grace_period=120)
+            storage = optuna.storages.RDBStorage(url, engine_kwargs=kwargs, heartbeat_interval=30, grace_period=120)
     except Exception as exc:  # sqlalchemy/driver errors of every kind: a user's URL
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
         raise InputError("--storage", f"cannot open storage '{url}' ({exc.__class__.__name__}: {first[:160]})") from None
+    if sqlite:
+        _sqlite_pragmas(storage.engine, wal=new_db)
+    return storage
+
+
+def _sqlite_pragmas(engine, wal: bool) -> None:
+    """Commits without a full fsync each (``synchronous=NORMAL``): a trial writes a dozen small
+    rows, and on a busy disk a synced commit costs tens of ms.  A study database this command
+    creates is put in WAL mode (readers and the ``--jobs`` writers do not block each other);
+    an existing database keeps its journal mode."""
+    from sqlalchemy import event
+
+    @event.listens_for(engine, "connect")
+    def _on_connect(dbapi_conn, _record):  # every new connection of the pool
+        cur = dbapi_conn.cursor()
+        cur.execute("PRAGMA synchronous=NORMAL")
+        cur.close()
+
+    engine.dispose()  # the connections opened while creating the tables get the pragma too
+    if wal:
+        with engine.connect() as conn:
+            conn.exec_driver_sql("PRAGMA journal_mode=WAL")
 
 
 def check_study(storage, name: str, fp: str, url: str) -> bool:

@@ -9,6 +9,8 @@ as soon as they exist.  Conditional keys:
 * a clothoid pair exists only for ``1/k* < e/d < k*`` (eq. 3.12): ``e`` is sampled inside
   that window (intersected with its range) once ``d`` is known;
 * a sharp corner has no ``d``, ``e`` or ``degree``;
+* ``profile.cycle_time`` is put on the sampling grid (a multiple of ``1/sampling.rate``, as
+  the thesis's cycle times are), so that every sampled trajectory has a node at ``t_f``;
 * any other key is sampled only where it applies: where the case, with the choices of this
   trial, accepts a value of its range (``profile.accel_fraction`` only for the trapezoid law,
   a shaper's parameters only with a shaper).
@@ -173,6 +175,15 @@ def _suggest_range(trial, dim: Dimension, low: float | None = None, high: float 
     return trial.suggest_float(dim.key, lo, hi, log=dim.log)
 
 
+def on_sampling_grid(t_f: float, rate) -> float:
+    """``t_f`` rounded to a multiple of the sampling period ``1/rate`` (the nearest, and at
+    least one period), so that the sampled trajectory has a node exactly at ``t_f``."""
+    from ..spec import SamplingSpec
+
+    rate = float(rate) if rate is not None else float(SamplingSpec().rate)
+    return max(1, round(t_f * rate)) / rate
+
+
 def sample(trial, dims: list[Dimension], base: dict) -> tuple[dict, dict]:
     """Draw one design: returns (case data, params) where params maps every key set by this
     trial (sampled or tied) to its value.  Choices are drawn first, in the order of the space,
@@ -226,6 +237,8 @@ def sample(trial, dims: list[Dimension], base: dict) -> tuple[dict, dict]:
         if not probe_ok and _validates(data):
             continue  # does not apply to this trial's choices
         value = _suggest_range(trial, dim)
+        if dim.key == "profile.cycle_time":
+            value = on_sampling_grid(value, get_key(data, "sampling.rate", None))
         set_key(data, dim.key, value)
         params[dim.key] = value
         if blend == "polar" and dim.key in ("path.blend.d", "path.blend.e"):
