@@ -81,6 +81,8 @@ class Artifact:
     attrs: dict[str, Any]
     #: the resolved options that changed the result (part of the identity)
     options: dict[str, Any] = field(default_factory=dict)
+    #: for an artefact kept in memory (``path`` None): the result, to write it later
+    result: StageResult | None = field(default=None, repr=False, compare=False)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.datasets[name]
@@ -206,7 +208,7 @@ def memory_artifact(*, stage: str, case_yaml: str, case_hash: str, input_hash: s
                **{f"summary/{k}": q.units for k, q in result.summary.items()}},
         summary={k: arr(q) for k, q in result.summary.items()},
         json=json.loads(json.dumps(jsonable(result.json), allow_nan=False)),
-        attrs=dict(result.attrs), options=jsonable(options or {}),
+        attrs=dict(result.attrs), options=jsonable(options or {}), result=result,
     )
 
 

@@ -286,7 +286,9 @@ class ProfileSpec(_Model):
 
 
 class SamplingSpec(_Model):
-    rate: float = Field(20000.0, gt=0, le=1e7, description="sampling rate of the trajectory [Hz] (see MAX_SAMPLES)")
+    rate: float = Field(20000.0, ge=1000.0, le=1e7, description="sampling rate of the trajectory [Hz], at least "
+                        "1 kHz: it is the time step of simulate, which must resolve the first elastic modes "
+                        "(about 130 Hz), and the spectra's bands reach 1 kHz (see also MAX_SAMPLES)")
 
 
 class IkSpec(_Model):

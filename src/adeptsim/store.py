@@ -103,7 +103,13 @@ def _compute(stage: str, case: Case, options: dict, ctx: Context, dest: Path | N
                 upstream={u: a.input_hash for u, a in upstream.items()})
     if dest is None:
         return memory_artifact(result=result, **prov)
-    path = write_artifact(dest, result=result, **prov)
+    return _write(stage, memory_artifact(result=result, **prov), dest)
+
+
+def _write(stage: str, art: Artifact, dest: Path) -> Artifact:
+    """Write the in-memory artefact ``art`` to ``dest`` (atomically) and read it back."""
+    path = write_artifact(dest, stage=stage, case_yaml=art.case_yaml, case_hash=art.case_hash,
+                          input_hash=art.input_hash, upstream=art.upstream, result=art.result, options=art.options)
     if in_store(path):
         path.chmod(0o444)  # a stored artefact (and its hard-linked views) is not written in place
     return read_artifact(path, stage)
@@ -118,9 +124,13 @@ def obtain(stage: str, case: Case, ctx: Context, options: dict | None = None, *,
     if stage in ctx.explicit:
         return check_artifact(ctx.explicit[stage], stage, case, options)
     ident = identity(stage, case, options)
-    if reuse and ctx.cache is not None and ident in ctx.cache:
-        return ctx.cache[ident]
-    art = _read_stored(stage, ident, ctx) if reuse else None
+    art = ctx.cache.get(ident) if reuse and ctx.cache is not None else None
+    if art is not None and (art.path is not None or not ctx.write):
+        return art
+    if art is not None and art.result is not None and ctx.stored(stage, ident) is None:
+        art = _write(stage, art, store_path(ctx.root, stage, ident))  # computed in memory before
+    else:
+        art = _read_stored(stage, ident, ctx) if reuse else None
     if art is None:
         dest = store_path(ctx.root, stage, ident) if ctx.write else None
         art = _compute(stage, case, options, ctx, dest, run_options)

@@ -10,9 +10,10 @@ the store, ``docs/artifacts.md``) and the dict has one more key, ``"artifact"``.
 raises :class:`adeptsim.errors.AdeptError` subclasses (:class:`~adeptsim.errors.InputError`
 names the field); nothing is printed, nothing exits.
 
-Upstream results (path, profile, ik) are kept in an in-memory cache keyed by their identity,
-the hash of the inputs each stage reads (:func:`adeptsim.pipeline.identity`), so that cases
-that share a path and a law (other payloads, damping, stiffness) compute them once.
+Results that other stages read (path, profile, ik, and whatever a registered stage reads)
+are kept in an in-memory cache keyed by their identity, the hash of the inputs each stage
+reads (:func:`adeptsim.pipeline.identity`), within :data:`CACHE_BYTES`, so that cases that
+share a path and a law (other payloads, damping, stiffness) compute them once.
 """
 
 from __future__ import annotations
@@ -34,29 +35,43 @@ OPTIONS = {
     "modal": ("points", "tool_mass", "load", "grid", "along"),
     "simulate": ("nonlinear", "direct", "torques"),
 }
-CACHE_SIZE = 64
+#: Memory budget of the cache of results [bytes] (a set-2 simulation is about 10 MB).
+CACHE_BYTES = 512 * 2**20
+
+
+def _nbytes(art) -> int:
+    return sum(getattr(v, "nbytes", 0) for v in art.datasets.values())
 
 
 class _LRU(OrderedDict):
-    """Identity -> artefact, at most ``size`` entries (least recently used dropped first)."""
+    """Identity -> artefact within ``max_bytes`` of arrays (least recently used dropped first)."""
 
-    def __init__(self, size: int):
+    def __init__(self, max_bytes: int):
         super().__init__()
-        self.size = size
+        self.max_bytes = max_bytes
+        self.nbytes = 0
 
-    def __getitem__(self, key):
-        value = super().__getitem__(key)
+    def get(self, key, default=None):
+        if key not in self:
+            return default
         self.move_to_end(key)
-        return value
+        return super().__getitem__(key)
 
     def __setitem__(self, key, value):
+        if key in self:
+            self.nbytes -= _nbytes(super().__getitem__(key))
         super().__setitem__(key, value)
-        self.move_to_end(key)
-        while len(self) > self.size:
-            self.popitem(last=False)
+        self.nbytes += _nbytes(value)
+        while self.nbytes > self.max_bytes and len(self) > 1:
+            _, old = self.popitem(last=False)
+            self.nbytes -= _nbytes(old)
+
+    def clear(self):
+        super().clear()
+        self.nbytes = 0
 
 
-_CACHE = _LRU(CACHE_SIZE)
+_CACHE = _LRU(CACHE_BYTES)
 
 
 def clear_cache() -> None:
@@ -64,7 +79,19 @@ def clear_cache() -> None:
     _CACHE.clear()
 
 
-def _validate(data: dict, source: str):
+def _field_of(text: str, head: str) -> str:
+    """The first field a one-line message of ``spec`` names after its source ``head``
+    (``HEAD[ (--set ...)]: FIELD: what is wrong``), or ""."""
+    import re
+
+    if not text.startswith(head):
+        return ""
+    m = re.match(r"^(?: \(.*?\))?: (--?[A-Za-z][\w-]*|[A-Za-z_][\w.\[\]]*): ", text[len(head):])
+    return m.group(1) if m else ""
+
+
+def _validate(data: dict, source: str, overrides: list[str]):
+    """``spec.Case`` of ``data``; an :class:`InputError` whose ``.field`` is the first field at fault."""
     from pydantic import ValidationError
 
     from .. import spec
@@ -72,11 +99,24 @@ def _validate(data: dict, source: str):
     try:
         return spec.Case.model_validate(data)
     except ValidationError as exc:
-        err = exc.errors()[0]
-        field = ".".join(str(p) for p in err["loc"] if not str(p).startswith(("function-after", "literal")))
         fmt = getattr(spec, "_format_validation_error", None)
-        msg = fmt(source, [], exc) if fmt else f"{source}: {field}: {err['msg']}"
-        raise InputError(field, msg) from None
+        loc = ".".join(str(p) for p in exc.errors()[0]["loc"])
+        msg = fmt(source, overrides, exc) if fmt else f"{source}: {loc}: {exc.errors()[0]['msg']}"
+        err = InputError("", msg)
+        err.field = _field_of(msg, source) or loc
+        raise err from None
+
+
+def _load(path: str | Path, overrides: list[str]):
+    """``spec.load_case`` with the field at fault in ``.field`` of its :class:`InputError`."""
+    from .. import spec
+
+    try:
+        return spec.load_case(path, overrides)
+    except InputError as exc:
+        if not exc.field:
+            exc.field = _field_of(str(exc), str(Path(path)))
+        raise
 
 
 def resolve_case(case: Any, overrides: list[str] | None = None):
@@ -92,15 +132,15 @@ def resolve_case(case: Any, overrides: list[str] | None = None):
         if not overrides:
             return case, base
         return _validate(spec.apply_overrides(case.model_dump(mode="json"), overrides),
-                         f"case '{case.name}' (with overrides)"), base
+                         f"case '{case.name}'", overrides), base
     if isinstance(case, (str, Path)):
-        c = spec.load_case(case, overrides)
-        return c, (spec.load_case(case) if overrides else c)
+        c = _load(case, overrides)
+        return c, (_load(case, []) if overrides else c)
     if isinstance(case, dict):
-        base = _validate(case, "case data")
+        base = _validate(case, "case data", [])
         if not overrides:
             return base, base
-        return _validate(spec.apply_overrides(case, overrides), "case data (with overrides)"), base
+        return _validate(spec.apply_overrides(case, overrides), "case data", overrides), base
     raise InputError("case", f"a spec.Case, a YAML path or a dict of case data, got {type(case).__name__}")
 
 
