@@ -87,8 +87,8 @@ def sweep_cmd(
         finally:
             bar.close()
     if summary.interrupted:
-        log(f"interrupted: {summary.done} of {summary.total} cases in {summary.table}; "
-            "no partial artefact; run the same command again to finish")
+        log(f"sweep stopped after {summary.done} of {summary.total} cases ({summary.table} holds them, "
+            "no partial artefact); run the same command again to finish")
         raise typer.Exit(130)
     figures: list[str] = []
     if plot:

@@ -22,16 +22,26 @@ _SIDES = {"0": "left", "1": "right"}
 
 
 def metric_label(name: str) -> str:
-    """``max_torque_nm_0`` -> ``max torque, left [N m]``."""
-    base, side = name, ""
+    """A table column as an axis label: ``max_torque_nm_0`` -> ``max torque, left [N m]``,
+    ``frequencies_hz_0_1`` -> ``frequency f2, point 1 [Hz]``."""
+    m = re.fullmatch(r"frequencies_hz_(\d+)_(\d+)", name)
+    if m:
+        return f"frequency f{int(m.group(2)) + 1}, point {int(m.group(1)) + 1} [Hz]"
+    base, part = name, ""
     m = re.fullmatch(r"(.+?)_(\d+)", name)
     if m:
-        base, side = m.group(1), _SIDES.get(m.group(2), f"#{m.group(2)}")
+        base, i = m.group(1), m.group(2)
+        if "torque" in base or "joint" in base:
+            part = _SIDES.get(i, f"#{i}")
+        elif "terminal" in base or base.startswith("deflection"):
+            part = {"0": "x", "1": "y"}.get(i, f"#{i}")
+        else:
+            part = f"#{int(i) + 1}"
     for suffix, unit in _SUFFIX_UNITS:
         if base.endswith(suffix):
             words = base[: -len(suffix)].replace("_", " ")
-            return f"{words}{', ' + side if side else ''} [{unit}]"
-    return base.replace("_", " ") + (f", {side}" if side else "")
+            return f"{words}{', ' + part if part else ''} [{unit}]"
+    return base.replace("_", " ") + (f", {part}" if part else "")
 
 
 def key_label(key: str) -> str:
@@ -78,43 +88,67 @@ def _read(h5: Path, needed: list[str], metric: str):
     return cols, {c: data[c][ok] for c in needed + [metric]}
 
 
+def grid_mean(x, y, v):
+    """``(xs, ys, Z, counts)``: the distinct values of ``x`` and ``y`` and the mean of the finite
+    ``v`` in each cell (``Z[i, j]`` at ``ys[i]``, ``xs[j]``; NaN where none)."""
+    xs, ys = _values(np.asarray(x)), _values(np.asarray(y))
+    total = np.zeros((len(ys), len(xs)))
+    counts = np.zeros_like(total)
+    for a, b, val in zip(np.asarray(x).tolist(), np.asarray(y).tolist(), np.asarray(v, float)):
+        if np.isfinite(val):
+            total[ys.index(b), xs.index(a)] += val
+            counts[ys.index(b), xs.index(a)] += 1
+    with np.errstate(invalid="ignore"):
+        return xs, ys, np.where(counts > 0, total / np.maximum(counts, 1), np.nan), counts
+
+
 def heatmap(h5: Path, key_x: str, key_y: str, metric: str, target: Path) -> Path:
-    """``metric`` (mean over the other swept keys) on the grid of ``key_x`` x ``key_y``."""
+    """``metric`` on the grid of ``key_x`` x ``key_y``: one panel per motion law when the law is
+    swept (and not a plotted key), the mean over any other swept key; one colour scale."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    cols, d = _read(h5, [key_x, key_y], metric)
+    law_key = "profile.law"
+    cols, _ = _read(h5, [key_x, key_y], metric)
+    by_law = law_key in cols and law_key not in (key_x, key_y)
+    _, d = _read(h5, [key_x, key_y] + ([law_key] if by_law else []), metric)
+    laws = _values(d[law_key])[:4] if by_law else [None]
+    grids = []
+    for law in laws:
+        sel = np.ones(len(d[metric]), bool) if law is None else (d[law_key] == law)
+        grids.append(grid_mean(d[key_x][sel], d[key_y][sel], d[metric][sel]))
     xs, ys = _values(d[key_x]), _values(d[key_y])
-    Z = np.full((len(ys), len(xs)), np.nan)
-    counts = np.zeros_like(Z)
-    for x, y, v in zip(d[key_x].tolist(), d[key_y].tolist(), d[metric]):
-        if np.isfinite(v):
-            i, j = ys.index(y), xs.index(x)
-            Z[i, j] = v if counts[i, j] == 0 else Z[i, j] + v
-            counts[i, j] += 1
-    Z = np.where(counts > 0, Z / np.maximum(counts, 1), np.nan)
-    fig, ax = plt.subplots(figsize=(1.2 + 0.9 * max(len(xs), 4), 1.4 + 0.6 * max(len(ys), 3)))
-    im = ax.imshow(Z, origin="lower", aspect="auto", cmap="viridis")
-    ax.set_xticks(range(len(xs)), [f"{v:g}" if isinstance(v, float) else str(v) for v in xs])
-    ax.set_yticks(range(len(ys)), [f"{v:g}" if isinstance(v, float) else str(v) for v in ys])
-    ax.set_xlabel(key_label(key_x))
-    ax.set_ylabel(key_label(key_y))
-    fig.colorbar(im, ax=ax, label=metric_label(metric))
-    finite = Z[np.isfinite(Z)]
-    if len(xs) * len(ys) <= 80 and finite.size:
-        mid = 0.5 * (finite.min() + finite.max())
-        for i in range(len(ys)):
-            for j in range(len(xs)):
-                if np.isfinite(Z[i, j]):
-                    ax.text(j, i, f"{Z[i, j]:.3g}", ha="center", va="center", fontsize=7,
-                            color="black" if Z[i, j] > mid else "white")
-                else:
-                    ax.text(j, i, "failed", ha="center", va="center", fontsize=7, color="red")
-    averaged = counts.max() > 1
-    ax.set_title(f"{metric_label(metric)}" + ("\n(mean over the other swept keys)" if averaged else ""), fontsize=9)
-    fig.tight_layout()
+    finite = np.concatenate([g[2][np.isfinite(g[2])] for g in grids])
+    lo, hi = (finite.min(), finite.max()) if finite.size else (0.0, 1.0)
+    w = 1.0 + 0.8 * max(len(xs), 4)
+    fig, axes = plt.subplots(1, len(laws), figsize=(1.2 + w * len(laws), 1.6 + 0.55 * max(len(ys), 3)),
+                             squeeze=False, sharey=True, layout="constrained")
+    averaged = False
+    for ax, law, (gx, gy, Z, counts) in zip(axes[0], laws, grids):
+        # place each panel's cells on the common axes (a law may lack some values)
+        full = np.full((len(ys), len(xs)), np.nan)
+        for a, xv in enumerate(gx):
+            for b, yv in enumerate(gy):
+                full[ys.index(yv), xs.index(xv)] = Z[b, a]
+        averaged |= counts.max() > 1
+        im = ax.imshow(full, origin="lower", aspect="auto", cmap="viridis", vmin=lo, vmax=hi)
+        ax.set_xticks(range(len(xs)), [f"{v:g}" if isinstance(v, float) else str(v) for v in xs])
+        ax.set_yticks(range(len(ys)), [f"{v:g}" if isinstance(v, float) else str(v) for v in ys])
+        ax.set_xlabel(key_label(key_x))
+        if law is not None:
+            ax.set_title(LAW_NAMES.get(str(law), str(law)), fontsize=9)
+        if len(xs) * len(ys) <= 80:
+            mid = 0.5 * (lo + hi)
+            for a in range(len(ys)):
+                for b in range(len(xs)):
+                    v = full[a, b]
+                    ax.text(b, a, f"{v:.3g}" if np.isfinite(v) else "no result", ha="center", va="center",
+                            fontsize=7, color=("black" if v > mid else "white") if np.isfinite(v) else "red")
+    axes[0][0].set_ylabel(key_label(key_y))
+    fig.colorbar(im, ax=list(axes[0]), label=metric_label(metric))
+    fig.suptitle(metric_label(metric) + (" (mean over the other swept keys)" if averaged else ""), fontsize=10)
     return _save(fig, target)
 
 
@@ -160,7 +194,8 @@ def lines_per_law(h5: Path, key_x: str, metric: str, target: Path, key_panel: st
             ax.set_title(f"{key_label(key_panel).split(' [')[0]} = {pv:g}" if isinstance(pv, float)
                          else f"{key_panel} = {pv}", fontsize=9)
     axes[0][0].set_ylabel(metric_label(metric))
-    axes[0][-1].legend(title="motion law", fontsize=8)
+    if law_key in d:
+        axes[0][-1].legend(title="motion law", fontsize=8)
     fig.suptitle(f"{metric_label(metric)} against {key_x}" + (" (mean over the other swept keys)" if averaged else ""),
                  fontsize=10)
     fig.tight_layout()
