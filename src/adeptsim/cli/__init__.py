@@ -248,7 +248,10 @@ def report_cmd(
                 resolved.append(output_dir(load_case(p), []))
             else:
                 resolved.append(p)
-        summary = write_report(resolved, out, figures=figures, log=log)
+        from .progress import ProgressBar
+
+        with ProgressBar("figures") as bar:
+            summary = write_report(resolved, out, figures=figures, log=log, progress=bar)
     if as_json:
         sys.stdout.write(json.dumps(summary) + "\n")
     else:
@@ -308,8 +311,9 @@ def reproduce_cmd(
                 execute(run, cases_dir, root)
                 bar((i + 1) / n, note=f"{i + 1}/{n} runs done")
         log(f"{len(runs)} runs done in {time.monotonic() - t0:.1f} s; writing the report")
-        summary = write_report([root], out, figures=figures, title="adeptsim: reproduction of the thesis",
-                               log=log, wall_time_s=time.monotonic() - t0)
+        with ProgressBar("figures") as bar:
+            summary = write_report([root], out, figures=figures, title="adeptsim: reproduction of the thesis",
+                                   log=log, wall_time_s=time.monotonic() - t0, progress=bar)
     typer.echo(f"wrote {summary['report']}")
     for tid, status in summary["tables"].items():
         typer.echo(f"  Table {tid}: {status}")

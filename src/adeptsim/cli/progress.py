@@ -48,9 +48,13 @@ class ProgressBar:
         text = f"\r{self.label} [{bar}] {100 * f:5.1f}% {now - self._t0:6.1f} s{'  ' + note if note else ''}"
         pad = max(self._width_drawn - len(text), 0)
         sys.stderr.write(text + " " * pad)
-        sys.stderr.flush()
         self._width_drawn = len(text)
         self._drawn = True
+        if f >= 1.0:  # done: end the line, so that a log line that follows starts on its own
+            sys.stderr.write("\n")
+            self._drawn = False
+            self._width_drawn = 0
+        sys.stderr.flush()
 
     def close(self) -> None:
         if self._drawn:

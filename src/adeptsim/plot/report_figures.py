@@ -128,12 +128,17 @@ def _select(idx: Index) -> dict[str, tuple[list, dict]]:
     return sel
 
 
-def draw_report_figures(idx: Index, out_dir: Path, log: Callable[[str], None] | None = None) -> dict[str, Path]:
-    """Draw every figure whose artefacts are in ``idx``; return figure id -> PNG path."""
+def draw_report_figures(idx: Index, out_dir: Path, log: Callable[[str], None] | None = None,
+                        progress: Callable[[float], None] | None = None) -> dict[str, Path]:
+    """Draw every figure whose artefacts are in ``idx``; return figure id -> PNG path.
+    ``progress(fraction)`` is called after each figure."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     done: dict[str, Path] = {}
-    for fid, (arts, kw) in sorted(_select(idx).items()):
+    selected = sorted(_select(idx).items())
+    for i, (fid, (arts, kw)) in enumerate(selected):
+        if progress is not None:
+            progress(i / max(len(selected), 1))
         target = out_dir / f"{fid}.png"
         kw = dict(kw)
         if fid in SIM_FIGURES:
@@ -142,6 +147,8 @@ def draw_report_figures(idx: Index, out_dir: Path, log: Callable[[str], None] | 
             done[fid] = FIGURES[fid](arts, kw.pop("labels"), target, **kw)
         else:
             done[fid] = FIGURES[fid](arts, target, **kw)
+    if progress is not None:
+        progress(1.0)
     if log:
         log(f"drew {len(done)} figures in {out_dir}")
     return done

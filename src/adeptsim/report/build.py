@@ -18,8 +18,10 @@ def build_tables(idx: Index) -> list[Table]:
 
 
 def write_report(inputs: list[Path], out_dir: Path, *, figures: bool = True, title: str = "adeptsim report",
-                 log: Callable[[str], None] | None = None, wall_time_s: float | None = None) -> dict:
-    """Write ``out_dir/REPORT.md``, ``out_dir/tables/table_X_Y.csv`` and ``out_dir/figures/*.png``."""
+                 log: Callable[[str], None] | None = None, wall_time_s: float | None = None,
+                 progress: Callable[[float], None] | None = None) -> dict:
+    """Write ``out_dir/REPORT.md``, ``out_dir/tables/table_X_Y.csv`` and ``out_dir/figures/*.png``;
+    ``progress(fraction)`` follows the drawing of the figures."""
     t0 = time.monotonic()
     idx = build_index(inputs)
     tables = build_tables(idx)
@@ -27,7 +29,7 @@ def write_report(inputs: list[Path], out_dir: Path, *, figures: bool = True, tit
     if figures:
         from ..plot.report_figures import draw_report_figures  # matplotlib only here
 
-        fig_paths = draw_report_figures(idx, out_dir / "figures", log=log)
+        fig_paths = draw_report_figures(idx, out_dir / "figures", log=log, progress=progress)
         fig_paths = {k: str(Path(v).relative_to(out_dir)) for k, v in fig_paths.items()}
     present = [t for t in tables if t.blocks]
     missing = [t for t in tables if not t.blocks]
