@@ -222,3 +222,35 @@ def test_the_schema_defaults_are_the_core_defaults():
     r = Robot()
     assert r.link_mass(r.proximal) == pytest.approx(0.6258, abs=1e-4)  # Table 2.2, m_1
     assert r.link_mass(r.distal) == pytest.approx(0.9928, abs=1e-4)  # Table 2.2, m_2
+
+
+# Numbers that are thresholds the user sets on results, not inputs of the model: any finite
+# positive value is meaningful, so they have no upper bound.
+UNBOUNDED_ALLOWED = {("ConstraintsSpec", "max_torque_nm"), ("ConstraintsSpec", "max_joint_rate_rad_s")}
+
+
+def _numbers_in(prop: dict) -> list[dict]:
+    if prop.get("type") in ("number", "integer") and "enum" not in prop:
+        return [prop]
+    out = []
+    for k in ("anyOf", "oneOf", "allOf", "prefixItems"):
+        for q in prop.get(k, []):
+            out += _numbers_in(q)
+    if isinstance(prop.get("items"), dict):
+        out += _numbers_in(prop["items"])
+    return out
+
+
+def test_every_number_of_the_schema_has_a_range():
+    """Each numeric field, also one added later, states a lower and an upper bound (the
+    physically meaningful range that keeps every stage's arrays and matrices sane)."""
+    schema = Case.model_json_schema()
+    missing = []
+    for model, spec in [*schema["$defs"].items(), ("Case", schema)]:
+        for field, prop in spec.get("properties", {}).items():
+            for q in _numbers_in(prop):
+                lo = "minimum" in q or "exclusiveMinimum" in q
+                hi = "maximum" in q or "exclusiveMaximum" in q
+                if not (lo and hi) and (model, field) not in UNBOUNDED_ALLOWED:
+                    missing.append(f"{model}.{field}")
+    assert missing == [], f"numeric fields without a range (Field(ge=..., le=...)): {missing}"

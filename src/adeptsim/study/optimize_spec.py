@@ -80,7 +80,7 @@ class OptimizeSpec(_Model):
         ["total_time"], min_length=1, description="minimised, in this order")
     constraints: ConstraintsSpec = ConstraintsSpec()
     trials: int = Field(100, ge=1, le=100000, description="number of finished trials the study aims for")
-    seed: int = Field(0, ge=0, description="seed of the sampler (with one job, the same seed gives the same trials)")
+    seed: int = Field(0, ge=0, le=2**31 - 1, description="seed of the sampler (with one job, the same seed gives the same trials)")
     sampler: Literal["auto", "tpe", "nsga2", "random"] = Field(
         "auto", description="auto: TPE for one objective, NSGA-II for several")
 
