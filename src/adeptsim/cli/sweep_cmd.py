@@ -112,6 +112,7 @@ def sweep_cmd(
         for f in figures:
             typer.echo(f"wrote {f}")
         typer.echo(line)
-    log(line)
+    if as_json:
+        log(line)
     if summary.failed:
         raise typer.Exit(1)

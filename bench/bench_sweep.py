@@ -1,0 +1,131 @@
+"""Benchmark of `adeptsim sweep` on Dask (issue 12), measured as ratios in one run.
+
+Speed: a sweep of payload x cycle time x motion law on set 2 (10 x 10 x 2 = 200 simulate
+cases) evaluated three times from an empty output root each time:
+  1. in this process, case after case, through adeptsim.study.evaluate (write=True);
+  2. on a local Dask cluster of 1 worker;
+  3. on a local Dask cluster of 2 workers.
+Targets: t(2 workers) <= 0.6 t(1 worker), and the per-case time with 1 worker within 15 % of
+the in-process one (the cluster's start-up included).
+
+Memory: a 1000-case sweep of the modal stage (payload x proximal diameter) and of the ik
+stage (cycle time x payload) on 2 workers: one row per case in sweep.csv and sweep.h5, and
+the peak resident memory of the client and of the largest worker.
+
+    .venv/bin/python bench/bench_sweep.py            # both (long: the full 200-case sweep)
+    .venv/bin/python bench/bench_sweep.py --quick    # 12 simulate cases, 100-case memory sweeps
+    .venv/bin/python bench/bench_sweep.py --speed-only / --memory-only
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+SET2 = REPO / "cases" / "thesis" / "set2.yaml"
+
+
+def _sweep_file(folder: Path, name: str, data: dict) -> Path:
+    p = folder / f"{name}.yaml"
+    p.write_text(yaml.safe_dump(data))
+    return p
+
+
+def speed(folder: Path, n_payload: int, n_tf: int) -> None:
+    from adeptsim.study.evaluate import clear_cache, evaluate
+    from adeptsim.study.sweep import run_sweep
+    from adeptsim.study.sweep_spec import load_sweep
+    from adeptsim.study.sweep_table import read_rows
+
+    grid = {"payload": [round(float(v), 3) for v in np.linspace(0.1, 6.0, n_payload)],
+            "profile.cycle_time": [round(float(v), 3) for v in np.linspace(0.3, 0.55, n_tf)],
+            "profile.law": ["poly7", "bangbang"]}
+    sweep = load_sweep(_sweep_file(folder, "speed", {"base": str(SET2), "stage": "simulate", "grid": grid}))
+    n = len(sweep.cases)
+    print(f"speed: {n} simulate cases (payload x cycle time x law on set 2)")
+
+    clear_cache()
+    t0 = time.perf_counter()
+    ref = {}
+    for c in sweep.cases:
+        r = evaluate(sweep.base_data, overrides=list(c.overrides), stage="simulate", write=True,
+                     out_root=folder / "root-inproc")
+        ref[c.index] = r["max_deflection_m"]
+    t_in = time.perf_counter() - t0
+    print(f"  in-process: {t_in:8.1f} s  ({t_in / n:.3f} s per case)")
+
+    times = {}
+    for w in (1, 2):
+        t0 = time.perf_counter()
+        s = run_sweep(sweep, folder / f"table-{w}", workers=w, out_root=folder / f"root-{w}", resume=False)
+        times[w] = time.perf_counter() - t0
+        rows = read_rows(folder / f"table-{w}" / "sweep.csv")
+        same = all(r["max_deflection_m"] == ref[r["case"]] for r in rows)
+        print(f"  {w} worker{'s' if w > 1 else ' '}:  {times[w]:8.1f} s  ({times[w] / n:.3f} s per case; "
+              f"{s.done - s.failed} ok, {s.failed} failed; metrics equal to in-process: {same})")
+    r21 = times[2] / times[1]
+    r1in = times[1] / t_in
+    print(f"  ratio t(2 workers) / t(1 worker)      = {r21:.3f}   (target <= 0.60: {'met' if r21 <= 0.6 else 'NOT met'})")
+    print(f"  ratio per case 1 worker / in-process  = {r1in:.3f}   (target <= 1.15: {'met' if r1in <= 1.15 else 'NOT met'})")
+
+
+def memory(folder: Path, n_cases: int) -> None:
+    from adeptsim.study.sweep import run_sweep
+    from adeptsim.study.sweep_spec import load_sweep
+    from adeptsim.study.sweep_table import read_h5, read_rows
+
+    a = int(round(np.sqrt(n_cases)))
+    b = n_cases // a
+    sweeps = {
+        "modal": {"base": str(SET2), "stage": "modal",
+                  "grid": {"payload": [round(float(v), 4) for v in np.linspace(0.0, 8.0, a)],
+                           "robot.proximal.diameter": [round(float(v), 5) for v in np.linspace(0.025, 0.045, b)]}},
+        "ik": {"base": str(SET2), "stage": "ik",
+               "grid": {"profile.cycle_time": [round(float(v), 4) for v in np.linspace(0.3, 0.6, b)],
+                        "payload": [round(float(v), 4) for v in np.linspace(0.1, 6.0, a)]}},
+    }
+    for stage, data in sweeps.items():
+        sweep = load_sweep(_sweep_file(folder, f"mem-{stage}", data))
+        t0 = time.perf_counter()
+        s = run_sweep(sweep, folder / f"mem-{stage}", workers=2, out_root=folder / f"mem-root-{stage}")
+        dt = time.perf_counter() - t0
+        rows = read_rows(folder / f"mem-{stage}" / "sweep.csv")
+        cols, h5 = read_h5(folder / f"mem-{stage}" / "sweep.h5")
+        one_each = sorted(r["case"] for r in rows) == list(range(len(sweep.cases))) == list(h5["case"])
+        client_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        worker_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+        print(f"memory: {len(sweep.cases)} {stage} cases on 2 workers in {dt:.1f} s: {len(rows)} rows in "
+              f"sweep.csv, {len(h5['case'])} in sweep.h5, one row per case: {one_each}; {s.failed} failed; "
+              f"peak RSS client {client_mb:.0f} MB, largest worker {worker_mb:.0f} MB")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="12 simulate cases and 100-case memory sweeps")
+    ap.add_argument("--speed-only", action="store_true")
+    ap.add_argument("--memory-only", action="store_true")
+    ap.add_argument("--keep", action="store_true", help="keep the scratch folder")
+    args = ap.parse_args()
+    folder = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
+    try:
+        if not args.memory_only:
+            speed(folder, *((3, 2) if args.quick else (10, 10)))
+        if not args.speed_only:
+            memory(folder, 100 if args.quick else 1000)
+    finally:
+        if args.keep:
+            print(f"scratch folder: {folder}")
+        else:
+            shutil.rmtree(folder, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
