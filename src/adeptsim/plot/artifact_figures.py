@@ -262,6 +262,10 @@ def _draw_simulate(art: Artifact) -> Figure:
     ax_err.plot(t, E[:, 0] * scale, color="C1", lw=0.9, label="x")
     ax_err.plot(t, E[:, 1] * scale, color="C2", lw=0.9, label="y")
     ax_err.plot(t, e_norm * scale, color="k", lw=1.2, label="norm")
+    if "direct/X" in art.datasets:  # --direct: the run of the direct model (eq. 2.46) as well
+        Ed = art["direct/X"] - art["sim/X_desired"]
+        ax_err.plot(t, np.hypot(Ed[:, 0], Ed[:, 1]) * scale, color="tab:red", lw=1.0, ls="--",
+                    label="norm, direct model")
     band = L.case_of(art).get("simulation", {}).get("settle_band")
     settle = art.json.get("settling_time_s")
     if band is not None:
@@ -305,6 +309,8 @@ def _draw_simulate(art: Artifact) -> Figure:
                      loc="left")
 
     form = art.attrs.get("formulation", "")
+    if "direct/X" in art.datasets:
+        form += ", with the direct model"
     c = L.case_of(art)
     _suptitle(fig, f"Simulated cycle ({form}): {_describe(art)}, payload {float(c.get('payload', 0.0)):g} kg, "
                    f"hold {t_end - tf:.3g} s")
