@@ -16,10 +16,12 @@ point in the hold.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
 
+from adeptsim.errors import AdeptError
 from adeptsim.fe.model import FiveBarFE, build_fe
 from adeptsim.robot import Robot
 
@@ -72,14 +74,29 @@ def _settings(exu, *, end_time: float = 1.0, n_steps: int = 1):
     return s
 
 
+@contextmanager
+def _quiet(exu):
+    """Keep Exudyn's solver banners off stdout (``--json`` prints one object there)."""
+    before = exu.config.printToConsole
+    exu.config.printToConsole = False
+    try:
+        yield
+    finally:
+        exu.config.printToConsole = before
+
+
 def static_state(fe: FiveBarFE) -> None:
     """Solve the static equilibrium of ``fe`` (motors at ``drive`` at t = 0) and make it the initial state."""
     import exudyn as exu
 
     mbs = fe.mbs
-    ok = mbs.SolveStatic(_settings(exu))
+    with _quiet(exu):
+        try:
+            ok = mbs.SolveStatic(_settings(exu))
+        except getattr(exu, "SolverError", RuntimeError):
+            ok = False
     if not ok:
-        raise RuntimeError("FE static equilibrium did not converge")
+        raise AdeptError("fecheck: the FE static equilibrium did not converge (Newton, Exudyn static solver)")
     state = mbs.systemData.GetSystemState(exu.ConfigurationType.Current)
     mbs.systemData.SetSystemState(state, exu.ConfigurationType.Initial)
 
@@ -149,9 +166,13 @@ def replay(robot: Robot, t: np.ndarray, q_a: np.ndarray, qd_a: np.ndarray, *, X_
             return True
         mbs.SetPreStepUserFunction(pre)
     mbs.systemData.SetSystemState(state, exu.ConfigurationType.Initial)
-    ok = mbs.SolveDynamic(settings)
+    with _quiet(exu):
+        try:
+            ok = mbs.SolveDynamic(settings)
+        except getattr(exu, "SolverError", RuntimeError):
+            ok = False
     if not ok:
-        raise RuntimeError("FE time integration did not converge")
+        raise AdeptError("fecheck: the FE time integration did not converge; try a smaller --dt")
 
     def get(name):
         data = np.asarray(mbs.GetSensorStoredData(sens[name]))
