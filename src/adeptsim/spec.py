@@ -495,7 +495,8 @@ def _format_validation_error(path: str | Path, overrides: list[str], exc: Valida
             msg = "unknown key (see `adeptsim schema` for the allowed keys)"
         elif ("input" in err and not isinstance(err["input"], (dict, list))
               and err["type"] not in ("missing", "value_error")):  # a value error states the value itself
-            msg = f"{msg} (got {err['input']!r})"
+            got = repr(err["input"])
+            msg = f"{msg} (got {got if len(got) <= 60 else got[:57] + '...'})"
         parts[loc] = f"{loc}: {msg}" if loc else msg
         behind += [t for t in overrides_behind(overrides, loc, msg) if t not in behind]
     source = f"{path}" + (f" ({', '.join('--set ' + t for t in behind)})" if behind else "")
