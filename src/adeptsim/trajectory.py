@@ -111,8 +111,9 @@ def evaluate_trajectory(path, law, cycle_time: float, t) -> Trajectory:
 def sample_trajectory(path, law, cycle_time: float, rate: float) -> Trajectory:
     """Sample the trajectory of section 3.3 at ``rate`` [Hz] over one cycle:
     ``t = arange(n) / rate`` with ``n = round(t_f rate) + 1`` samples, so ``t = 0`` and ``t_f``
-    are included when ``t_f rate`` is an integer (otherwise the last sample is the grid time
-    nearest to t_f; a time past t_f is at rest at the place point).
+    are included when ``t_f rate`` is an integer; otherwise the grid is cut before ``t_f`` and
+    ``t_f`` is added as the last node (the trajectory ends at rest).  Laws with ``jump_nodes``
+    (shaped, jerk-limited, time-optimal) also get a node at every breakpoint (:func:`jump_grid`).
 
     Raises :class:`~adeptsim.errors.InputError` on ``profile.cycle_time`` or ``sampling.rate``.
     """
@@ -126,9 +127,12 @@ def sample_trajectory(path, law, cycle_time: float, rate: float) -> Trajectory:
     n = int(round(t_f * rate)) + 1
     if n < 2:
         raise InputError("sampling.rate", f"rate = {rate:g} Hz gives fewer than 2 samples in t_f = {t_f:g} s")
-    t = np.arange(n) / rate  # uniform grid; a last time past t_f is at rest at the place point
+    t = np.arange(n) / rate  # uniform grid
+    h_s = 1.0 / rate
     if getattr(law, "jump_nodes", False):
         t = jump_grid(t, np.asarray(law.breakpoints, dtype=float) * t_f, t_f, rate)
+    elif abs(t[-1] - t_f) > 1e-9 * h_s:  # t_f not on the grid: end exactly at t_f, at rest
+        t = jump_grid(t, np.empty(0), t_f, rate)
     return evaluate_trajectory(path, law, t_f, t)
 
 

@@ -229,6 +229,13 @@ class ShapedLaw(Law):
             s1 += amp * b1 * u1
             s2 += amp * (b2 * u1**2 + b1 * u2)
             s3 += amp * (b3 * u1**3 + 3.0 * b2 * u1 * u2 + b1 * u3)
+        if piece is None and self.breakpoints.size:  # a breakpoint belongs to the piece before it
+            k = np.searchsorted(self.breakpoints, eta)
+            at = np.flatnonzero((k < self.breakpoints.size) &
+                                (np.abs(eta - self.breakpoints[np.minimum(k, self.breakpoints.size - 1)]) <= 1e-13))
+            for i in at:
+                vals = self.evaluate(eta[i:i + 1], piece=int(k[i]))
+                s[i], s1[i], s2[i], s3[i] = (v[0] / self.total**n for n, v in enumerate(vals))
         if piece is None:  # exact rest outside [0, 1]
             s = np.where(eta > 1.0, 1.0, np.where(eta < 0.0, 0.0, s))
             for arr in (s1, s2, s3):
