@@ -340,3 +340,4 @@ from . import optimize_cmd  # noqa: E402,F401
 from . import sweep_cmd  # noqa: E402,F401
 from . import fecheck_cmd  # noqa: E402,F401
 from . import plot_cmd  # noqa: E402,F401
+from . import shape_cmd  # noqa: E402,F401
