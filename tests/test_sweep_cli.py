@@ -127,3 +127,41 @@ def test_a_dead_workers_case_is_run_again(workdir):
     assert Path("outputs/died-once").is_file()                   # a worker did die
     assert rows[0]["frequencies_hz_0_0"] > 0 and Path(rows[0]["artifact"]).is_file()
     assert "0.9" in rows[1]["error"] or "reach" in rows[1]["error"].lower(), rows[1]["error"]
+
+
+@pytest.mark.slow
+def test_ctrl_c_leaves_no_partial_artefact_and_the_next_run_finishes(workdir):
+    """SIGINT to the whole process group (what a terminal's Ctrl-C does) once a few cases are
+    in the table: exit 130, the finished rows kept, no temporary file anywhere under outputs/;
+    the same command again runs only the rest."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    exe = str(Path(sys.executable).with_name("adeptsim"))
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
+    sweep_file({"base": "cases/thesis/set2.yaml", "stage": "modal",
+                "grid": {"payload": [0.0, 2.0, 4.0, 6.0], "robot.proximal.diameter": [0.03, 0.035]}}, "ms.yaml")
+    args = [exe, "sweep", "ms.yaml", "--workers", "2"]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True, env=env)
+    table = Path("outputs/ms/sweep.csv")
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and proc.poll() is None:
+        if table.exists() and len(table.read_text().splitlines()) >= 3  # header + 2 rows:
+            break
+        time.sleep(0.1)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "run the same command again" in err
+    done = read_rows(table)
+    assert 2 <= len(done) < 8
+    assert not [p for p in Path("outputs").rglob("*") if ".tmp" in p.name]
+    again = subprocess.run(args + ["--json"], capture_output=True, text=True, env=env, timeout=300)
+    assert again.returncode == 0, again.stderr
+    s = json.loads(again.stdout)
+    assert s["ok"] == 8 and s["reused"] == len(done)
+    assert sorted(r["case"] for r in read_rows(table)) == list(range(8))

@@ -189,9 +189,19 @@ def connect(workers: int | None, scheduler: str | None, timeout: float = 10.0):
             raise InputError("--scheduler", f"cannot reach a Dask scheduler at {scheduler} within "
                                             f"{timeout:g} s ({reason})") from None
         return client, None
+    import warnings
+
     n = workers or os.cpu_count() or 1
     logging.getLogger("distributed").setLevel(logging.ERROR)
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, silence_logs=logging.ERROR)
+    try:
+        with warnings.catch_warnings():
+            # "Port 8787 is already in use ... on port N instead": the link printed says where
+            warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, silence_logs=logging.ERROR)
+    except (OSError, RuntimeError, TimeoutError) as exc:
+        cause = exc.__cause__ or exc
+        raise AdeptError(f"cannot start a local Dask cluster of {n} workers ({type(cause).__name__}: "
+                         f"{' '.join(str(cause).split())[:160]})") from None
     client = Client(cluster)
     client.run(_ignore_sigint)  # Ctrl-C is handled by the client, which stops the workers in order
     return client, cluster

@@ -10,7 +10,8 @@ Rows are written as they arrive: each row is appended to ``sweep.csv`` with one 
 a flush, so a crash loses no finished row (at most an unfinished last line, which
 :func:`read_rows` drops); when a row brings a new column the CSV is rewritten under a
 temporary name and renamed into place.  ``sweep.h5`` is rewritten the same way (temporary
-file, then rename) at most every ``h5_interval`` seconds and when the sweep ends, so a reader
+file, then rename) at most every ``h5_interval`` seconds (longer for a big table, so that the
+rewrites stay a small share of the time) and when the sweep ends, so a reader
 never sees a partial file.  At the end both hold the rows in case order.
 """
 
@@ -193,8 +194,11 @@ class SweepTable:
                     else:
                         g.create_dataset(name, data=data)
 
+        t0 = time.monotonic()
         _write_atomic(self.h5_path, write)
         self._h5_written = time.monotonic()
+        # a big table: keep the rewrites to a small share of the time (at most ~10 %)
+        self.h5_interval = max(self.h5_interval, 10 * (self._h5_written - t0))
 
 
 def read_h5(path: Path) -> tuple[list[str], dict[str, Any]]:
