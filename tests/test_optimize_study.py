@@ -220,5 +220,5 @@ def test_real_study_best_yaml_reproduces_with_simulate(workdir, runner):
     assert m["rms_accel_error_m_s2"] == best["rms_accel_error"]
     t_s = m["settling_time_s"]
     assert best["total_time"] == best["cycle_time"] + (t_s if t_s is not None else 0.05)
-    # a longer cycle needs less torque: the best (total-time) trial is the shortest t_f
-    assert best["cycle_time"] == min(p["objectives"]["total_time"] for p in s["pareto"]) or t_s is None
+    # the fastest feasible design is the fast end of the (total time, peak torque) front
+    assert best["total_time"] == min(p["metrics"]["total_time"] for p in s["pareto"])

@@ -46,7 +46,7 @@ def draw_pareto(case, res, refs):
     twelve trajectories of the case and the torque limit."""
     from ..study.optimize_results import front
 
-    fig = _figure()
+    fig = _figure(7.5, 5.6)
     ax = fig.add_subplot()
     done = [r for r in res.rows if r.state == "COMPLETE" and r.metrics]
     feas = [r for r in done if r.feasible]
@@ -81,12 +81,23 @@ def draw_pareto(case, res, refs):
     for law, mk in _LAW_MARKERS.items():
         if any(r["label"].endswith(law) for r in refs):
             ax.plot([], [], mk, mfc="none", mec="0.3", mew=1.6, label=f"thesis: {law} law")
-    ax.set_xlabel("total time t_f + settling [s]")
+    # frame the region that matters: up to 2.5 x the torque limit (or the references)
+    ref_tau = [r["max_torque"] for r in refs if math.isfinite(r["max_torque"])]
+    if lim is not None or ref_tau:
+        top = max(2.5 * lim if lim is not None else 0.0, 1.15 * max(ref_tau) if ref_tau else 0.0)
+        above = sum(r.metrics["max_torque"] > top for r in done)
+        ax.set_ylim(0.0, top)
+        if above:
+            ax.text(0.01, 0.99, f"{above} trials above {top:.0f} N m not shown", transform=ax.transAxes,
+                    va="top", fontsize=7, color="0.4")
+    window = case.simulation.settle_time
+    ax.set_xlabel(f"total time t_f + settling time [s]  (not settled in the {1e3 * window:g} ms window: "
+                  f"t_f + {window:g} s)", fontsize=9)
     ax.set_ylabel("peak actuator torque [N m]")
     tf = case.profile.cycle_time
     ax.set_title(f"{case.name}: designs found vs the thesis's 12 trajectories (t_f = {tf:g} s)", fontsize=10)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="upper right", ncols=2)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncols=4, frameon=False)
     return fig
 
 
@@ -183,7 +194,7 @@ def draw_residual(case, res, refs):
         ax.plot(1e3 * t[sel], 1e6 * dev[sel], color=col, ls=ls, lw=1.1, label=label)
     ax.axhline(1e6 * band, color="C3", lw=0.9, ls=":", label=f"settle band {1e6 * band:g} um")
     ax.axvline(0.0, color="0.5", lw=0.8)
-    ax.set_xlabel("time after t_f [ms]")
+    ax.set_xlabel("time after the design's t_f (end of its motion) [ms]")
     ax.set_ylabel("|X - X_static| [um]")
     title = f"{case.name}: residual vibration of the best design"
     if other is None:
