@@ -65,18 +65,22 @@ def _verdict(runs: dict) -> list[str]:
                   max(abs(per[f"bending_{nb}"]["rel_residual_vibration"] or 0) for per in runs.values()))
              for nb in (0, 2)}
     ok = worst[2][0] <= 0.05 and worst[2][1] <= 0.10
+    over = [RUN_TITLES.get(run, run) for run, per in runs.items()
+            if max(abs(v) for v in per["bending_2"]["rel_peak_torque"]) > 0.05
+            or abs(per["bending_2"]["rel_residual_vibration"] or 0) > 0.10]
     return [
         f"With two distal bending modes the AMM's peak torques are within {100 * worst[2][0]:.1f} % of the FE "
         f"model's and its residual vibration within {100 * worst[2][1]:.1f} % (issue bounds: 5 % and 10 %: "
-        f"{'met' if ok else 'NOT met'}).  The thesis's model (distal links rigid in bending) is off by up to "
+        f"{'met' if ok else 'NOT met by ' + ', '.join(over)}).  The thesis's model (distal links rigid in bending) is off by up to "
         f"{100 * worst[0][0]:.1f} % in peak torque and {100 * worst[0][1]:.1f} % in residual vibration.",
         "",
         "Why: a distal link pinned at both ends bends at about 480 Hz alone and at 480-800 Hz in the "
-        "mechanism, and that flexibility also lowers the first two frequencies by 0.6-3 % "
-        "(`docs/convergence.md`).  The cycles ring at f1 and f2 during the motion (the torque histories "
-        "below), so a model whose f1 and f2 are 1-3 % too high drifts out of phase with the FE model after a "
+        "mechanism (489 and 559 Hz at the pick and place points), and that flexibility also lowers the first "
+        "two frequencies (f1 by 0.9-1.4 % along the cycle with the 100 g payload; `docs/convergence.md`).  The cycles ring at f1 and f2 during the motion (the torque histories "
+        "below), so a model whose f1 is about 1 % too high drifts out of phase with the FE model after a "
         "few periods: the peaks, where the rigid-body torque and the ringing add up, and the amplitude of the "
-        "beating of the two modes in the hold come out different.  With the distal bending modes the AMM's "
+        "beating of the two modes in the hold come out different; with the 6 kg payload of set 2 the "
+        "payload dominates the first modes and the thesis's model is much closer.  With the distal bending modes the AMM's "
         "frequencies are within 0.7 % of the FE model's and its histories stay in phase with it.  "
         "See `docs/distal_bending.md`.",
     ]
@@ -93,15 +97,15 @@ def _figure(hist_path: Path, out: Path, title: str) -> None:
     fig, ax = plt.subplots(2, 1, figsize=(8, 6.4), sharex=True)
     for j, side in enumerate(("left", "right")):
         ls = "-" if j == 0 else "--"
-        ax[0].plot(t, h["fe_tau"][:, j], ls, color="k", lw=1.4, label=f"FE, {side}")
         ax[0].plot(t, h["amm0_tau"][:, j], ls, color="tab:red", lw=0.9, label=f"AMM thesis, {side}")
-        ax[0].plot(t, h["amm2_tau"][:, j], ls, color="tab:blue", lw=0.9, label=f"AMM + distal bending, {side}")
+        ax[0].plot(t, h["amm2_tau"][:, j], ls, color="tab:blue", lw=1.8, label=f"AMM + distal bending, {side}")
+        ax[0].plot(t, h["fe_tau"][:, j], ls, color="k", lw=0.7, label=f"FE, {side}")
     ax[0].set_ylabel("motor torque [N m]")
     ax[0].legend(fontsize=7, ncol=3, loc="best")
-    for key, color, label in (("fe_X", "k", "FE"), ("amm0_X", "tab:red", "AMM thesis"),
-                              ("amm2_X", "tab:blue", "AMM + distal bending")):
+    for key, color, lw, label in (("amm0_X", "tab:red", 0.9, "AMM thesis"),
+                                  ("amm2_X", "tab:blue", 1.8, "AMM + distal bending"), ("fe_X", "k", 0.7, "FE")):
         err = np.linalg.norm(h[key] - h["X_desired"], axis=1)
-        ax[1].plot(t, 1e6 * err, color=color, lw=1.0, label=label)
+        ax[1].plot(t, 1e6 * err, color=color, lw=lw, label=label)
     tf = t[int(h["i_f"])]
     for a in ax:
         a.axvline(tf, color="0.5", lw=0.8, ls=":")

@@ -40,7 +40,7 @@ OBJECTIVES: dict[str, tuple[str, str]] = {
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)  # as adeptsim.spec._Model
 
 
 class RangeSpec(_Model):
