@@ -150,7 +150,7 @@ def test_ctrl_c_leaves_no_partial_artefact_and_the_next_run_finishes(workdir):
     table = Path("outputs/ms/sweep.csv")
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and proc.poll() is None:
-        if table.exists() and len(table.read_text().splitlines()) >= 3  # header + 2 rows:
+        if table.exists() and len(table.read_text().splitlines()) >= 3:  # header + 2 rows
             break
         time.sleep(0.1)
     os.killpg(proc.pid, signal.SIGINT)
