@@ -50,7 +50,7 @@ def test_direct_round_trip_from_the_cli_and_with_a_torque_file(workdir, runner):
     m = json.loads(res.stdout)
     assert m["direct_max_q_a_deviation_rad"] < 1e-5
     assert m["direct_max_position_deviation_m"] < 1e-6
-    with h5py.File("outputs/set1/simulate.h5") as f:
+    with h5py.File("outputs/set1/simulate-direct.h5") as f:  # --direct is in the artefact's name
         t, tau = f["sim/t"][:], f["sim/tau"][:]
     np.savetxt("tau.csv", np.column_stack([t, tau]), delimiter=",")
     res = run(runner, "simulate", CASE, "--direct", "--torques", "tau.csv", "-o", "own.h5", "--json")

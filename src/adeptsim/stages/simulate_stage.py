@@ -11,7 +11,7 @@ import numpy as np
 from ..artifacts import Quantity, StageResult
 from ..dynamics.ddm import direct_dynamics
 from ..dynamics.simulate import psd_peaks, simulate_cycle
-from ..errors import ClosureError, InputError
+from ..errors import ClosureError, InputError, ReachError
 from ..pipeline import register
 from ..spec import Case
 from .ik_stage import _Traj
@@ -38,8 +38,9 @@ def _driven_metrics(m: dict, res, d, tau, band: float, h: float, torques: Path) 
                              res.X_static, res.i_f, band, res.uniform, h)
     head = {k: m[k] for k in ("formulation", "direct")}
     head.update({"metrics_run": "direct", "torques": str(torques), "torques_sha256": file_digest(torques)})
-    idm = {f"idm_{k}": v for k, v in m.items() if k not in head and k != "metrics_run"}
-    return {**head, **driven, **idm}
+    both = {k: v for k, v in m.items() if k.startswith("direct_")}  # compare the two runs
+    idm = {f"idm_{k}": v for k, v in m.items() if k not in head and k not in both and k != "metrics_run"}
+    return {**head, **driven, **both, **idm}
 
 
 def simulate_variant(key: dict) -> str:
@@ -63,10 +64,13 @@ def _idm_closure(exc: ClosureError, case: Case) -> InputError:
                       f"profile.cycle_time or lower the payload")
 
 
-def _ddm_closure(exc: ClosureError, torques: Path | None) -> InputError:
-    """A loop-closure failure of the direct model driven by a torque file, in the user's terms."""
+def _ddm_failure(exc: ReachError, torques: Path | None) -> InputError:
+    """A failure of the direct model driven by a torque file (the mechanism leaves the region
+    where its loops close), in the user's terms."""
     src = f"--torques {torques}" if torques is not None else "--direct"
-    return InputError(src, f"the mechanism cannot follow these torques (loop closure lost at {_at(exc)})")
+    if isinstance(exc, ClosureError) and getattr(exc, "t", None) is not None:
+        return InputError(src, f"the mechanism cannot follow these torques (loop closure lost at {_at(exc)})")
+    return InputError(src, f"the mechanism cannot follow these torques ({exc})")
 
 
 @register("simulate", sections=SECTIONS, upstream=("profile", "ik"), key=simulate_key, variant=simulate_variant)
@@ -124,8 +128,8 @@ def run_simulate(case: Case, upstream: dict, *, direct: bool = False, torques: P
             d = direct_dynamics(robot, res.t, tau, res.initial_state(), payload=case.payload, gravity=case.gravity,
                                 damping_ratio=sim.damping_ratio, nonlinear=nonlinear,
                                 progress=None if progress is None else (lambda x: progress(0.5 + 0.5 * x)))
-        except ClosureError as exc:
-            raise _ddm_closure(exc, torques) from None
+        except ReachError as exc:  # ClosureError included
+            raise _ddm_failure(exc, torques) from None
         ds.update({
             "direct/q_a": Quantity(d.q_a, "rad"), "direct/qd_a": Quantity(d.qd_a, "rad/s"),
             "direct/q_e": Quantity(d.q_e, "m"), "direct/X": Quantity(d.X, "m"),
