@@ -196,3 +196,43 @@ def test_total_time_charges_the_settling_time():
     finally:
         mp.undo()
     assert set(calls) == {"simulate", "ik", "profile"}
+
+
+def test_every_law_and_shaper_of_the_schema_is_searchable():
+    """The choices come from the schema: whatever laws and shapers it lists are accepted,
+    and ``none`` (no shaper) where the shaper section is optional."""
+    import typing
+
+    from adeptsim.spec import ProfileSpec
+
+    laws = list(typing.get_args(ProfileSpec.model_fields["law"].annotation))
+    assert {"poly7", "trapezoid", "bangbang"} <= set(laws)
+    check_space({"profile.law": laws})
+    try:
+        shaper_field = resolve_key("profile.shaper.type")
+    except ValueError:
+        pytest.skip("this schema has no profile.shaper")
+    types = [v for v in typing.get_args(shaper_field.annotation)]
+    dims = check_space({"profile.shaper.type": ["none"] + types})
+    assert dims[0].optional_section == "profile.shaper"
+    with pytest.raises(ValueError, match="not allowed"):
+        check_space({"profile.law": ["none"]})  # profile.law is not in an optional section
+
+
+def test_no_shaper_choice_leaves_the_section_out():
+    try:
+        resolve_key("profile.shaper.type")
+    except ValueError:
+        pytest.skip("this schema has no profile.shaper")
+    space = {"profile.shaper.type": ["none", "zv"], "profile.cycle_time": {"low": 0.3, "high": 0.45}}
+    draws = [d for d in _draw(_case(space), n=20) if d is not None]
+    kinds = set()
+    for data, params in draws:
+        shaper = data["profile"]["shaper"]
+        kinds.add(params["profile.shaper.type"])
+        assert (shaper is None) == (params["profile.shaper.type"] == "none")
+        assert shaper is None or shaper["type"] == "zv"
+        Case.model_validate(data)
+        again = load_case(CASE, overrides_of(params))  # the --set form of the same design
+        assert (again.profile.shaper is None) == (shaper is None)
+    assert kinds == {"none", "zv"}

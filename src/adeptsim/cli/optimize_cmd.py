@@ -43,6 +43,8 @@ def optimize_cmd(
             raise InputError("optimize", "this case has no optimize section; see `adeptsim schema` (optimize.space, "
                                          "objectives, constraints, trials)")
         out_dir = Path(out) if out is not None else output_dir(c, sets)
+        from .guards import check_writable  # before any computation: a folder that cannot be written
+        check_writable(out_dir, kind="folder", option="--out" if out is not None else "output folder")
         with ProgressBar("optimize") as bar:
             def progress(done: int, total: int, best: float | None) -> None:
                 shown = "-" if best is None else f"{best:.5g}"

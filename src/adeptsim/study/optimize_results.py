@@ -11,7 +11,7 @@ from typing import Any
 
 from ..errors import AdeptError
 from .optimize import METRICS, base_data, constraint_names, design_metrics
-from .optimize_space import set_key
+from .optimize_space import apply_params
 
 #: The thesis's twelve trajectories of a case: (path, law, accel_fraction), d = e = 25 mm.
 THESIS_PATHS = ("lame", "clothoid", "polar")
@@ -84,10 +84,7 @@ def collect(study, case) -> Results:
 
 def design_data(case, params: dict) -> dict:
     """The complete case data of a design: the base case with the trial's keys set."""
-    data = base_data(case)
-    for k, v in params.items():
-        set_key(data, k, v)
-    return data
+    return apply_params(base_data(case), params)
 
 
 def best_case_yaml(case, row: TrialRow) -> str:

@@ -11,6 +11,8 @@ as soon as they exist.  Conditional keys:
 * a sharp corner has no ``d``, ``e`` or ``degree``;
 * ``profile.cycle_time`` is put on the sampling grid (a multiple of ``1/sampling.rate``, as
   the thesis's cycle times are), so that every sampled trajectory has a node at ``t_f``;
+* ``none`` is a choice of a key in an optional section (``profile.shaper.type: [none, zv]``):
+  it leaves the section out (no shaper);
 * any other key is sampled only where it applies: where the case, with the choices of this
   trial, accepts a value of its range (``profile.accel_fraction`` only for the trapezoid law,
   a shaper's parameters only with a shaper).
@@ -42,6 +44,8 @@ class Dimension:
     high: float = 0.0
     log: bool = False
     integer: bool = False
+    #: the optional section (e.g. ``profile.shaper``) that the choice ``none`` removes
+    optional_section: str | None = None
 
 
 def _models_in(annotation) -> list[type[BaseModel]]:
@@ -112,6 +116,24 @@ def resolve_key(key: str):
     raise AssertionError("unreachable")
 
 
+def optional_parent(key: str) -> str | None:
+    """The dotted key of the nearest enclosing section of ``key`` that may be absent (its
+    default is None, like ``profile.shaper``), or None."""
+    from ..spec import Case
+
+    parts = key.split(".")
+    models: list[type[BaseModel]] = [Case]
+    found = None
+    for i, part in enumerate(parts[:-1]):
+        field = next((m.model_fields[part] for m in models if part in m.model_fields), None)
+        if field is None:
+            return None
+        if field.default is None and not field.is_required():
+            found = ".".join(parts[: i + 1])
+        models = _models_in(field.annotation)
+    return found
+
+
 def check_space(space: dict[str, Any]) -> list[Dimension]:
     """Validate ``space`` against the case schema; return its dimensions (``ValueError`` with a
     one-line message otherwise)."""
@@ -120,12 +142,13 @@ def check_space(space: dict[str, Any]) -> list[Dimension]:
         field = resolve_key(key)
         kind, values = _leaf_kind(field.annotation)
         if isinstance(dom, list):
+            parent = optional_parent(key)
             if kind == "literal":
-                bad = [v for v in dom if v not in values]
+                bad = [v for v in dom if v not in values and not (parent and v in (None, "none"))]
                 if bad:
                     raise ValueError(f"space.{key}: {bad[0]!r} is not allowed; allowed: "
                                      f"{', '.join(map(str, values))}")
-            dims.append(Dimension(key, choices=tuple(dom)))
+            dims.append(Dimension(key, choices=tuple(dom), optional_section=parent))
         else:
             if kind not in ("float", "int"):
                 raise ValueError(f"space.{key}: a range needs a numeric key; give a list of choices"
@@ -155,6 +178,18 @@ def set_key(data: dict, key: str, value) -> None:
             node[part] = {}
         node = node[part]
     node[parts[-1]] = value
+
+
+def apply_params(data: dict, params: dict) -> dict:
+    """Set a trial's ``params`` in case ``data`` (in place) as :func:`sample` did: ``none`` for a
+    key of an optional section leaves the section out."""
+    for key, value in params.items():
+        parent = optional_parent(key) if value in (None, "none") else None
+        if parent:
+            set_key(data, parent, None)
+        else:
+            set_key(data, key, value)
+    return data
 
 
 def _validates(data: dict) -> bool:
@@ -197,7 +232,10 @@ def sample(trial, dims: list[Dimension], base: dict) -> tuple[dict, dict]:
     for dim in dims:
         if dim.choices is not None:
             value = trial.suggest_categorical(dim.key, list(dim.choices))
-            set_key(data, dim.key, value)
+            if dim.optional_section and value in (None, "none"):
+                set_key(data, dim.optional_section, None)  # no shaper (etc.): the section is absent
+            else:
+                set_key(data, dim.key, value)
             params[dim.key] = value
     blend = get_key(data, "path.blend.type", "lame")
     ranges = [d for d in dims if d.choices is None]
@@ -259,6 +297,10 @@ def overrides_of(params: dict) -> list[str]:
 
     out = []
     for k, v in params.items():
+        parent = optional_parent(k) if v in (None, "none") else None
+        if parent:
+            out.append(f"{parent}=null")
+            continue
         text = yaml.safe_dump(v, default_flow_style=True).strip()
         if text.endswith("\n..."):
             text = text[: -len("\n...")]
