@@ -78,3 +78,8 @@ def test_stage_prints_units_without_json(workdir, runner):
     # L_total = 0.4 - 2 * 0.05 + 2 * 0.042156 m (two Lame corners replace 2 x 50 mm of legs)
     assert "  total_length  384 mm" in lines
     assert "  blend_length  42.2 mm" in lines
+
+
+def test_nested_metrics_one_line_per_leaf():
+    lines = format_metrics({"shapers": {"zv": {"residual_ratio": [0.125, 0.0631], "shaper_duration_s": 0.00389}}})
+    assert lines == ["  shapers.zv.residual_ratio   0.125, 0.063", "  shapers.zv.shaper_duration  3.89 ms"]

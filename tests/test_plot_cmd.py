@@ -18,7 +18,7 @@ from typer.testing import CliRunner
 from adeptsim.artifacts import read_artifact
 from cli_helpers import failed_cleanly, run
 
-pytestmark = pytest.mark.slow  # runs simulate once and renders 8 figures (about 10 s on an idle machine)
+pytestmark = pytest.mark.slow  # runs simulate, shape and fecheck once and renders 10 figures
 
 REPO = Path(__file__).resolve().parents[1]
 SET1 = "cases/thesis/set1.yaml"
@@ -158,3 +158,34 @@ def test_plot_refuses_bad_input(arts, tmp_path):
     (tmp_path / "fake.h5").write_text("x")
     assert failed_cleanly(run(r, "plot", tmp_path / "fake.h5"), "HDF5")
     assert not list(tmp_path.glob("*.tmp*"))
+
+
+def test_fecheck_points_figure(arts):
+    root, found, r = arts
+    os.chdir(root)
+    res = run(r, "fecheck", SET1, "--point", "0.1,0.3", "--elements", "2", "-o", "fe_points.h5")
+    if res.exit_code != 0 and "exudyn" in res.stderr.lower():
+        pytest.skip("the FE cross-check needs the [fe] extra (exudyn)")
+    assert res.exit_code == 0, res.stderr
+    res = run(r, "plot", root / "fe_points.h5")
+    assert res.exit_code == 0, res.stderr
+    _png_ok(root / "fe_points.png")
+    a = read_artifact(root / "fe_points.h5")
+    ax = _fig(root / "fe_points.h5").axes[0]
+    heights = sorted(p.get_height() for p in ax.patches)
+    assert np.allclose(heights, np.sort(np.concatenate([a["points/fe_frequencies"][0], a["points/amm_frequencies"][0]])))
+
+
+def test_shape_figure(arts):
+    root, found, r = arts
+    os.chdir(root)
+    res = run(r, "shape", SET1, "--shaper", "zv", "--ratios", "0.9,1.1", "--mode", "1", "-o", "shape.h5")
+    assert res.exit_code == 0, res.stderr
+    res = run(r, "plot", root / "shape.h5")
+    assert res.exit_code == 0, res.stderr
+    _png_ok(root / "shape.png")
+    a = read_artifact(root / "shape.h5")
+    ax = _fig(root / "shape.h5").axes[0]
+    total = [ln for ln in ax.get_lines() if ln.get_label() == "ZV: total residual"][0]
+    assert np.array_equal(total.get_xdata(), [0.9, 1.1])
+    assert np.array_equal(total.get_ydata(), a["sensitivity/zv/residual_ratio"])

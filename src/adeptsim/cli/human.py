@@ -143,6 +143,16 @@ def format_value(key: str, value: Any) -> tuple[str, str]:
     return label, f"{text} {u}".rstrip()
 
 
+def _nested(d: dict[str, Any]) -> list[tuple[str, str]]:
+    out = []
+    for k, v in d.items():
+        if isinstance(v, dict) and v:
+            out.extend((f"{k}.{label}", text) for label, text in _nested(v))
+        else:
+            out.append(format_value(k, v))
+    return out
+
+
 def format_metrics(metrics: dict[str, Any]) -> list[str]:
     """One aligned line per metric, indented by two spaces."""
     rows = []
@@ -155,6 +165,9 @@ def format_metrics(metrics: dict[str, Any]) -> list[str]:
             for i, row in enumerate(v):
                 cells = ", ".join(f"{c} {number(x)}" for c, x in zip(cols, row))
                 rows.append((f"{label}[{i}]", f"{cells} {unit}".rstrip()))
+            continue
+        if isinstance(v, dict) and v:  # a nested table: one line per leaf, dotted labels
+            rows.extend((f"{k}.{label}", text) for label, text in _nested(v))
             continue
         rows.append(format_value(k, v))
     if not rows:

@@ -32,6 +32,15 @@ _TF_LINE = {"color": "k", "ls": (0, (5, 2)), "lw": 0.9, "zorder": 4}
 _HOLD_SPAN = {"color": "0.5", "alpha": 0.10, "lw": 0, "zorder": 0}
 
 
+def _plain_log_ticks(ax) -> None:
+    """Tick labels of a log axis as plain numbers (200, 500, 1000), not powers of ten."""
+    from matplotlib.ticker import FuncFormatter
+
+    fmt = FuncFormatter(lambda v, _: f"{v:g}")
+    ax.yaxis.set_major_formatter(fmt)
+    ax.yaxis.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}" if f"{v:g}"[0] in "25" else ""))
+
+
 def figure_for(stage: str) -> Callable[[DrawFn], DrawFn]:
     """Register ``draw(artifact) -> Figure`` as the figure of ``stage``'s artefacts."""
 
@@ -194,6 +203,7 @@ def _draw_modal_points(art: Artifact) -> Figure:
         bars = ax.bar(xs + (k - (nk - 1) / 2) * width, F[:, k], width, label=f"$f_{k + 1}$", color=f"C{k}")
         ax.bar_label(bars, fmt="%.4g", fontsize=7, padding=1)
     ax.set_yscale("log")
+    _plain_log_ticks(ax)
     ax.set_xticks(xs, labels)
     ax.set_xlabel("end-effector point")
     ax.set_ylabel("natural frequency [Hz] (log scale)")
@@ -314,6 +324,91 @@ def _draw_simulate(art: Artifact) -> Figure:
     c = L.case_of(art)
     _suptitle(fig, f"Simulated cycle ({form}): {_describe(art)}, payload {float(c.get('payload', 0.0)):g} kg, "
                    f"hold {t_end - tf:.3g} s")
+    return fig
+
+
+# ----------------------------------------------------------------------------- shape
+@figure_for("shape")
+def _draw_shape(art: Artifact) -> Figure:
+    r = np.asarray(art["sensitivity/ratios"], dtype=float)
+    shapers = sorted({k.split("/")[1] for k in art.datasets if k.startswith("sensitivity/") and k.count("/") == 2})
+    modes = art.json.get("modes", [])
+    fig = Figure(figsize=(9.0, 7.6), layout="constrained")
+    ax_t, ax_u = fig.subplots(2, 1, sharex=True, height_ratios=[2.0, 1.0])
+    for i, sname in enumerate(shapers):
+        colour = f"C{i}"
+        ax_t.semilogy(r, art[f"sensitivity/{sname}/residual_ratio"], "o-", color=colour, lw=1.4,
+                      label=f"{sname.upper()}: total residual")
+        M = np.atleast_2d(art[f"sensitivity/{sname}/modal_ratio"])
+        for k in range(M.shape[1]):
+            name = f"mode {k + 1}" + (" (shaped)" if k + 1 in modes else "")
+            ax_t.semilogy(r, M[:, k], ls=(":", "--", "-.")[k % 3], color=colour, lw=1.0, label=f"{sname.upper()}: {name}")
+        ax_u.plot(r, np.asarray(art[f"sensitivity/{sname}/unshaped_residual"]) * 1e6, "o-", color=colour, lw=1.2,
+                  label=f"base law of {sname.upper()}")
+    ax_t.axhline(1.0, color="0.4", lw=0.8)
+    ax_t.axvline(1.0, color="0.6", lw=0.8, ls=":")
+    ax_t.set_ylabel("residual, shaped / unshaped [–]")
+    ax_t.set_title("(a) residual vibration relative to the unshaped base law (full elastic simulation)", loc="left")
+    ax_t.legend(loc="best", fontsize=7, ncols=2)
+    ax_u.set_ylabel("unshaped residual [µm]")
+    ax_u.set_xlabel("frequency ratio r = f / f$_{design}$ [–] (Young's modulus × r²)")
+    ax_u.set_title("(b) residual vibration of the unshaped base law", loc="left")
+    ax_u.legend(loc="best", fontsize=7)
+    _suptitle(fig, f"Input-shaper sensitivity ({art.attrs.get('space', art.json.get('space', ''))} space): "
+                   f"{_describe(art)}")
+    return fig
+
+
+# ----------------------------------------------------------------------------- fecheck
+@figure_for("fecheck")
+def _draw_fecheck(art: Artifact) -> Figure:
+    if "replay/t" in art.datasets:
+        return _draw_fecheck_replay(art)
+    P, Ff, Fa = art["points/position"], art["points/fe_frequencies"], art["points/amm_frequencies"]
+    n, nk = Ff.shape
+    fig = Figure(figsize=(4.0 + 2.2 * n, 4.6), layout="constrained")
+    axs = np.atleast_1d(fig.subplots(1, n, sharey=True))
+    k = np.arange(1, nk + 1)
+    for i, ax in enumerate(axs):
+        ax.bar(k - 0.2, Ff[i], 0.4, label="finite elements", color="C0")
+        ax.bar(k + 0.2, Fa[i], 0.4, label="assumed modes", color="C1")
+        ax.set_yscale("log")
+        _plain_log_ticks(ax)
+        ax.set_xticks(k)
+        ax.set_xlabel("mode number")
+        ax.set_title(f"X = ({P[i][0]:.3g}, {P[i][1]:.3g}) m")
+    axs[0].set_ylabel("natural frequency [Hz] (log scale)")
+    axs[0].legend(loc="upper left", fontsize=7.5)
+    _suptitle(fig, f"Finite elements against assumed modes, tool mass {float(art.summary['tool_mass']):g} kg: case "
+                   f"{L.case_of(art).get('name', '?')} (modes sorted by frequency, each model's own)")
+    return fig
+
+
+def _draw_fecheck_replay(art: Artifact) -> Figure:
+    t = art["replay/t"]
+    i_f = int(art.attrs.get("i_f", len(t) - 1))
+    tf, t_end = float(t[i_f]), float(t[-1])
+    fig = Figure(figsize=(9.0, 7.6), layout="constrained")
+    ax_tau, ax_err = fig.subplots(2, 1, sharex=True)
+    for j, colour in enumerate(("C0", "C3")):
+        ax_tau.plot(t, art["replay/amm_tau"][:, j], color=colour, lw=1.0, label=f"τ$_{{{j + 1}1}}$ assumed modes")
+        ax_tau.plot(t, art["replay/fe_tau"][:, j], color=colour, lw=1.0, ls="--", label=f"τ$_{{{j + 1}1}}$ finite elements")
+    ax_tau.set_ylabel("actuator torque [N m]")
+    ax_tau.set_title("(a) motor torques that make both models follow the same q_a(t)", loc="left")
+    Xd = art["replay/X_desired"]
+    ea = np.linalg.norm(art["replay/amm_X"] - Xd, axis=1)
+    ef = np.linalg.norm(art["replay/fe_X"] - Xd, axis=1)
+    scale, unit = _length_unit(np.concatenate([ea, ef]))
+    ax_err.plot(t, ea * scale, color="k", lw=1.0, label="assumed modes")
+    ax_err.plot(t, ef * scale, color="tab:orange", lw=1.0, ls="--", label="finite elements")
+    ax_err.set_ylabel(f"end-effector error |X − X$_d$| [{unit}]")
+    ax_err.set_title("(b) end-effector position error", loc="left")
+    ax_err.set_xlabel("time t [s]")
+    ax_err.set_xlim(float(t[0]), t_end)
+    for ax in (ax_tau, ax_err):
+        _mark_tf(ax, tf, t_end, label=ax is ax_tau)
+        ax.legend(loc="upper right", fontsize=7, ncols=2)
+    _suptitle(fig, f"Finite-element replay of a simulated cycle: {_describe(art)}")
     return fig
 
 
