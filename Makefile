@@ -21,6 +21,7 @@ demo: $(STAMP)
 	bash cases/demo.sh $(VENV)/bin/adeptsim
 
 thesis: $(STAMP)
+	$(PY) -m adeptsim.report.shaping --out outputs/thesis/artefacts/shaping
 	$(VENV)/bin/adeptsim reproduce --out outputs/thesis
 
 bench: $(STAMP)

@@ -58,6 +58,9 @@ def write_report(inputs: list[Path], out_dir: Path, *, figures: bool = True, tit
     from .fe_check import fe_check_section  # issue 14: rendered when bench_fecheck output is an input
 
     lines += fe_check_section(inputs, out_dir, figures=figures, log=log)
+    from .shaping import shaping_section  # issue 10: rendered when a shaping.json is among the inputs
+
+    lines += shaping_section(inputs, out_dir, figures=figures, log=log)
     write_atomic(out_dir / "REPORT.md", "\n".join(lines) + "\n")
     verdicts = {t.id: t.status for t in present}
     return {"report": str(out_dir / "REPORT.md"), "tables": verdicts, "missing_tables": [t.id for t in missing],

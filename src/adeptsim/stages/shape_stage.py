@@ -57,7 +57,8 @@ def modal_residual(res, robot, payload: float, n: int = N_FIT) -> np.ndarray:
     return np.sqrt(np.sum(c**2, axis=(1, 2)))
 
 
-def run_case(case: Case, *, robot=None, damping_ratio: float | None = None, progress=None) -> dict:
+def run_case(case: Case, *, robot=None, damping_ratio: float | None = None, progress=None,
+             history: bool = False) -> dict:
     """Design the law of ``case`` on the case's robot, simulate it on ``robot`` (default: the
     same) and return the metrics: residual vibration, peak torque, settling time, cycle time,
     shaper duration, path deviation and the modal split of the residual."""
@@ -82,7 +83,15 @@ def run_case(case: Case, *, robot=None, damping_ratio: float | None = None, prog
             "settling_time_s": float(m["settling_time_s"]),
             "cycle_time_s": prof["cycle_time_s"], "shaper_duration_s": prof["shaper_duration_s"],
             "path_deviation_m": prof["path_deviation_m"],
-            "modal_residual_m": modal_residual(res, sim_robot, case.payload).tolist()}
+            "modal_residual_m": modal_residual(res, sim_robot, case.payload).tolist(),
+            **({"history": _history(res)} if history else {})}
+
+
+def _history(res, step: int = 4) -> dict:
+    """``|X - X_static|`` [m] against ``t - t_f`` [s] over the settle window (every ``step``-th node)."""
+    sel = np.flatnonzero(res.uniform & (res.t >= res.t[res.i_f]))[::step]
+    return {"t": (res.t[sel] - res.t[res.i_f]).tolist(),
+            "deviation": np.linalg.norm(res.X_actual[sel] - res.X_static, axis=1).tolist()}
 
 
 def with_shaper(case: Case, shaper: dict | None) -> Case:
