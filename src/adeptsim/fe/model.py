@@ -20,9 +20,12 @@ of the end-effector point ``X0`` with coincident pins):
   distal tips;
 * gravity: ``LoadMassProportional`` on every element and a force on the payload.
 
-The slope prescription also fixes the axial strain at the base node (``|r'| = 1``); with
-several elements per link this local constraint changes the proximal axial stiffness by well
-under 1 % (the AMM's proximal links are axially rigid altogether).
+The slope prescription also fixes the axial strain at the base node (``|r'| = 1``), which
+makes the first element of each proximal link axially stiffer: measured on a lone clamped
+link, the axial compliance is 5.9 %, 2.9 % and 1.5 % low with 2, 4 and 8 elements (about
+``0.12 / n_elements``).  The AMM's proximal links are axially rigid altogether, and the
+replay metrics move by < 0.15 % from 2 to 8 elements (README), so this does not show in the
+comparison.
 
 Exudyn is imported inside the functions (optional extra ``adeptsim[fe]``).
 """
