@@ -24,8 +24,8 @@ The slope prescription also fixes the axial strain at the base node (``|r'| = 1`
 makes the first element of each proximal link axially stiffer: measured on a lone clamped
 link, the axial compliance is 5.9 %, 2.9 % and 1.5 % low with 2, 4 and 8 elements (about
 ``0.12 / n_elements``).  The AMM's proximal links are axially rigid altogether, and the
-replay metrics move by < 0.15 % from 2 to 8 elements (README), so this does not show in the
-comparison.
+replay's peak torques move by < 0.15 % and its residual vibration by 0.6 % from 2 to 8
+elements (README), so this does not show in the comparison.
 
 Exudyn is imported inside the functions (optional extra ``adeptsim[fe]``).
 """
