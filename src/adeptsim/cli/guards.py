@@ -122,12 +122,14 @@ def quiet_startup_interrupts() -> None:
 
 def run_main(app: Callable[[], object]) -> None:
     """Run the Typer ``app`` as the console script.  Typer turns a Ctrl-C outside the commands'
-    own handling (e.g. during a command's imports) into a silent exit 130; here it gets the
-    interrupt line like every other interrupt."""
+    own handling (e.g. during a command's imports) into a silent exit 130 (``Exit(130) from``
+    the KeyboardInterrupt); here that one gets the interrupt line like every other interrupt.
+    A command that handled the interrupt itself (and said so) is left alone."""
     try:
         app()
     except SystemExit as exc:
-        if exc.code == EXIT_INTERRUPTED:
+        converted = isinstance(getattr(exc.__context__, "__cause__", None), KeyboardInterrupt)
+        if exc.code == EXIT_INTERRUPTED and converted:
             announce_interrupt()
         raise
     except KeyboardInterrupt:
