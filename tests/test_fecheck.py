@@ -151,3 +151,28 @@ def test_report_section_renders_the_bench_results_and_judges_the_bounds(tmp_path
     (tmp_path / "fe_check.json").write_text(json.dumps(data))
     assert "NOT met" in "\n".join(fe_check_section([tmp_path], tmp_path / "rep", figures=False))
     assert fe_check_section([tmp_path / "none"], tmp_path / "rep") == []
+
+
+def test_compare_uses_the_simulate_metric_definitions():
+    """``compare`` of a run against itself: fe_ == amm_ == simulate's own metrics (docs/metrics.md)."""
+    from adeptsim.dynamics.simulate import simulate_cycle
+    from adeptsim.fe.replay import FEReplay
+    from adeptsim.stages.common import build_law, build_path
+    from adeptsim.stages.fecheck_stage import compare
+    from adeptsim.trajectory import sample_trajectory
+
+    case = load_case(CASES / "set1.yaml", ["profile.cycle_time=0.12", "simulation.settle_time=0.03",
+                                           "sampling.rate=10000.0", "profile.law=trapezoid"])
+    traj = sample_trajectory(build_path(case.path), build_law(case), case.profile.cycle_time, case.sampling.rate)
+    res = simulate_cycle(case.robot.to_core(), traj, payload=case.payload, gravity=case.gravity,
+                         settle_time=case.simulation.settle_time)
+    sim = {f"sim/{k}": getattr(res, k) for k in ("tau", "X_actual", "A_actual", "A_desired", "X_desired", "X_static")}
+    rep = FEReplay(t=res.t, tau=res.tau, X=res.X_actual, V=res.V_actual, A=res.A_actual, X_static=res.X_static,
+                   X_start=res.X_actual[0], n_elements=1, dt=1e-4)
+    out = compare(sim, rep, res.i_f)
+    m = res.metrics
+    np.testing.assert_allclose(out["amm_peak_torque_nm"], m["max_torque_nm"], rtol=1e-12)
+    assert out["amm_residual_vibration_m"] == pytest.approx(m["residual_vibration_m"], rel=1e-12)
+    assert out["amm_hold_max_deviation_m"] == pytest.approx(m["residual_position_m"], rel=1e-12)
+    assert out["amm_rms_accel_error_m_s2"] == pytest.approx(m["rms_accel_error_m_s2"], rel=1e-12)
+    assert out["fe_peak_torque_nm"] == out["amm_peak_torque_nm"] and out["rel_residual_vibration"] == 0.0
