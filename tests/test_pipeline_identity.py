@@ -158,3 +158,25 @@ def test_views_are_restamped_for_another_case_with_the_same_inputs(workdir, runn
     assert a["input_hash"] == b["input_hash"] and a["case_hash"] != b["case_hash"]
     with h5py.File("outputs/other/path.h5") as f:
         assert "name: other" in f.attrs["case_yaml"]  # report/collect classify by the case shown
+
+
+def test_collect_names_the_keys_and_options_that_differ_in_a_stable_order(workdir, runner):
+    for d in (0.04, 0.03, 0.035):  # 0.035 is set 1's own value: the base folder
+        assert run(runner, "modal", SET1, "--set", f"robot.proximal.diameter={d}").exit_code == 0
+    assert run(runner, "modal", SET1, "--tool-mass", "1").exit_code == 0
+    res = run(runner, "collect", "outputs", "--stage", "modal", "--csv", "modal.csv")
+    assert res.exit_code == 0, res.stderr
+    import csv
+
+    rows = list(csv.DictReader(open("modal.csv")))
+    cols = list(rows[0])
+    assert cols[:4] == ["artefact", "stage", "name", "robot.proximal.diameter"]
+    assert "option.tool_mass" in cols and "option.mode" in cols and "payload" not in cols
+    # by name, then by the differing key, then by the options
+    got = [(r["robot.proximal.diameter"], r["option.tool_mass"]) for r in rows]
+    assert got == [("0.03", "0.1"), ("0.035", "0.1"), ("0.035", "1.0"), ("0.04", "0.1")]
+    # a stiffer proximal link raises the first frequency; a heavier tool lowers it
+    f1 = [float(r["frequencies_hz_0_0"]) for r in rows]
+    assert f1[0] < f1[1] < f1[3] and f1[2] < f1[1]
+    again = run(runner, "collect", "outputs", "--stage", "modal")
+    assert again.stdout == Path("modal.csv").read_text()  # same artefacts, same table
