@@ -1,48 +1,71 @@
-"""Time the simulation of one thesis cycle and of the 48 cells of simulation sets 1-4.
+"""Speed of the simulation engine, stated as ratios measured in one run (machines differ).
 
-Run: ``.venv/bin/python bench/bench_simulate.py [--repeat N] [--skip-matrix]``.
+Run: ``.venv/bin/python bench/bench_simulate.py [--repeat N] [--skip-matrix] [--skip-commands]``.
 
-* one case: simulation set 2 (6 kg, t_f = 0.43 s, Lamé, 7th-degree law) plus the default 0.2 s
-  settle window, at the default (converged) step: best wall time of ``--repeat`` calls of
-  :func:`adeptsim.dynamics.simulate.simulate_cycle`, which includes the rigid inverse
-  kinematics, the static equilibrium, the time integration and the elastic end-effector
-  motion; the sampling of the desired trajectory is timed separately;
-* the matrix: every simulation of sets 1-4, one after the other in this process, trajectory
-  sampling included: 3 paths x 4 laws for sets 1-3 and the 2 extended blends x 4 laws of
-  set 4 (Table 4.12's other two columns are set 2's runs), 44 runs -- the runs behind the
-  thesis's 48 table cells of Tables 4.4, 4.8, 4.10 and 4.12 counted as 12 per set.
+Printed, each measured in this run:
 
-Prints the number of time steps, the step and the wall times.
+1. **Per step.**  The cost of one :func:`adeptsim.dynamics.simulate.simulate_cycle` of thesis
+   set 2 (6 kg, t_f = 0.43 s, Lamé, 7th-degree law, 0.2 s hold: 12 600 Newmark steps of 50 us)
+   per time step, against one 12 x 12 ``numpy.linalg.solve`` call in a Python loop (the
+   floor of a step written in numpy), and their ratio (target: at most 0.5).  Best of
+   ``--repeat``; ``simulate_cycle`` includes the rigid inverse kinematics, the static
+   equilibrium, the elastic coordinates, the torques, the elastic end-effector motion and the
+   metrics (PSD included).  Also the ``--nonlinear`` model and the direct model (``--direct``)
+   against the default, as ratios.
+2. **The 44 runs of sets 1-4** (the runs behind the 48 cells of Tables 4.4/4.8/4.10/4.12),
+   sequentially in this process, trajectory sampling included.
+3. **Whole commands.**  ``adeptsim --help`` against ``python -c "import typer"`` (target: at
+   most 1.5 times); ``adeptsim simulate cases/thesis/set2.yaml`` in a fresh temporary folder
+   (path, profile and ik run as upstream stages) against the import floor ``python -c
+   "import numpy, scipy.linalg, h5py, pydantic, typer"`` plus 1.5 times the in-process
+   compute of the same four stages (``adeptsim.study.evaluate`` with ``write=True`` into
+   another temporary folder, warm process).  Best of ``--repeat`` each.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
+import shutil
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-from adeptsim.dynamics.simulate import simulate_cycle
-from adeptsim.report.reproduce import LAWS, PATHS
-from adeptsim.spec import load_case
-from adeptsim.stages.common import build_law, build_path
-from adeptsim.trajectory import sample_trajectory
-
-CASES = Path(__file__).resolve().parents[1] / "cases" / "thesis"
+REPO = Path(__file__).resolve().parents[1]
+CASES = REPO / "cases" / "thesis"
+PATHS = {
+    "lame": ["path.blend.type=lame", "path.blend.d=0.025", "path.blend.e=0.025"],
+    "clothoid": ["path.blend.type=clothoid", "path.blend.d=0.025", "path.blend.e=0.025"],
+    "polar": ["path.blend.type=polar", "path.blend.d=0.025", "path.blend.e=0.025"],
+    "lame_ext": ["path.blend.type=lame", "path.blend.d=0.025", "path.blend.e=0.175"],
+    "clothoid_ext": ["path.blend.type=clothoid", "path.blend.d=0.025", "path.blend.e=0.044"],
+}
+LAWS = (["profile.law=poly7"], ["profile.law=bangbang"],
+        ["profile.law=trapezoid", "profile.accel_fraction=0.25"],
+        ["profile.law=trapezoid", "profile.accel_fraction=0.125"])
 
 
 def _prepare(name: str, overrides: list[str]):
+    from adeptsim.spec import load_case
+    from adeptsim.stages.common import build_law, build_path
+    from adeptsim.trajectory import sample_trajectory
+
     case = load_case(CASES / f"{name}.yaml", overrides)
     traj = sample_trajectory(build_path(case.path), build_law(case), case.profile.cycle_time, case.sampling.rate)
     return case, traj
 
 
-def _simulate(case, traj):
+def _simulate(case, traj, **kw):
+    from adeptsim.dynamics.simulate import simulate_cycle
+
     return simulate_cycle(case.robot.to_core(), traj, payload=case.payload, gravity=case.gravity,
                           settle_time=case.simulation.settle_time, damping_ratio=case.simulation.damping_ratio,
-                          settle_band=case.simulation.settle_band)
+                          settle_band=case.simulation.settle_band, **kw)
 
 
 def matrix() -> list[tuple[str, list[str]]]:
@@ -50,41 +73,117 @@ def matrix() -> list[tuple[str, list[str]]]:
     for s, paths in (("set1", ("lame", "clothoid", "polar")), ("set2", ("lame", "clothoid", "polar")),
                      ("set3", ("lame", "clothoid", "polar")), ("set4", ("lame_ext", "clothoid_ext"))):
         for p in paths:
-            for sets in LAWS.values():
-                cells.append((s, PATHS[p] + sets))
+            for law in LAWS:
+                cells.append((s, PATHS[p] + law))
     return cells
+
+
+def _best(fn, repeat: int) -> float:
+    out = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t0)
+    return min(out)
+
+
+def _solve_loop(n: int) -> float:
+    rng = np.random.default_rng(0)
+    A = rng.standard_normal((12, 12)) + 12.0 * np.eye(12)
+    b = rng.standard_normal(12)
+    solve = np.linalg.solve
+    t0 = time.perf_counter()
+    for _ in range(n):
+        solve(A, b)
+    return (time.perf_counter() - t0) / n
+
+
+def _command(args: list[str], cwd: Path) -> float:
+    t0 = time.perf_counter()
+    subprocess.run(args, cwd=cwd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - t0
+
+
+def per_step(repeat: int) -> None:
+    from adeptsim.dynamics import closed_loop, integrators
+
+    case, traj = _prepare("set2", [])
+    _simulate(*_prepare("set1", []))                       # warm-up
+    res = _simulate(case, traj)
+    n = res.metrics["n_steps"]
+    t_sim = _best(lambda: _simulate(case, traj), repeat)
+    t_solve = min(_solve_loop(n) for _ in range(repeat))
+    step = t_sim / n
+    print(f"engine: closed loop {closed_loop.ENGINE}, Newmark recurrence {integrators.ENGINE}")
+    print(f"set 2: {n} steps of {res.metrics['dt_s'] * 1e6:.0f} us; simulate_cycle {t_sim * 1e3:.1f} ms "
+          f"= {step * 1e6:.2f} us per step")
+    print(f"one 12 x 12 numpy.linalg.solve in a Python loop: {t_solve * 1e6:.2f} us")
+    print(f"RATIO per-step cost / solve call: {step / t_solve:.3f}   (target <= 0.5)")
+    t_nl = _best(lambda: _simulate(case, traj, nonlinear=True), max(1, repeat // 2))
+    print(f"--nonlinear: {t_nl * 1e3:.0f} ms = {t_nl / t_sim:.1f} x the linearised model")
+    from adeptsim.dynamics.ddm import direct_dynamics
+
+    t_d = _best(lambda: direct_dynamics(case.robot.to_core(), res.t, res.tau, res.initial_state(),
+                                        payload=case.payload, gravity=case.gravity), 1)
+    print(f"--direct (direct model on the IDM torques): {t_d:.2f} s = {t_d / t_sim:.0f} x one simulate_cycle")
+
+
+def all_runs() -> None:
+    cells = matrix()
+    t0 = time.perf_counter()
+    steps = sum(_simulate(*_prepare(name, ov)).metrics["n_steps"] for name, ov in cells)
+    wall = time.perf_counter() - t0
+    solve = _solve_loop(20_000)
+    print(f"sets 1-4: {len(cells)} runs, {steps} steps, {wall:.2f} s "
+          f"({wall / steps * 1e6:.2f} us per step = {wall / steps / solve:.3f} solve calls)")
+
+
+def commands(repeat: int) -> None:
+    exe = Path(sys.executable).with_name("adeptsim")
+    py = sys.executable
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        t_typer = min(_command([py, "-c", "import typer"], tmp) for _ in range(repeat))
+        t_help = min(_command([str(exe), "--help"], tmp) for _ in range(repeat))
+        print(f"adeptsim --help {t_help:.3f} s, python -c 'import typer' {t_typer:.3f} s: "
+              f"RATIO {t_help / t_typer:.2f}   (target <= 1.5)")
+        t_floor = min(_command([py, "-c", "import numpy, scipy.linalg, h5py, pydantic, typer"], tmp)
+                      for _ in range(repeat))
+        shutil.copytree(REPO / "cases", tmp / "cases")
+
+        def fresh_cmd() -> float:
+            shutil.rmtree(tmp / "outputs", ignore_errors=True)
+            return _command([str(exe), "simulate", "cases/thesis/set2.yaml", "--json"], tmp)
+
+        t_cmd = min(fresh_cmd() for _ in range(repeat))
+        from adeptsim.study.evaluate import clear_cache, evaluate
+
+        def inproc() -> None:
+            clear_cache()                                   # the upstream stages are computed too
+            with tempfile.TemporaryDirectory() as out:
+                evaluate(tmp / "cases" / "thesis" / "set2.yaml", stage="simulate", write=True, out_root=out)
+
+        inproc()                                            # warm process
+        t_in = _best(inproc, repeat)
+        allowed = t_floor + 1.5 * t_in
+        print(f"adeptsim simulate set2 (fresh upstream) {t_cmd:.3f} s; import floor {t_floor:.3f} s, in-process "
+              f"compute {t_in:.3f} s: floor + 1.5 x compute = {allowed:.3f} s: RATIO command / allowance "
+              f"{t_cmd / allowed:.2f}   (target <= 1)")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--skip-matrix", action="store_true", help="time the single case only")
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--skip-matrix", action="store_true")
+    ap.add_argument("--skip-commands", action="store_true")
     args = ap.parse_args()
-    print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}, "
-          f"numpy {np.__version__}")
-
-    t0 = time.perf_counter()
-    case, traj = _prepare("set2", [])
-    t_prep = time.perf_counter() - t0
-    _simulate(*_prepare("set1", []))                     # warm-up (imports, caches)
-    times = []
-    for _ in range(args.repeat):
-        t0 = time.perf_counter()
-        res = _simulate(case, traj)
-        times.append(time.perf_counter() - t0)
-    m = res.metrics
-    print(f"one case (set 2, t_f = {case.profile.cycle_time} s + {res.settle_time:.2f} s settle): "
-          f"{m['n_steps']} steps of {m['dt_s'] * 1e6:.0f} us; simulate_cycle best of {args.repeat}: "
-          f"{min(times):.3f} s (trajectory sampling {t_prep:.3f} s)")
-    if args.skip_matrix:
-        return
-    cells = matrix()
-    t0 = time.perf_counter()
-    steps = 0
-    for name, overrides in cells:
-        steps += _simulate(*_prepare(name, overrides)).metrics["n_steps"]
-    wall = time.perf_counter() - t0
-    print(f"all simulations of sets 1-4: {len(cells)} runs, {steps} steps in all, {wall:.1f} s")
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"python {platform.python_version()}, numpy {np.__version__}")
+    per_step(args.repeat)
+    if not args.skip_matrix:
+        all_runs()
+    if not args.skip_commands:
+        commands(args.repeat)
 
 
 if __name__ == "__main__":

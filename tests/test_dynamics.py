@@ -217,11 +217,13 @@ def test_an_acceleration_jump_sets_off_the_amplitude_of_a_suddenly_applied_load(
 # ----------------------------------------------------------------------------- bad input
 @pytest.mark.parametrize("kw, field", [
     ({"payload": -0.1}, "payload"),
-    ({"settle_band": 0.0}, "simulation.settle_band"),
-    ({"damping_ratio": 1.0}, "simulation.damping_ratio"),
-    ({"dt": -1e-5}, "simulation.dt"),
+    ({"settle_band": 0.0}, "settle_band"),
+    ({"damping_ratio": 1.0}, "damping_ratio"),
+    ({"dt": -1e-5}, "dt"),
+    ({"gravity": (float("nan"), 9.81)}, "gravity"),
 ])
-def test_bad_simulation_input_names_the_field(kw, field):
+def test_bad_simulation_input_names_the_parameter(kw, field):
+    """The core names its own parameters (the stage layer maps them to case keys)."""
     with pytest.raises(InputError) as exc:
         _run("set1", **kw)
     assert exc.value.field == field
@@ -241,3 +243,40 @@ def test_a_trajectory_through_a_singularity_is_refused():
     far = _Rest.at((robot.base_offset - 0.001, reach - 0.002), 0.01, 20_000.0)   # right leg stretched
     with pytest.raises(ReachError):
         simulate_cycle(robot, far, payload=0.1)
+
+
+# ----------------------------------------------------------------------------- compiled engine
+# The compiled engine (_engine.c) is a second implementation of the formulas of
+# dynamics/closed_loop.py and of the Newmark recurrence of dynamics/integrators.py; the numpy
+# code is the reference it is held to (a test of two independent codings of one model).
+needs_c = pytest.mark.skipif(closed_loop.ENGINE != "c", reason="the compiled engine is not built")
+
+
+@needs_c
+@pytest.mark.parametrize("name", ("set2", "set4"))
+def test_compiled_rigid_terms_equal_the_numpy_reduced_model(name, monkeypatch):
+    case, traj = _case(name, ("profile.law=bangbang",))
+    robot = case.robot.to_core()
+    des = desired_motion(traj, settle_time=0.0)
+    rig = rigid_motion(robot, des["t"], des["X"], des["V"], des["A"])
+    mech = mm.build_mechanism(robot)
+    sel = slice(0, None, 97)
+    args = (mech, rig["q_a"][sel], None, rig["q_p"][sel], rig["qd_a"][sel])
+    c = closed_loop.reduced_dynamics(*args, tool_mass=case.payload, gravity=case.gravity)
+    monkeypatch.setattr(closed_loop, "ENGINE", "numpy")
+    ref = closed_loop.reduced_dynamics(*args, tool_mass=case.payload, gravity=case.gravity)
+    for got, want in zip((c.M, c.H, c.J, c.gamma, c.qd_p), (ref.M, ref.H, ref.J, ref.gamma, ref.qd_p)):
+        assert np.max(np.abs(got - want)) <= 1e-11 * max(np.max(np.abs(want)), 1.0)
+
+
+@needs_c
+def test_compiled_elastic_motion_and_recurrence_equal_the_numpy_ones(monkeypatch):
+    from adeptsim.dynamics import integrators
+
+    a = _run("set1", ("profile.law=trapezoid", "profile.accel_fraction=0.125"))
+    monkeypatch.setattr(closed_loop, "ENGINE", "numpy")
+    monkeypatch.setattr(integrators, "ENGINE", "numpy")
+    b = _run("set1", ("profile.law=trapezoid", "profile.accel_fraction=0.125"))
+    for key in ("q_e", "tau", "X_actual", "V_actual", "A_actual"):
+        x, y = getattr(a, key), getattr(b, key)
+        assert np.max(np.abs(x - y)) <= 1e-9 * np.max(np.abs(y)), key

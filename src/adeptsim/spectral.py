@@ -52,10 +52,11 @@ def welch(x: np.ndarray, rate: float, nperseg: int, noverlap: int, nfft: int) ->
     arr = np.asarray(x, dtype=float)
     step = nperseg - noverlap
     w = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nperseg) / nperseg)
-    segs = np.lib.stride_tricks.sliding_window_view(arr, nperseg, axis=0)[::step]   # (s, [k,] nperseg)
-    segs = segs - segs.mean(axis=-1, keepdims=True)
-    X = np.fft.rfft(segs * w, n=nfft, axis=-1)
-    P = (X.real ** 2 + X.imag ** 2).mean(axis=0) / (rate * float(w @ w))
+    xt = np.ascontiguousarray(np.moveaxis(arr, 0, -1))                              # ([k,] n)
+    segs = np.lib.stride_tricks.sliding_window_view(xt, nperseg, axis=-1)[..., ::step, :]   # ([k,] s, nperseg)
+    segs = (segs - segs.mean(axis=-1, keepdims=True)) * w
+    X = np.fft.rfft(segs, n=nfft, axis=-1)
+    P = (X.real ** 2 + X.imag ** 2).mean(axis=-2) / (rate * float(w @ w))
     P[..., 1:(nfft + 1) // 2] *= 2.0   # one-sided: every bin but DC and the Nyquist bin of an even nfft
     return np.fft.rfftfreq(nfft, 1.0 / rate), np.moveaxis(P, -1, 0)
 
@@ -71,7 +72,10 @@ def find_peaks(x: np.ndarray, prominence: float = 0.0) -> np.ndarray:
     """
     a = np.asarray(x, dtype=float)
     n = a.size
-    rise = np.flatnonzero(a[1:-1] > a[:-2]) + 1 if n >= 3 else np.array([], dtype=int)
+    if n < 3:
+        return np.array([], dtype=int)
+    # a prominence never exceeds the height above the lowest sample: skip the rest unexamined
+    rise = np.flatnonzero((a[1:-1] > a[:-2]) & (a[1:-1] - a.min() >= prominence)) + 1
     peaks = []
     for i in rise:
         j = i + 1

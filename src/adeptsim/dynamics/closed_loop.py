@@ -52,7 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adeptsim.errors import InputError
+from adeptsim.errors import ClosureError, InputError, ReachError
 from adeptsim.model import mechanism as mm
 from adeptsim.model.mechanism import DEFAULT_SINGULAR_TOL, LINK_NAMES, N_A, N_P, Mechanism
 
@@ -67,6 +67,53 @@ __all__ = [
 
 #: Configurations evaluated per vectorised batch (bounds memory to a few tens of MB).
 CHUNK = 4096
+
+try:  # the compiled evaluation of the rigid-motion terms and the elastic end-effector motion
+    from adeptsim.dynamics import _engine
+except ImportError:  # pragma: no cover - depends on the build
+    _engine = None
+
+#: ``"c"``: :func:`reduced_dynamics` of an undeformed mechanism and :func:`end_effector_motion`
+#: run in the compiled engine (``_engine.c``, a second implementation of the formulas of this
+#: module, checked against it in ``tests/test_dynamics.py``); ``"numpy"``: this module only.
+ENGINE = "c" if _engine is not None else "numpy"
+
+
+def _link_table(mech: Mechanism) -> tuple[np.ndarray, np.ndarray]:
+    """The constant link data the compiled engine reads (layout in ``_engine.c``)."""
+    li, ld = [], []
+    for name in LINK_NAMES:
+        link = mech.link(name)
+        k = link.n_e
+        li.append((k, mech.e_slices[name].start))
+        dM = link.mass_matrix_gradient(None) if k else np.zeros((0, 3 + k, 3 + k))
+        ld.append(np.concatenate([[link.mass, link.length], np.ravel(link.mass_matrix(None)), np.ravel(dM),
+                                  np.ravel(link.tip), np.ravel(link.phi_int)]))
+    return np.asarray(li, dtype=np.int64), np.ascontiguousarray(np.concatenate(ld))
+
+
+def _singular_at(mech, q_a, q_e, q_p, k, singular_tol):
+    """Raise the type II singularity error of configuration ``k`` (the compiled engine's report)."""
+    sl = slice(k, k + 1)
+    try:
+        _check_singular(_closure_w(_legs(mech, q_a[sl], q_e[sl], q_p[sl])), q_p[sl], singular_tol)
+    except ReachError as exc:
+        exc.index = k
+        raise ReachError(str(exc).replace("configuration 0", f"configuration {k}")) from None
+
+
+def _rigid_reduced_c(mech, qa, qp, qda, tool_mass, gravity, singular_tol) -> ReducedTerms:
+    n, ni = qa.shape[0], N_A + mech.n_e
+    li, ld = _link_table(mech)
+    g = (0.0, 0.0) if gravity is None else tuple(float(x) for x in np.asarray(gravity, dtype=float))
+    par = np.array([mech.robot.base_offset, tool_mass, g[0], g[1], singular_tol, float(gravity is not None)])
+    M, H = np.empty((n, ni, ni)), np.empty((n, ni))
+    J, gamma, qd_p = np.empty((n, 8, ni)), np.empty((n, 8)), np.empty((n, 8))
+    bad = _engine.rigid_terms(np.ascontiguousarray(qa), np.ascontiguousarray(qda), np.ascontiguousarray(qp),
+                              li, ld, par, mech.n_e, M, H, J, gamma, qd_p)
+    if bad >= 0:
+        _singular_at(mech, qa, np.zeros((n, mech.n_e)), qp, bad, singular_tol)
+    return ReducedTerms(M, H, J, gamma, qd_p)
 
 _S = np.array([[0.0, -1.0], [1.0, 0.0]])  # R(theta)^T dR/dtheta
 
@@ -132,11 +179,131 @@ def convective_closure(mech: Mechanism, q_a, q_e, q_p, qd_a, qd_e, qd_p) -> np.n
     return _convective(mech, q_a, q_e, q_p, qd_a[:, None, :], qd_e[:, None, :], qd_p[:, None, :])[:, 0, :]
 
 
-def _jacobians(mech, q_a, q_e, q_p, singular_tol):
-    A, B, C = mm.closure_jacobians(mech, q_a, q_e, q_p)
-    mm.check_singular(A, singular_tol, q_p)
-    J = -np.linalg.solve(A, np.concatenate([C, B], axis=2))
-    return A, J
+# ----------------------------------------------------------------------------- loop closure
+# The closure matrix A = dPsi/dq_p of eq. 2.93 has a fixed structure: for leg L (rows r0 = 4L,
+# r1 = 4L + 2, passive columns p = 3L) A[r0:r0+2, p:p+2] = I, A[r1:r1+2, p:p+2] = -I,
+# A[r1:r1+2, 6:8] = I and A[r1:r1+2, p+2] = -w_L with w_L = R(q_L2) S v_L2 (the distal link
+# vector turned by 90 degrees).  A z = r is therefore solved in closed form (below) instead of
+# by an 8 x 8 LU per configuration: the elbows follow from the Psi_1/Psi_3 rows, and the
+# Psi_2/Psi_4 rows leave the 2 x 2 system [w_1, -w_2] (alpha, beta) = b_2 - b_1.
+def _legs(mech: Mechanism, q_a, q_e, q_p):
+    """Per leg: (cos, sin) of the proximal and distal frame angles and the tip vectors
+    ``v = (l, 0) + Phi(1) q_e`` of both links in their floating frames ``(n, 2)``."""
+    r = mech.robot
+    out = []
+    for leg, (prox, dist) in enumerate((("11", "12"), ("21", "22"))):
+        v1 = q_e[:, mech.e_slices[prox]] @ mech.proximal.tip.T
+        v2 = q_e[:, mech.e_slices[dist]] @ mech.distal.tip.T
+        v1[:, 0] += r.proximal.length
+        v2[:, 0] += r.distal.length
+        t1, t2 = q_a[:, leg], q_p[:, 2 + 3 * leg]
+        out.append((np.cos(t1), np.sin(t1), v1, np.cos(t2), np.sin(t2), v2))
+    return out
+
+
+def _rot(c, s, v):
+    """``R(theta) v`` for ``v`` ``(n, 2)`` or ``(n, 2, k)`` (``c``, ``s`` of shape ``(n,)``)."""
+    if v.ndim == 3:
+        c, s = c[:, None], s[:, None]
+    return np.stack([c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1]], axis=1)
+
+
+def _rot_S(c, s, v):
+    """``R(theta) S v`` (``S`` the 90-degree turn), ``v`` ``(n, 2)``."""
+    return np.stack([-c * v[:, 1] - s * v[:, 0], -s * v[:, 1] + c * v[:, 0]], axis=1)
+
+
+def _closure_residual(mech, q_a, q_e, q_p, legs=None) -> np.ndarray:
+    """``Psi`` of eqs. (2.86)-(2.89) ``(n, 8)`` [m], rows in the order of eq. 2.93."""
+    legs = _legs(mech, q_a, q_e, q_p) if legs is None else legs
+    r = mech.robot
+    res = np.empty((q_a.shape[0], 8))
+    for leg, (c1, s1, v1, c2, s2, v2) in enumerate(legs):
+        Xe = q_p[:, 3 * leg:3 * leg + 2]
+        res[:, 4 * leg:4 * leg + 2] = Xe - _rot(c1, s1, v1)
+        res[:, 4 * leg] -= -r.base_offset if leg == 0 else r.base_offset
+        res[:, 4 * leg + 2:4 * leg + 4] = q_p[:, 6:8] - Xe - _rot(c2, s2, v2)
+    return res
+
+
+def _closure_w(legs):
+    """The columns ``w_L = R(q_L2) S v_L2`` ``(n, 2)`` of the closure matrix (section comment)."""
+    return [_rot_S(c2, s2, v2) for (_, _, _, c2, s2, v2) in legs]
+
+
+def _check_singular(w, q_p, tol):
+    """Type II singularity test of :func:`adeptsim.model.mechanism.check_singular` on ``w``."""
+    w1, w2 = w
+    cross = w1[:, 0] * w2[:, 1] - w1[:, 1] * w2[:, 0]
+    s = np.abs(cross) / (np.hypot(w1[:, 0], w1[:, 1]) * np.hypot(w2[:, 0], w2[:, 1]))
+    bad = ~(s >= tol)
+    if bad.any():
+        k = int(np.argmax(bad))
+        err = ReachError(
+            f"configuration {k}, X = ({q_p[k, 6]:.4f}, {q_p[k, 7]:.4f}) m: parallel (type II) "
+            f"singularity, the distal links are aligned (|sin(q12 - q22)| = {s[k]:.3g} < {tol:.3g}); "
+            "the loop-closure matrix A of eq. 2.93 is singular")
+        err.index = k
+        raise err
+
+
+def _solve_closure(w, r):
+    """``A^-1 r`` for the closure matrix ``A`` of the columns ``w`` (section comment);
+    ``r`` ``(n, 8)`` or ``(n, 8, k)``."""
+    w1, w2 = w
+    if r.ndim == 3:
+        w1, w2 = w1[:, :, None], w2[:, :, None]
+    z = np.empty_like(r)
+    z[:, 0:2] = r[:, 0:2]
+    z[:, 3:5] = r[:, 4:6]
+    b1 = r[:, 2:4] + r[:, 0:2]
+    d = r[:, 6:8] + r[:, 4:6] - b1
+    den = w2[:, 0] * w1[:, 1] - w1[:, 0] * w2[:, 1]          # cross(w1, -w2)
+    alpha = (w2[:, 0] * d[:, 1] - w2[:, 1] * d[:, 0]) / den   # cross(d, -w2) / den
+    z[:, 2] = alpha
+    z[:, 5] = (w1[:, 0] * d[:, 1] - w1[:, 1] * d[:, 0]) / den  # cross(w1, d) / den
+    z[:, 6:8] = b1 + w1 * alpha[:, None]
+    return z
+
+
+def _jacobians(mech, q_a, q_e, q_p, singular_tol, legs=None):
+    """``w`` (closure columns) and ``J = [J_a, J_e] = -A^-1 [C B]`` ``(n, 8, n_i)`` (eq. 2.92)."""
+    legs = _legs(mech, q_a, q_e, q_p) if legs is None else legs
+    w = _closure_w(legs)
+    _check_singular(w, q_p, singular_tol)
+    n, ne = q_a.shape[0], mech.n_e
+    CB = np.zeros((n, 8, N_A + ne))
+    for leg, ((c1, s1, v1, c2, s2, _), prox, dist) in enumerate(zip(legs, ("11", "21"), ("12", "22"))):
+        r0, r1 = 4 * leg, 4 * leg + 2
+        CB[:, r0:r0 + 2, leg] = -_rot_S(c1, s1, v1)
+        ep, ed = mech.e_slices[prox], mech.e_slices[dist]
+        CB[:, r0:r0 + 2, N_A + ep.start:N_A + ep.stop] = -_rot(c1, s1, np.broadcast_to(mech.proximal.tip, (n,) + mech.proximal.tip.shape))
+        CB[:, r1:r1 + 2, N_A + ed.start:N_A + ed.stop] = -_rot(c2, s2, np.broadcast_to(mech.distal.tip, (n,) + mech.distal.tip.shape))
+    return w, -_solve_closure(w, CB)
+
+
+def solve_passive(mech: Mechanism, q_a, q_e, q_p0, *, tol: float = 1e-13, max_iter: int = 30,
+                  singular_tol: float = DEFAULT_SINGULAR_TOL) -> np.ndarray:
+    """Passive coordinates that close the loops for ``q_a``, ``q_e`` (elastic IGM, section
+    2.2.2): Newton on ``Psi = 0`` from ``q_p0`` with the structured closure solve, to a residual
+    of ``tol`` [m]; the same iteration as :func:`adeptsim.model.mechanism.solve_passive`.
+    Raises :class:`~adeptsim.errors.ClosureError` (with ``index``, the first configuration that
+    does not close) if it does not converge."""
+    qp = np.array(q_p0, dtype=float)
+    for _ in range(max_iter):
+        legs = _legs(mech, q_a, q_e, qp)
+        res = _closure_residual(mech, q_a, q_e, qp, legs)
+        err = np.max(np.abs(res), axis=1)
+        if np.all(err <= tol):
+            return qp
+        w = _closure_w(legs)
+        _check_singular(w, qp, singular_tol)
+        qp -= _solve_closure(w, res)
+    k = int(np.argmax(~(err <= tol)))
+    exc = ClosureError(f"configuration {k}: loop closure did not converge in {max_iter} Newton steps "
+                       f"(residual {err[k]:.3g} m); the elastic deformation is too large")
+    exc.index = k
+    raise exc
 
 
 @dataclass(frozen=True)
@@ -146,7 +313,7 @@ class _Config:
     q_a: np.ndarray
     q_e: np.ndarray
     q_p: np.ndarray
-    A: np.ndarray
+    w: list                # closure columns (see the loop-closure section)
     J: np.ndarray
     M: np.ndarray          # M* (n, n_i, n_i)
     Hg: np.ndarray         # -T^T Q_g (n, n_i)
@@ -154,48 +321,87 @@ class _Config:
     tool_mass: float
 
 
+def _gravity(mech, q_a, q_e, q_p, J, gravity, tool_mass) -> np.ndarray:
+    """``-T^T Q_g`` ``(n, n_i)``: the gravity part of ``H*`` (eqs. 2.30-2.33 reduced with eq.
+    2.44's ``T``), from the per-link terms of :func:`adeptsim.model.mechanism.gravity_forces`
+    (``Q = -dV_g/dq``, ``V_g = -sum_j m_j g.(r_A,j + R_j c_j(q_e)) - m_tool g.X``) written with
+    the frame angles' cosines and sines."""
+    n, ni = q_a.shape[0], N_A + mech.n_e
+    g = np.asarray(gravity, dtype=float)
+    Q = np.zeros((n, ni + N_P))
+    for name in LINK_NAMES:
+        link, idx = mech.link(name), mech.link_index[name]
+        m, es = link.mass, mech.e_slices[name]
+        th = q_a[:, idx[2]] if idx[0] < 0 else q_p[:, idx[2] - ni]
+        c, sn = np.cos(th), np.sin(th)
+        cm = q_e[:, es] @ link.phi_int.T                  # first moment (eq. 2.31): (l/2, 0) + Phibar q_e
+        cm[:, 0] += 0.5 * link.length
+        if idx[0] >= 0:
+            Q[:, idx[0]] += m * g[0]
+            Q[:, idx[1]] += m * g[1]
+        # d/dtheta (g . R c) = g . R S c
+        Q[:, idx[2]] += m * (g[0] * (-c * cm[:, 1] - sn * cm[:, 0]) + g[1] * (-sn * cm[:, 1] + c * cm[:, 0]))
+        gl = np.stack([g[0] * c + g[1] * sn, -g[0] * sn + g[1] * c], axis=1)   # R^T g  (n, 2)
+        Q[:, N_A + es.start:N_A + es.stop] += m * (gl @ link.phi_int)
+    Q[:, ni + 6] += tool_mass * g[0]
+    Q[:, ni + 7] += tool_mass * g[1]
+    return -(Q[:, :ni] + np.einsum("npi,np->ni", J, Q[:, ni:]))
+
+
+def _link_matrices(link, qe_j, rigid):
+    """Local mass matrix and its gradient (eqs. 2.10-2.14): constant ``(s, s)``, ``(k, s, s)``
+    on the undeformed links (``rigid``), else batched over the configurations."""
+    if rigid:
+        return link.mass_matrix(None), (link.mass_matrix_gradient(None) if link.n_e else None)
+    return link.mass_matrix(qe_j), (link.mass_matrix_gradient(qe_j) if link.n_e else None)
+
+
 def _configuration(mech, q_a, q_e, q_p, tool_mass, gravity, singular_tol) -> _Config:
     n, ne = q_a.shape[0], mech.n_e
     ni = N_A + ne
-    A, J = _jacobians(mech, q_a, q_e, q_p, singular_tol)
+    rigid = not np.any(q_e)
+    w, J = _jacobians(mech, q_a, q_e, q_p, singular_tol)
     Ms = np.zeros((n, ni, ni))
     links = []
     for name in LINK_NAMES:
         link, idx = mech.link(name), mech.link_index[name]
         es = mech.e_slices[name]
-        e_idx = np.arange(N_A + es.start, N_A + es.stop)       # own q_e in q_i
-        qe_j = q_e[:, es]
-        Mj = link.mass_matrix(qe_j)                       # (n, s, s), local frame (eqs. 2.10-2.14)
-        dMj = link.mass_matrix_gradient(qe_j) if link.n_e else None   # (n, k, s, s)
+        e_sl = slice(N_A + es.start, N_A + es.stop)        # own q_e in q_i
+        Mj, dMj = _link_matrices(link, q_e[:, es], rigid)   # local frame
         proximal = idx[0] < 0
         th = q_a[:, idx[2]] if proximal else q_p[:, idx[2] - ni]
         c, sn = np.cos(th), np.sin(th)
         if proximal:
             # T_j: theta -> q_a[leg], q_e -> own q_e; (x_A, y_A) fixed.  R_j leaves these rows alone.
-            cols = np.concatenate([[idx[2]], e_idx])
-            Ms[:, cols[:, None], cols[None, :]] += Mj[:, 2:, 2:]
-            links.append((True, cols, None, Mj, dMj, c, sn, None))
+            a = idx[2]
+            Ms[:, a, a] += Mj[..., 2, 2]
+            Ms[:, a, e_sl] += Mj[..., 2, 3:]
+            Ms[:, e_sl, a] += Mj[..., 3:, 2]
+            Ms[:, e_sl, e_sl] += Mj[..., 3:, 3:]
+            links.append((True, (a, e_sl), None, Mj, dMj, c, sn, None))
             continue
         # distal link: rows (x_A, y_A, theta) of T_j are the J rows of (x_i2, y_i2, q_i2)
         p0 = idx[0] - ni
-        Rb = np.zeros((n, 3, 3))
-        Rb[:, 0, 0], Rb[:, 0, 1], Rb[:, 1, 0], Rb[:, 1, 1], Rb[:, 2, 2] = c, -sn, sn, c, 1.0
-        PR = np.swapaxes(J[:, p0:p0 + 3, :], 1, 2) @ Rb   # T_b^T R_j  (n, n_i, 3)
-        Ms += PR @ Mj[:, :3, :3] @ np.swapaxes(PR, 1, 2)
-        cross = PR @ Mj[:, :3, 3:]                        # (n, n_i, k)
-        Ms[:, :, e_idx] += cross
-        Ms[:, e_idx, :] += np.swapaxes(cross, 1, 2)
-        Ms[:, e_idx[:, None], e_idx[None, :]] += Mj[:, 3:, 3:]
-        links.append((False, e_idx, p0, Mj, dMj, c, sn, PR))
+        Jx, Jy = J[:, p0], J[:, p0 + 1]
+        PR = np.stack([c[:, None] * Jx + sn[:, None] * Jy, -sn[:, None] * Jx + c[:, None] * Jy, J[:, p0 + 2]],
+                      axis=2)                             # T_b^T R_j  (n, n_i, 3)
+        Ms += (PR @ Mj[..., :3, :3]) @ np.swapaxes(PR, 1, 2)
+        cross = PR @ Mj[..., :3, 3:]                      # (n, n_i, k)
+        Ms[:, :, e_sl] += cross
+        Ms[:, e_sl, :] += np.swapaxes(cross, 1, 2)
+        Ms[:, e_sl, e_sl] += Mj[..., 3:, 3:]
+        links.append((False, e_sl, p0, Mj, dMj, c, sn, PR))
     if tool_mass:
         Jx = J[:, 6:8, :]
         Ms += tool_mass * np.swapaxes(Jx, 1, 2) @ Jx
-    Hg = np.zeros((n, ni))
-    if gravity is not None:
-        Q = mm.gravity_forces(mech, q_a, q_e, q_p, gravity, tool_mass)
-        Hg -= Q[:, :ni] + (np.swapaxes(J, 1, 2) @ Q[:, ni:, None])[:, :, 0]
+    Hg = np.zeros((n, ni)) if gravity is None else _gravity(mech, q_a, q_e, q_p, J, gravity, tool_mass)
     Ms = 0.5 * (Ms + np.swapaxes(Ms, 1, 2))
-    return _Config(q_a, q_e, q_p, A, J, Ms, Hg, tuple(links), tool_mass)
+    return _Config(q_a, q_e, q_p, w, J, Ms, Hg, tuple(links), tool_mass)
+
+
+def _mv(Mj, x):
+    """``M x`` for a constant ``(s, s)`` or batched ``(n, s, s)`` ``M`` and ``x`` ``(n, nv, s)``."""
+    return x @ Mj.T if Mj.ndim == 2 else np.einsum("nij,nvj->nvi", Mj, x)
 
 
 def _velocity_forces(mech, cfg: _Config, qd_i):
@@ -207,7 +413,7 @@ def _velocity_forces(mech, cfg: _Config, qd_i):
     J = cfg.J
     qd_p = (J[:, None, :, :] @ qd_i[..., None])[..., 0]
     w = _convective(mech, cfg.q_a, cfg.q_e, cfg.q_p, qd_i[..., :N_A], qd_i[..., N_A:], qd_p)
-    gamma = -np.swapaxes(np.linalg.solve(cfg.A, np.swapaxes(w, 1, 2)), 1, 2)
+    gamma = -np.swapaxes(_solve_closure(cfg.w, np.swapaxes(w, 1, 2)), 1, 2)
     Hv = np.zeros((n, nv, ni))
     for proximal, cols, p0, Mj, dMj, c, sn, PR in cfg.links:
         sz = Mj.shape[-1]
@@ -216,30 +422,35 @@ def _velocity_forces(mech, cfg: _Config, qd_i):
         wa = np.zeros((n, nv, sz))                        # R_j^T (convective accelerations)
         cc, ss = c[:, None], sn[:, None]
         if proximal:
-            wl[..., 2:] = qd_i[..., cols]
+            a, e_sl = cols
+            wl[..., 2] = qd_i[..., a]
+            wl[..., 3:] = qd_i[..., e_sl]
         else:
             vx, vy = qd_p[..., p0], qd_p[..., p0 + 1]
             wl[..., 0], wl[..., 1], wl[..., 2] = cc * vx + ss * vy, -ss * vx + cc * vy, qd_p[..., p0 + 2]
             wl[..., 3:] = qd_i[..., cols]
             gx, gy = gamma[..., p0], gamma[..., p0 + 1]
             wa[..., 0], wa[..., 1], wa[..., 2] = cc * gx + ss * gy, -ss * gx + cc * gy, gamma[..., p0 + 2]
-        Mb = Mj[:, None, :, :]
-        Mw = (Mb @ wl[..., None])[..., 0]
+        Mw = _mv(Mj, wl)
         ShMw = np.zeros_like(wl)
         ShMw[..., 0], ShMw[..., 1] = -Mw[..., 1], Mw[..., 0]          # Shat M w
         StW = np.zeros_like(wl)
         StW[..., 0], StW[..., 1] = wl[..., 1], -wl[..., 0]            # Shat^T w
-        g = wl[..., 2:3] * (ShMw + (Mb @ StW[..., None])[..., 0])
+        g = wl[..., 2:3] * (ShMw + _mv(Mj, StW))
         if dMj is not None:
-            dMw = (dMj[:, None] @ wl[:, :, None, :, None])[..., 0]      # (n, nv, k, s): dM_i w
-            g += (wl[..., None, 3:] @ dMw)[..., 0, :]
-            g[..., 3:] -= 0.5 * (dMw @ wl[..., None])[..., 0]
+            if dMj.ndim == 3:
+                dMw = np.einsum("kij,nvj->nvki", dMj, wl)                 # (n, nv, k, s): dM_i w
+            else:
+                dMw = np.einsum("nkij,nvj->nvki", dMj, wl)
+            g += np.einsum("nvk,nvki->nvi", wl[..., 3:], dMw)
+            g[..., 3:] -= 0.5 * np.einsum("nvki,nvi->nvk", dMw, wl)
         g[..., 2] -= np.sum(wl * ShMw, axis=-1)
-        fl = g + (Mb @ wa[..., None])[..., 0]             # link force, floating frame (before R_j)
+        fl = g + _mv(Mj, wa)                              # link force, floating frame (before R_j)
         if proximal:
-            Hv[..., cols] += fl[..., 2:]
+            Hv[..., a] += fl[..., 2]
+            Hv[..., e_sl] += fl[..., 3:]
         else:
-            Hv += (PR[:, None] @ fl[..., :3, None])[..., 0]
+            Hv += np.einsum("nia,nva->nvi", PR, fl[..., :3])
             Hv[..., cols] += fl[..., 3:]
     if cfg.tool_mass:
         Jx = J[:, None, 6:8, :]
@@ -283,6 +494,8 @@ def reduced_dynamics(
     Raises :class:`ReachError` at a type II singularity (``A`` singular).
     """
     qa, qe, qp, qda, qde, m = _prep(mech, q_a, q_e, q_p, qd_a, qd_e, tool_mass)
+    if ENGINE == "c" and not np.any(qe) and not np.any(qde):
+        return _rigid_reduced_c(mech, qa, qp, qda, m, gravity, singular_tol)
     parts = []
     for s in range(0, qa.shape[0], chunk):
         sl = slice(s, s + chunk)
@@ -336,15 +549,33 @@ def end_effector_motion(
     out_p = np.empty((n, N_P))
     V = np.empty((n, 2))
     Acc = np.empty((n, 2))
+    if ENGINE == "c":
+        li, ld = _link_table(mech)
+        X = np.empty((n, 2))
+        out_p[:] = q_p_guess
+        qe = np.ascontiguousarray(q_e, dtype=float)
+        par = np.array([mech.robot.base_offset, 1e-13, 30.0, singular_tol])
+        bad = _engine.elastic_motion(np.ascontiguousarray(qa), qe, out_p, np.ascontiguousarray(qd_a, dtype=float),
+                                     np.ascontiguousarray(qd_e, dtype=float), np.ascontiguousarray(qdd_a, dtype=float),
+                                     np.ascontiguousarray(qdd_e, dtype=float), li, ld, par, mech.n_e, X, V, Acc)
+        if bad != -1:
+            k, code = bad
+            if code == 1:
+                _singular_at(mech, qa, qe, out_p, k, singular_tol)
+            exc = ClosureError(f"configuration {k}: loop closure did not converge in 30 Newton steps; "
+                               "the elastic deformation is too large")
+            exc.index = k
+            raise exc
+        return X, V, Acc, out_p
     for s in range(0, n, chunk):
         sl = slice(s, min(s + chunk, n))
-        qp = mm.solve_passive(mech, qa[sl], q_e[sl], q_p_guess[sl], singular_tol=singular_tol)
-        A, J = _jacobians(mech, qa[sl], q_e[sl], qp, singular_tol)
+        qp = solve_passive(mech, qa[sl], q_e[sl], q_p_guess[sl], singular_tol=singular_tol)
+        wc, J = _jacobians(mech, qa[sl], q_e[sl], qp, singular_tol)
         qd_i = np.concatenate([qd_a[sl], qd_e[sl]], axis=1)
         qdd_i = np.concatenate([qdd_a[sl], qdd_e[sl]], axis=1)
         qd_p = np.einsum("npi,ni->np", J, qd_i)
         w = convective_closure(mech, qa[sl], q_e[sl], qp, qd_a[sl], qd_e[sl], qd_p)
-        gamma = -np.linalg.solve(A, w[:, :, None])[:, :, 0]
+        gamma = -_solve_closure(wc, w)
         out_p[sl] = qp
         V[sl] = qd_p[:, 6:8]
         Acc[sl] = np.einsum("npi,ni->np", J[:, 6:8, :], qdd_i) + gamma[:, 6:8]

@@ -115,17 +115,16 @@ def modal_damping(mech: Mechanism, M_ee: np.ndarray, damping_ratio: float) -> np
 
 
 # ----------------------------------------------------------------------------- IDM
-def _reduced_unique(mech, qa, qp, qda, tool_mass, gravity) -> ReducedTerms:
+def _reduced_unique(mech, qa, qp, qda, tool_mass, gravity) -> tuple[ReducedTerms, np.ndarray]:
     """:func:`reduced_dynamics` of the rigid motion, evaluated once per run of identical
-    configurations (the hold window repeats one configuration at rest)."""
+    configurations (the hold window repeats one configuration at rest).  Returns the terms of
+    the distinct configurations and the index ``(n,)`` of each node's configuration."""
     key = np.concatenate([qa, qp, qda], axis=1)
     new = np.ones(key.shape[0], dtype=bool)
     new[1:] = np.any(key[1:] != key[:-1], axis=1)
     idx = np.cumsum(new) - 1
     red = reduced_dynamics(mech, qa[new], None, qp[new], qda[new], tool_mass=tool_mass, gravity=gravity)
-    if new.all():
-        return red
-    return ReducedTerms(*(arr[idx] for arr in (red.M, red.H, red.J, red.gamma, red.qd_p)))
+    return red, idx
 
 
 @dataclass(frozen=True)
@@ -194,12 +193,13 @@ def inverse_dynamics(
             progress(float(min(max(x, 0.0), 1.0)))
 
     share = 0.3 if not nonlinear else 0.1
-    red = _reduced_unique(mech, qa, qp, qda, tool_mass, gravity)
+    red, idx = _reduced_unique(mech, qa, qp, qda, tool_mass, gravity)
     report(share)
-    M0 = red.M
-    f0 = -(np.einsum("nij,nj->ni", M0[:, N_A:, :N_A], qdda) + red.H[:, N_A:])
-    Mee = np.ascontiguousarray(M0[:, N_A:, N_A:])
-    sol = newmark_ltv(ta, Mee, K, f0, x0, v0, C=C,
+    M_ea, H_e = red.M[idx, N_A:, :N_A], red.H[idx, N_A:]
+    f0 = -(np.einsum("nij,nj->ni", M_ea, qdda) + H_e)
+    Mee_u = np.ascontiguousarray(red.M[:, N_A:, N_A:])
+    sym = C is None or np.array_equal(C, C.T)             # M* is symmetrised, K symmetric
+    sol = newmark_ltv(ta, Mee_u, K, f0, x0, v0, C=C, index=idx, symmetric=sym,
                       progress=None if progress is None else (lambda x: report(share + (1 - share) * x)))
     qe, qde, qdde = sol
     it = 0
@@ -210,10 +210,10 @@ def inverse_dynamics(
         for it in range(1, NONLINEAR_MAX_ITER + 1):
             qp_d = mm.solve_passive(mech, qa, qe, qp_d)
             rd = reduced_dynamics(mech, qa, qe, qp_d, qda, qde, tool_mass=tool_mass, gravity=gravity)
-            R = (np.einsum("nij,nj->ni", rd.M[:, N_A:, N_A:] - Mee, qdde)
-                 + np.einsum("nij,nj->ni", rd.M[:, N_A:, :N_A] - M0[:, N_A:, :N_A], qdda)
-                 + rd.H[:, N_A:] - red.H[:, N_A:])
-            new = newmark_ltv(ta, Mee, K, f0 - R, x0, v0, C=C)
+            R = (np.einsum("nij,nj->ni", rd.M[:, N_A:, N_A:] - Mee_u[idx], qdde)
+                 + np.einsum("nij,nj->ni", rd.M[:, N_A:, :N_A] - M_ea, qdda)
+                 + rd.H[:, N_A:] - H_e)
+            new = newmark_ltv(ta, Mee_u, K, f0 - R, x0, v0, C=C, index=idx, symmetric=sym)
             change = np.max(np.abs(new[0] - qe))
             qe, qde, qdde = new
             report(0.1 + 0.9 * it / NONLINEAR_MAX_ITER)
@@ -221,10 +221,10 @@ def inverse_dynamics(
                 break
         qp_out = mm.solve_passive(mech, qa, qe, qp_d)
         rd = reduced_dynamics(mech, qa, qe, qp_out, qda, qde, tool_mass=tool_mass, gravity=gravity)
-        Mf, Hf = rd.M, rd.H
+        tau = (np.einsum("nij,nj->ni", rd.M[:, :N_A, :N_A], qdda) + np.einsum("nij,nj->ni", rd.M[:, :N_A, N_A:], qdde)
+               + rd.H[:, :N_A])
     else:
-        Mf, Hf = M0, red.H
-    tau = (np.einsum("nij,nj->ni", Mf[:, :N_A, :N_A], qdda) + np.einsum("nij,nj->ni", Mf[:, :N_A, N_A:], qdde)
-           + Hf[:, :N_A])
+        tau = (np.einsum("nij,nj->ni", red.M[idx, :N_A, :N_A], qdda)
+               + np.einsum("nij,nj->ni", red.M[idx, :N_A, N_A:], qdde) + red.H[idx, :N_A])
     report(1.0)
     return IdmResult(q_e=qe, qd_e=qde, qdd_e=qdde, tau=tau, q_p=qp_out, iterations=it)

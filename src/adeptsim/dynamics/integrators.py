@@ -24,19 +24,30 @@ shift of ``h/2``, while the amplitude error stays second order).
 (the linearised inverse dynamic model): the step is written as the linear recurrence
 ``z_k+1 = Phi_k z_k + g_k`` on ``z = (x, v, a)``; ``Phi_k`` and ``g_k`` are formed for a block
 of steps at once (batched numpy), so the Python loop is one small matrix-vector product per
-step.  :class:`NewmarkStep` holds the predictor /
-corrector formulas for step-by-step nonlinear solvers (the direct dynamic model).
+step.
+
+The recurrence itself is sequential (step k+1 needs step k), which numpy cannot vectorise: it
+runs in a small C extension (``_engine.c``, one LU solve of the ``m x m`` effective matrix per
+step, built at install time) and falls back to the numpy transition-matrix loop above when the
+extension is not built (``ENGINE`` says which is in use).  Both compute the same Newmark
+solution (``tests/test_dynamics.py`` compares them).
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 
 from adeptsim.errors import InputError
 
-__all__ = ["BETA", "GAMMA", "newmark_ltv", "NewmarkStep", "BLOCK"]
+__all__ = ["BETA", "GAMMA", "newmark_ltv", "BLOCK", "ENGINE"]
+
+try:  # the compiled recurrence (module docstring); absent if the install had no C compiler
+    from adeptsim.dynamics import _engine as _newmark
+except ImportError:  # pragma: no cover - depends on the build
+    _newmark = None
+
+#: ``"c"`` when the compiled recurrence is in use, else ``"numpy"``.
+ENGINE = "c" if _newmark is not None else "numpy"
 
 #: Newmark parameters of the average-acceleration (trapezoidal) scheme.
 BETA = 0.25
@@ -45,18 +56,24 @@ GAMMA = 0.5
 BLOCK = 2048
 
 
-def newmark_ltv(t, M, K, f, x0, v0, *, C=None, beta: float = BETA, gamma: float = GAMMA, progress=None):
+def newmark_ltv(t, M, K, f, x0, v0, *, C=None, index=None, beta: float = BETA, gamma: float = GAMMA,
+                progress=None, engine: str | None = None, symmetric: bool | None = None):
     """Integrate ``M(t) x'' + C x' + K x = f(t)`` by Newmark's method (module docstring).
 
     Parameters
     ----------
     t : ``(n,)`` non-decreasing times [s] (repeated times: see the module docstring).
-    M : ``(n, m, m)`` mass matrices at the nodes (symmetric positive definite).
+    M : ``(n, m, m)`` mass matrices at the nodes (positive definite), or ``(u, m, m)`` with
+        ``index`` ``(n,)`` giving the row of ``M`` of each node (nodes of one configuration,
+        e.g. the hold window, share one matrix).
     K : ``(m, m)`` or ``(n, m, m)`` stiffness; C : ``(m, m)``, ``(n, m, m)`` damping or ``None``
         (time-varying matrices at the nodes; they need not be symmetric).
     f : ``(n, m)`` forces at the nodes.
     x0, v0 : ``(m,)`` initial state; the initial acceleration follows from the equation.
     progress : optional ``progress(fraction)`` callable.
+    engine : ``"c"`` or ``"numpy"``; ``None`` means ``ENGINE``.
+    symmetric : the caller's word that ``M``, ``K``, ``C`` are symmetric (the compiled step then
+        factorises by Cholesky); ``None``: checked here.
 
     Returns
     -------
@@ -74,7 +91,10 @@ def newmark_ltv(t, M, K, f, x0, v0, *, C=None, beta: float = BETA, gamma: float 
     f = np.asarray(f, dtype=float)
     n = t.shape[0]
     m = M.shape[-1]
-    if M.shape != (n, m, m) or f.shape != (n, m):
+    idx = np.arange(n) if index is None else np.asarray(index, dtype=np.int64)
+    if idx.shape != (n,) or M.ndim != 3 or (idx.size and not 0 <= idx.min() <= idx.max() < M.shape[0]):
+        raise InputError("index", f"expected {n} rows of M ({M.shape[0]} given)")
+    if M.shape[1:] != (m, m) or f.shape != (n, m):
         raise InputError("M", f"expected M ({n}, {m}, {m}) and f ({n}, {m}), got {M.shape} and {f.shape}")
     h_all = np.diff(t)
     if np.any(h_all < 0) or not np.all(np.isfinite(h_all)):
@@ -92,8 +112,28 @@ def newmark_ltv(t, M, K, f, x0, v0, *, C=None, beta: float = BETA, gamma: float 
     z[0, m:2 * m] = v0
     K0 = K[0] if Kt is not None else K
     C0 = Cm[0] if Ct is not None else Cm
-    z[0, 2 * m:] = np.linalg.solve(M[0], f[0] - C0 @ v0 - K0 @ x0)
+    z[0, 2 * m:] = np.linalg.solve(M[idx[0]], f[0] - C0 @ v0 - K0 @ x0)
+    use_c = (engine or ENGINE) == "c" and _newmark is not None
+    if use_c:
+        Kc = np.ascontiguousarray(K, dtype=float)
+        Cc = np.ascontiguousarray(Cm, dtype=float)
+        Mc = np.ascontiguousarray(M)
+        sym = symmetric if symmetric is not None else (
+            np.array_equal(Mc, np.swapaxes(Mc, -1, -2)) and np.array_equal(Kc, np.swapaxes(Kc, -1, -2))
+            and np.array_equal(Cc, np.swapaxes(Cc, -1, -2)))
+        flags = int(sym) | (2 * int(not np.any(Cc)))
+        bad = _newmark.newmark(np.ascontiguousarray(h_all), np.ascontiguousarray(idx), Mc, Kc, Cc,
+                               np.ascontiguousarray(f), z, m, int(Kt is not None), int(Ct is not None),
+                               float(beta), float(gamma), flags)
+        if bad >= 0:
+            raise np.linalg.LinAlgError(f"singular effective matrix at node {bad} (t = {t[bad]:.6g} s)")
+        if progress is not None:
+            progress(1.0)
+        return (np.ascontiguousarray(z[:, :m]), np.ascontiguousarray(z[:, m:2 * m]),
+                np.ascontiguousarray(z[:, 2 * m:]))
     zk = z[0].copy()
+    if index is not None:
+        M = M[idx]
     for s in range(0, n - 1, BLOCK):
         e = min(s + BLOCK, n - 1)                        # steps s..e-1 go from node k to k+1
         h = h_all[s:e][:, None, None]
@@ -127,32 +167,3 @@ def newmark_ltv(t, M, K, f, x0, v0, *, C=None, beta: float = BETA, gamma: float 
             progress(e / max(n - 1, 1))
     return (np.ascontiguousarray(z[:, :m]), np.ascontiguousarray(z[:, m:2 * m]),
             np.ascontiguousarray(z[:, 2 * m:]))
-
-
-@dataclass(frozen=True)
-class NewmarkStep:
-    """Newmark predictor/corrector for one step of length ``h`` (step-by-step solvers).
-
-    ``predict(x, v, a)`` returns the parts of ``x_k+1``, ``v_k+1`` known before ``a_k+1``;
-    ``correct(xp, vp, a_new)`` adds the ``a_k+1`` contributions.  The effective matrix of the
-    acceleration solve is ``M + gamma h C + beta h^2 K`` (``c_v = gamma h``, ``c_x = beta h^2``).
-    """
-
-    h: float
-    beta: float = BETA
-    gamma: float = GAMMA
-
-    @property
-    def c_x(self) -> float:
-        return self.beta * self.h * self.h
-
-    @property
-    def c_v(self) -> float:
-        return self.gamma * self.h
-
-    def predict(self, x, v, a):
-        h = self.h
-        return x + h * v + h * h * (0.5 - self.beta) * a, v + h * (1.0 - self.gamma) * a
-
-    def correct(self, xp, vp, a_new):
-        return xp + self.c_x * a_new, vp + self.c_v * a_new

@@ -108,9 +108,16 @@ class SimulationResult:
 def rigid_motion(robot: Robot, t, X, V, A) -> dict:
     """Rigid inverse kinematics of the desired motion: ``q_a, qd_a, qdd_a`` and the rigid
     passive coordinates ``q_p`` (eqs. 2.58-2.85).  Raises :class:`ReachError` outside the
-    workspace or at a serial (type I, ``SERIAL_MARGIN``) or parallel (type II) singularity."""
-    kinematics.check_reachable(robot, t, X, margin=SERIAL_MARGIN, parallel_margin=mm.DEFAULT_SINGULAR_TOL)
-    q = kinematics.igm(robot, X, unwrap=True)
+    workspace or at a serial (type I, ``SERIAL_MARGIN``) or parallel (type II) singularity.
+
+    Runs of equal samples (the hold window) are computed once."""
+    key = np.concatenate([X, V, A], axis=1)
+    new = np.ones(key.shape[0], dtype=bool)
+    new[1:] = np.any(key[1:] != key[:-1], axis=1)
+    idx = np.cumsum(new) - 1
+    X, V, A, t = X[new], V[new], A[new], np.asarray(t)[new]
+    chk = kinematics.check_reachable(robot, t, X, margin=SERIAL_MARGIN, parallel_margin=mm.DEFAULT_SINGULAR_TOL)
+    q = chk["q"]                                     # the unwrapped IGM of the samples
     qd = kinematics.joint_rates(robot, q, V)
     qdd = kinematics.joint_accels(robot, q, qd, A)
     if not (np.all(np.isfinite(qd)) and np.all(np.isfinite(qdd))):
@@ -120,7 +127,7 @@ def rigid_motion(robot: Robot, t, X, V, A) -> dict:
         -a + l1 * np.cos(q[:, 0]), l1 * np.sin(q[:, 0]), q[:, 1],
         a + l1 * np.cos(q[:, 2]), l1 * np.sin(q[:, 2]), q[:, 3], X[:, 0], X[:, 1],
     ])
-    return {"q_a": q[:, [0, 2]], "qd_a": qd[:, [0, 2]], "qdd_a": qdd[:, [0, 2]], "q_p": qp}
+    return {"q_a": q[idx][:, [0, 2]], "qd_a": qd[idx][:, [0, 2]], "qdd_a": qdd[idx][:, [0, 2]], "q_p": qp[idx]}
 
 
 def simulate_cycle(

@@ -1,0 +1,603 @@
+/* The compiled parts of adeptsim's simulation engine (see README, "Why a C extension").
+ *
+ * 1. newmark: Newmark's recurrence for linear time-varying systems, M(t) x'' + C x' + K x = f(t).
+ * 2. rigid_terms: the reduced model M*, H* of eqs. 2.44-2.45 along a rigid motion (q_e = 0,
+ *    qd_e = 0), the coefficients of the linearised inverse dynamic model.
+ * 3. elastic_motion: the end-effector motion of the deformed mechanism (loop closure by Newton,
+ *    velocity and acceleration by eqs. 2.96-2.97).
+ * 2 and 3 are a second implementation of adeptsim.dynamics.closed_loop (numpy), which stays
+ * the reference: tests/test_dynamics.py compares the two.  Plain C with the buffer protocol.
+ *
+ * 1. The sequential part of adeptsim.dynamics.integrators.newmark_ltv: everything that can be
+ * batched over the time nodes is done in numpy; what remains is a recurrence whose step k+1
+ * needs step k, which numpy cannot vectorise.  Per step (Newmark, parameters beta, gamma):
+ *
+ *   xp = x + h v + h^2 (1/2 - beta) a,   vp = v + h (1 - gamma) a
+ *   (M_k+1 + gamma h C + beta h^2 K) a_k+1 = f_k+1 - C vp - K xp
+ *   x_k+1 = xp + beta h^2 a_k+1,          v_k+1 = vp + gamma h a_k+1
+ *
+ * solved by LU with partial pivoting (the matrices need not be symmetric); the factors are
+ * reused while the effective matrix stays the same (the hold window).  M_k is row idx[k] of
+ * the table M, so that nodes of one configuration share one matrix.  A step of length h = 0
+ * leaves x, v unchanged and recomputes a from the equation (a jump of the forcing).
+ * Plain C with the Python buffer protocol only (no numpy headers).
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* LU with partial pivoting of the m x m row-major matrix A, in place; returns 0 or -1 if singular. */
+static int lu(double *A, int *piv, int m)
+{
+    for (int j = 0; j < m; j++) {
+        int p = j;
+        double best = fabs(A[j * m + j]);
+        for (int i = j + 1; i < m; i++) {
+            double v = fabs(A[i * m + j]);
+            if (v > best) { best = v; p = i; }
+        }
+        if (!(best > 0.0) || !isfinite(best)) return -1;
+        piv[j] = p;
+        if (p != j) {
+            for (int c = 0; c < m; c++) {
+                double t = A[j * m + c]; A[j * m + c] = A[p * m + c]; A[p * m + c] = t;
+            }
+        }
+        double d = A[j * m + j];
+        for (int i = j + 1; i < m; i++) {
+            double l = A[i * m + j] / d;
+            A[i * m + j] = l;
+            if (l != 0.0) {
+                for (int c = j + 1; c < m; c++) A[i * m + c] -= l * A[j * m + c];
+            }
+        }
+    }
+    return 0;
+}
+
+/* Cholesky factor (lower, in place) of the symmetric matrix A; 0 or -1 if not positive definite. */
+static int chol(double *A, int m)
+{
+    for (int j = 0; j < m; j++) {
+        double d = A[j * m + j];
+        for (int k = 0; k < j; k++) d -= A[j * m + k] * A[j * m + k];
+        if (!(d > 0.0) || !isfinite(d)) return -1;
+        d = sqrt(d);
+        A[j * m + j] = d;
+        for (int i = j + 1; i < m; i++) {
+            double v = A[i * m + j];
+            for (int k = 0; k < j; k++) v -= A[i * m + k] * A[j * m + k];
+            A[i * m + j] = v / d;
+        }
+    }
+    return 0;
+}
+
+static void chol_solve(const double *L, double *b, int m)
+{
+    for (int i = 0; i < m; i++) {
+        double v = b[i];
+        for (int k = 0; k < i; k++) v -= L[i * m + k] * b[k];
+        b[i] = v / L[i * m + i];
+    }
+    for (int i = m - 1; i >= 0; i--) {
+        double v = b[i];
+        for (int k = i + 1; k < m; k++) v -= L[k * m + i] * b[k];
+        b[i] = v / L[i * m + i];
+    }
+}
+
+static void lu_solve(const double *A, const int *piv, double *b, int m)
+{
+    for (int j = 0; j < m; j++) {
+        int p = piv[j];
+        if (p != j) { double t = b[j]; b[j] = b[p]; b[p] = t; }
+    }
+    for (int i = 0; i < m; i++) {
+        double s = b[i];
+        for (int k = 0; k < i; k++) s -= A[i * m + k] * b[k];
+        b[i] = s;
+    }
+    for (int i = m - 1; i >= 0; i--) {
+        double s = b[i];
+        for (int k = i + 1; k < m; k++) s -= A[i * m + k] * b[k];
+        b[i] = s / A[i * m + i];
+    }
+}
+
+/* newmark(h, idx, M, K, C, f, z, m, k_varies, c_varies, beta, gamma, flags) -> index of a singular step or -1
+ * flags: 1 = the matrices are symmetric (Cholesky, else LU), 2 = C is zero (skipped).
+ * h (n-1,), idx (n,) int64 rows of M, M (u, m, m), K (m, m) or (n, m, m), C likewise, f (n, m):
+ * float64 (idx int64), C-contiguous.
+ * z (n, 3m) writable: row 0 holds (x0, v0, a0) on entry; rows 1..n-1 are filled. */
+static PyObject *newmark(PyObject *self, PyObject *args)
+{
+    Py_buffer hb, ib, Mb, Kb, Cb, fb, zb;
+    int m, kv, cv, flags;
+    double beta, gamma;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*w*iiiddi", &hb, &ib, &Mb, &Kb, &Cb, &fb, &zb, &m, &kv, &cv, &beta, &gamma,
+                          &flags))
+        return NULL;
+    Py_ssize_t n = hb.len / (Py_ssize_t)sizeof(double) + 1;
+    const double *h = hb.buf, *M = Mb.buf, *K = Kb.buf, *C = Cb.buf, *f = fb.buf;
+    const long long *idx = ib.buf;
+    Py_ssize_t nrow = Mb.len / ((Py_ssize_t)sizeof(double) * (Py_ssize_t)m * m);
+    double *z = zb.buf;
+    Py_ssize_t mm = (Py_ssize_t)m * m;
+    long bad = -1;
+    int idx_ok = ib.len >= (Py_ssize_t)sizeof(long long) * n;
+    for (Py_ssize_t k = 0; idx_ok && k < n; k++) idx_ok = idx[k] >= 0 && idx[k] < nrow;
+    if (m <= 0 || !idx_ok || fb.len < (Py_ssize_t)sizeof(double) * n * m ||
+        zb.len < (Py_ssize_t)sizeof(double) * n * 3 * m || Kb.len < (Py_ssize_t)sizeof(double) * (kv ? n : 1) * mm ||
+        Cb.len < (Py_ssize_t)sizeof(double) * (cv ? n : 1) * mm) {
+        PyBuffer_Release(&hb); PyBuffer_Release(&ib); PyBuffer_Release(&Mb); PyBuffer_Release(&Kb);
+        PyBuffer_Release(&Cb); PyBuffer_Release(&fb); PyBuffer_Release(&zb);
+        PyErr_SetString(PyExc_ValueError, "newmark: buffer sizes do not match");
+        return NULL;
+    }
+    double *S = malloc(sizeof(double) * mm);
+    double *xp = malloc(sizeof(double) * m), *vp = malloc(sizeof(double) * m), *r = malloc(sizeof(double) * m);
+    int *piv = malloc(sizeof(int) * m);
+    if (!S || !xp || !vp || !r || !piv) {
+        free(S); free(xp); free(vp); free(r); free(piv);
+        PyBuffer_Release(&hb); PyBuffer_Release(&ib); PyBuffer_Release(&Mb); PyBuffer_Release(&Kb);
+        PyBuffer_Release(&Cb); PyBuffer_Release(&fb); PyBuffer_Release(&zb);
+        return PyErr_NoMemory();
+    }
+    long long last_row = -1;
+    double last_h = -1.0;
+    const int sym = flags & 1, czero = (flags & 2) != 0;
+    int use_chol = 0;
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t k = 0; k + 1 < n; k++) {
+        const double hk = h[k];
+        const double cx = beta * hk * hk, cvv = gamma * hk;
+        const double *x = z + k * 3 * m, *v = x + m, *a = v + m;
+        double *x1 = z + (k + 1) * 3 * m, *v1 = x1 + m, *a1 = v1 + m;
+        const long long row = idx[k + 1];
+        const double *Mk = M + row * mm;
+        const int reuse = (row == last_row && hk == last_h && !kv && !cv);
+        const double *Kk = K + (kv ? (k + 1) * mm : 0);
+        const double *Ck = C + (cv ? (k + 1) * mm : 0);
+        for (int i = 0; i < m; i++) {
+            xp[i] = x[i] + hk * v[i] + hk * hk * (0.5 - beta) * a[i];
+            vp[i] = v[i] + hk * (1.0 - gamma) * a[i];
+        }
+        for (int i = 0; i < m; i++) {
+            double s = f[(k + 1) * m + i];
+            const double *Ki = Kk + i * m;
+            for (int j = 0; j < m; j++) s -= Ki[j] * xp[j];
+            if (!czero) {
+                const double *Ci = Ck + i * m;
+                for (int j = 0; j < m; j++) s -= Ci[j] * vp[j];
+            }
+            r[i] = s;
+        }
+        if (!reuse) {
+            for (Py_ssize_t i = 0; i < mm; i++) S[i] = Mk[i] + cvv * Ck[i] + cx * Kk[i];
+            use_chol = sym && chol(S, m) == 0;
+            if (!use_chol) {
+                for (Py_ssize_t i = 0; i < mm; i++) S[i] = Mk[i] + cvv * Ck[i] + cx * Kk[i];
+                if (lu(S, piv, m) != 0) { bad = (long)(k + 1); break; }
+            }
+            last_row = row;
+            last_h = hk;
+        }
+        if (use_chol) chol_solve(S, r, m); else lu_solve(S, piv, r, m);
+        for (int i = 0; i < m; i++) {
+            a1[i] = r[i];
+            x1[i] = xp[i] + cx * r[i];
+            v1[i] = vp[i] + cvv * r[i];
+        }
+    }
+    Py_END_ALLOW_THREADS
+    free(S); free(xp); free(vp); free(r); free(piv);
+    PyBuffer_Release(&hb); PyBuffer_Release(&ib); PyBuffer_Release(&Mb); PyBuffer_Release(&Kb);
+    PyBuffer_Release(&Cb); PyBuffer_Release(&fb); PyBuffer_Release(&zb);
+    return PyLong_FromLong(bad);
+}
+
+
+/* ------------------------------------------------------------------ the closed-loop model */
+#define MAXK 16
+#define MAXNI (2 + 4 * MAXK)
+
+typedef struct {
+    int k, e0, s;
+    double mass, length;
+    const double *M0, *dM0, *tip, *phi;   /* (s,s), (k,s,s), (2,k), (2,k) row-major */
+} Link;
+
+/* Link table: li (4, 2) int64 = (k, first elastic coordinate); ld = per link, in the order
+ * 11, 12, 21, 22: mass, length, M0 (s*s), dM0 (k*s*s), tip (2*k), phi_int (2*k). */
+static int parse_links(const long long *li, const double *ld, Py_ssize_t nld, Link *L, int ne)
+{
+    Py_ssize_t off = 0;
+    for (int j = 0; j < 4; j++) {
+        int k = (int)li[2 * j], e0 = (int)li[2 * j + 1], s = 3 + k;
+        if (k < 0 || k > MAXK || e0 < 0 || e0 + k > ne) return -1;
+        Py_ssize_t need = 2 + (Py_ssize_t)s * s + (Py_ssize_t)k * s * s + 4 * (Py_ssize_t)k;
+        if (off + need > nld) return -1;
+        L[j].k = k; L[j].e0 = e0; L[j].s = s;
+        L[j].mass = ld[off]; L[j].length = ld[off + 1];
+        L[j].M0 = ld + off + 2;
+        L[j].dM0 = L[j].M0 + s * s;
+        L[j].tip = L[j].dM0 + (Py_ssize_t)k * s * s;
+        L[j].phi = L[j].tip + 2 * k;
+        off += need;
+    }
+    return 0;
+}
+
+/* z = A^-1 r for the structured closure matrix of the columns w1, w2 (closed_loop.py). */
+static void closure_solve(const double *w1, const double *w2, const double *r, double *z)
+{
+    double b1x = r[2] + r[0], b1y = r[3] + r[1];
+    double dx = r[6] + r[4] - b1x, dy = r[7] + r[5] - b1y;
+    double den = w2[0] * w1[1] - w1[0] * w2[1];
+    double al = (w2[0] * dy - w2[1] * dx) / den;
+    double be = (w1[0] * dy - w1[1] * dx) / den;
+    z[0] = r[0]; z[1] = r[1]; z[3] = r[4]; z[4] = r[5];
+    z[2] = al; z[5] = be;
+    z[6] = b1x + w1[0] * al; z[7] = b1y + w1[1] * al;
+}
+
+typedef struct { double c1, s1, c2, s2, v1[2], v2[2], w[2]; } Leg;
+
+/* Frame angles and tip vectors v = (l, 0) + Phi(1) q_e of both legs (q_e may be NULL). */
+static void legs_of(const Link *L, const double *qa, const double *qe, const double *qp, Leg *G)
+{
+    for (int leg = 0; leg < 2; leg++) {
+        const Link *P = &L[2 * leg], *D = &L[2 * leg + 1];
+        Leg *g = &G[leg];
+        g->c1 = cos(qa[leg]); g->s1 = sin(qa[leg]);
+        g->c2 = cos(qp[2 + 3 * leg]); g->s2 = sin(qp[2 + 3 * leg]);
+        g->v1[0] = P->length; g->v1[1] = 0.0;
+        g->v2[0] = D->length; g->v2[1] = 0.0;
+        if (qe) {
+            for (int i = 0; i < P->k; i++) {
+                g->v1[0] += P->tip[i] * qe[P->e0 + i];
+                g->v1[1] += P->tip[P->k + i] * qe[P->e0 + i];
+            }
+            for (int i = 0; i < D->k; i++) {
+                g->v2[0] += D->tip[i] * qe[D->e0 + i];
+                g->v2[1] += D->tip[D->k + i] * qe[D->e0 + i];
+            }
+        }
+        /* w = R2 S v2 */
+        g->w[0] = -g->c2 * g->v2[1] - g->s2 * g->v2[0];
+        g->w[1] = -g->s2 * g->v2[1] + g->c2 * g->v2[0];
+    }
+}
+
+static int singular(const Leg *G, double tol)
+{
+    const double *w1 = G[0].w, *w2 = G[1].w;
+    double cr = w1[0] * w2[1] - w1[1] * w2[0];
+    double sm = fabs(cr) / (hypot(w1[0], w1[1]) * hypot(w2[0], w2[1]));
+    return !(sm >= tol);
+}
+
+/* J = -A^-1 [C B] (8 x ni, row-major), eq. 2.92. */
+static void jacobian(const Link *L, const Leg *G, int ni, double *J)
+{
+    double col[8], z[8];
+    for (int c = 0; c < ni; c++) {
+        for (int r = 0; r < 8; r++) col[r] = 0.0;
+        for (int leg = 0; leg < 2; leg++) {
+            const Leg *g = &G[leg];
+            const Link *P = &L[2 * leg], *D = &L[2 * leg + 1];
+            int r0 = 4 * leg, r1 = r0 + 2;
+            if (c == leg) {   /* -R1 S v1 */
+                col[r0] = g->c1 * g->v1[1] + g->s1 * g->v1[0];
+                col[r0 + 1] = g->s1 * g->v1[1] - g->c1 * g->v1[0];
+            }
+            int ip = c - 2 - P->e0, id = c - 2 - D->e0;
+            if (ip >= 0 && ip < P->k) {   /* -R1 tip */
+                double tx = P->tip[ip], ty = P->tip[P->k + ip];
+                col[r0] = -(g->c1 * tx - g->s1 * ty);
+                col[r0 + 1] = -(g->s1 * tx + g->c1 * ty);
+            }
+            if (id >= 0 && id < D->k) {   /* -R2 tip */
+                double tx = D->tip[id], ty = D->tip[D->k + id];
+                col[r1] = -(g->c2 * tx - g->s2 * ty);
+                col[r1 + 1] = -(g->s2 * tx + g->c2 * ty);
+            }
+        }
+        closure_solve(G[0].w, G[1].w, col, z);
+        for (int r = 0; r < 8; r++) J[r * ni + c] = -z[r];
+    }
+}
+
+/* Velocity-quadratic closure terms R (thetad^2 v - 2 thetad S vd) (eq. 2.97), then gamma = -A^-1 (.) */
+static void convective(const Link *L, const Leg *G, const double *qda, const double *qde, const double *qdp,
+                       double *gamma)
+{
+    double wc[8];
+    for (int leg = 0; leg < 2; leg++) {
+        const Leg *g = &G[leg];
+        for (int part = 0; part < 2; part++) {
+            const Link *K = &L[2 * leg + part];
+            double th = part ? qdp[2 + 3 * leg] : qda[leg];
+            const double *v = part ? g->v2 : g->v1;
+            double c = part ? g->c2 : g->c1, s = part ? g->s2 : g->s1;
+            double vd[2] = {0.0, 0.0};
+            if (qde) {
+                for (int i = 0; i < K->k; i++) {
+                    vd[0] += K->tip[i] * qde[K->e0 + i];
+                    vd[1] += K->tip[K->k + i] * qde[K->e0 + i];
+                }
+            }
+            double lx = th * th * v[0] + 2.0 * th * vd[1];
+            double ly = th * th * v[1] - 2.0 * th * vd[0];
+            int row = 4 * leg + 2 * part;
+            wc[row] = c * lx - s * ly;
+            wc[row + 1] = s * lx + c * ly;
+        }
+    }
+    closure_solve(G[0].w, G[1].w, wc, gamma);
+    for (int r = 0; r < 8; r++) gamma[r] = -gamma[r];
+}
+
+/* rigid_terms(q_a, qd_a, q_p, li, ld, params, ne, M, H, J, gamma, qd_p) -> -1 or first singular index
+ * q_a, qd_a (n, 2), q_p (n, 8); params = (a, tool_mass, g0, g1, singular_tol, has_gravity);
+ * outputs M (n, ni, ni), H (n, ni), J (n, 8, ni), gamma (n, 8), qd_p (n, 8), ni = 2 + ne. */
+static PyObject *rigid_terms(PyObject *self, PyObject *args)
+{
+    Py_buffer qab, qdab, qpb, lib, ldb, pb, Mb, Hb, Jb, gb, qdpb;
+    int ne;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*iw*w*w*w*w*", &qab, &qdab, &qpb, &lib, &ldb, &pb, &ne,
+                          &Mb, &Hb, &Jb, &gb, &qdpb))
+        return NULL;
+    Py_buffer *all[] = {&qab, &qdab, &qpb, &lib, &ldb, &pb, &Mb, &Hb, &Jb, &gb, &qdpb};
+    Link L[4];
+    Py_ssize_t n = qab.len / (Py_ssize_t)(2 * sizeof(double));
+    int ni = 2 + ne;
+    const double *par = pb.buf;
+    int ok = ne >= 0 && ne <= 4 * MAXK && lib.len >= 8 * (Py_ssize_t)sizeof(long long) && pb.len >= 6 * (Py_ssize_t)sizeof(double)
+             && parse_links(lib.buf, ldb.buf, ldb.len / (Py_ssize_t)sizeof(double), L, ne) == 0
+             && qdab.len >= qab.len && qpb.len >= 4 * qab.len
+             && Mb.len >= (Py_ssize_t)sizeof(double) * n * ni * ni && Hb.len >= (Py_ssize_t)sizeof(double) * n * ni
+             && Jb.len >= (Py_ssize_t)sizeof(double) * n * 8 * ni && gb.len >= (Py_ssize_t)sizeof(double) * n * 8
+             && qdpb.len >= (Py_ssize_t)sizeof(double) * n * 8;
+    if (!ok) {
+        for (int i = 0; i < 11; i++) PyBuffer_Release(all[i]);
+        PyErr_SetString(PyExc_ValueError, "rigid_terms: bad arguments");
+        return NULL;
+    }
+    const double mt = par[1], g0 = par[2], g1 = par[3], tol = par[4];
+    const int has_g = par[5] != 0.0;
+    long bad = -1;
+    Py_BEGIN_ALLOW_THREADS
+    double PR[MAXNI][3], Q[MAXNI + 8], Hv[MAXNI], wl[3 + MAXK], wa[3 + MAXK], Mw[3 + MAXK], MSt[3 + MAXK],
+        g[3 + MAXK], fl[3 + MAXK], StW[3 + MAXK], ShMw[3 + MAXK], dMw[3 + MAXK];
+    for (Py_ssize_t t = 0; t < n; t++) {
+        const double *qa = (const double *)qab.buf + 2 * t, *qda = (const double *)qdab.buf + 2 * t;
+        const double *qp = (const double *)qpb.buf + 8 * t;
+        double *M = (double *)Mb.buf + t * ni * ni, *H = (double *)Hb.buf + t * ni;
+        double *J = (double *)Jb.buf + t * 8 * ni, *gam = (double *)gb.buf + 8 * t, *qdp = (double *)qdpb.buf + 8 * t;
+        Leg G[2];
+        legs_of(L, qa, NULL, qp, G);
+        if (singular(G, tol)) { bad = (long)t; break; }
+        jacobian(L, G, ni, J);
+        for (int r = 0; r < 8; r++) qdp[r] = J[r * ni] * qda[0] + J[r * ni + 1] * qda[1];
+        convective(L, G, qda, NULL, qdp, gam);
+        for (int i = 0; i < ni * ni; i++) M[i] = 0.0;
+        for (int i = 0; i < ni; i++) Hv[i] = 0.0;
+        for (int j = 0; j < 4; j++) {
+            const Link *K = &L[j];
+            const int leg = j / 2, prox = (j % 2) == 0, s = K->s, k = K->k, e = 2 + K->e0;
+            const double *M0 = K->M0;
+            const double c = prox ? G[leg].c1 : G[leg].c2, sn = prox ? G[leg].s1 : G[leg].s2;
+            for (int i = 0; i < s; i++) { wl[i] = 0.0; wa[i] = 0.0; }
+            if (prox) {
+                const int a = leg;
+                /* upper triangle only (mirrored below); a < e */
+                M[a * ni + a] += M0[2 * s + 2];
+                for (int q = 0; q < k; q++) {
+                    M[a * ni + e + q] += 0.5 * (M0[2 * s + 3 + q] + M0[(3 + q) * s + 2]);
+                    for (int q2 = q; q2 < k; q2++)
+                        M[(e + q) * ni + e + q2] += q2 == q ? M0[(3 + q) * s + 3 + q]
+                                                            : 0.5 * (M0[(3 + q) * s + 3 + q2] + M0[(3 + q2) * s + 3 + q]);
+                }
+                wl[2] = qda[leg];
+            } else {
+                const int p0 = 3 * leg;
+                for (int i = 0; i < ni; i++) {
+                    double jx = J[p0 * ni + i], jy = J[(p0 + 1) * ni + i];
+                    PR[i][0] = c * jx + sn * jy;
+                    PR[i][1] = -sn * jx + c * jy;
+                    PR[i][2] = J[(p0 + 2) * ni + i];
+                }
+                for (int i = 0; i < ni; i++) {
+                    double T[3];
+                    for (int b = 0; b < 3; b++)
+                        T[b] = PR[i][0] * M0[b] + PR[i][1] * M0[s + b] + PR[i][2] * M0[2 * s + b];
+                    for (int jj = i; jj < ni; jj++)
+                        M[i * ni + jj] += T[0] * PR[jj][0] + T[1] * PR[jj][1] + T[2] * PR[jj][2];
+                    for (int q = 0; q < k; q++) {
+                        double cr = PR[i][0] * M0[3 + q] + PR[i][1] * M0[s + 3 + q] + PR[i][2] * M0[2 * s + 3 + q];
+                        int c = e + q;
+                        if (i < c) M[i * ni + c] += cr;
+                        else if (i > c) M[c * ni + i] += cr;
+                        else M[i * ni + i] += 2.0 * cr;
+                    }
+                }
+                for (int q = 0; q < k; q++)
+                    for (int q2 = q; q2 < k; q2++)
+                        M[(e + q) * ni + e + q2] += q2 == q ? M0[(3 + q) * s + 3 + q]
+                                                            : 0.5 * (M0[(3 + q) * s + 3 + q2] + M0[(3 + q2) * s + 3 + q]);
+                double vx = qdp[p0], vy = qdp[p0 + 1], gx = gam[p0], gy = gam[p0 + 1];
+                wl[0] = c * vx + sn * vy; wl[1] = -sn * vx + c * vy; wl[2] = qdp[p0 + 2];
+                wa[0] = c * gx + sn * gy; wa[1] = -sn * gx + c * gy; wa[2] = gam[p0 + 2];
+            }
+            /* link force in the floating frame (closed_loop._velocity_forces) */
+            for (int i = 0; i < s; i++) { StW[i] = 0.0; ShMw[i] = 0.0; }
+            StW[0] = wl[1]; StW[1] = -wl[0];
+            for (int i = 0; i < s; i++) {
+                double a1 = 0.0, a2 = 0.0, a3 = 0.0;
+                for (int b = 0; b < s; b++) {
+                    a1 += M0[i * s + b] * wl[b];
+                    a2 += M0[i * s + b] * StW[b];
+                    a3 += M0[i * s + b] * wa[b];
+                }
+                Mw[i] = a1; MSt[i] = a2; fl[i] = a3;
+            }
+            ShMw[0] = -Mw[1]; ShMw[1] = Mw[0];
+            for (int i = 0; i < s; i++) g[i] = wl[2] * (ShMw[i] + MSt[i]);
+            for (int q = 0; q < k; q++) {
+                const double *dM = K->dM0 + (Py_ssize_t)q * s * s;
+                double dot = 0.0;
+                for (int i = 0; i < s; i++) {
+                    double acc = 0.0;
+                    for (int b = 0; b < s; b++) acc += dM[i * s + b] * wl[b];
+                    dMw[i] = acc;
+                    dot += acc * wl[i];
+                }
+                for (int i = 0; i < s; i++) g[i] += wl[3 + q] * dMw[i];
+                g[3 + q] -= 0.5 * dot;
+            }
+            double sw = 0.0;
+            for (int i = 0; i < s; i++) sw += wl[i] * ShMw[i];
+            g[2] -= sw;
+            for (int i = 0; i < s; i++) fl[i] += g[i];
+            if (prox) {
+                Hv[leg] += fl[2];
+            } else {
+                for (int i = 0; i < ni; i++) Hv[i] += PR[i][0] * fl[0] + PR[i][1] * fl[1] + PR[i][2] * fl[2];
+            }
+            for (int q = 0; q < k; q++) Hv[e + q] += fl[3 + q];
+        }
+        if (mt != 0.0) {
+            for (int i = 0; i < ni; i++) {
+                double jx = J[6 * ni + i], jy = J[7 * ni + i];
+                for (int jj = i; jj < ni; jj++) M[i * ni + jj] += mt * (jx * J[6 * ni + jj] + jy * J[7 * ni + jj]);
+                Hv[i] += mt * (jx * gam[6] + jy * gam[7]);
+            }
+        }
+        for (int i = 0; i < ni; i++)   /* mirror the upper triangle */
+            for (int jj = i + 1; jj < ni; jj++) M[jj * ni + i] = M[i * ni + jj];
+        /* gravity: H_g = -(Q_i + J^T Q_p) (closed_loop._gravity, q_e = 0) */
+        for (int i = 0; i < ni + 8; i++) Q[i] = 0.0;
+        if (has_g) {
+            for (int j = 0; j < 4; j++) {
+                const Link *K = &L[j];
+                const int leg = j / 2, prox = (j % 2) == 0;
+                const double c = prox ? G[leg].c1 : G[leg].c2, sn = prox ? G[leg].s1 : G[leg].s2;
+                const double m = K->mass, cmx = 0.5 * K->length, cmy = 0.0;
+                if (!prox) { Q[ni + 3 * leg] += m * g0; Q[ni + 3 * leg + 1] += m * g1; }
+                const int th = prox ? leg : ni + 2 + 3 * leg;
+                Q[th] += m * (g0 * (-c * cmy - sn * cmx) + g1 * (-sn * cmy + c * cmx));
+                const double gl0 = g0 * c + g1 * sn, gl1 = -g0 * sn + g1 * c;
+                for (int q = 0; q < K->k; q++) Q[2 + K->e0 + q] += m * (gl0 * K->phi[q] + gl1 * K->phi[K->k + q]);
+            }
+            Q[ni + 6] += mt * g0;
+            Q[ni + 7] += mt * g1;
+        }
+        for (int i = 0; i < ni; i++) {
+            double acc = Q[i];
+            for (int p = 0; p < 8; p++) acc += J[p * ni + i] * Q[ni + p];
+            H[i] = Hv[i] - acc;
+        }
+    }
+    Py_END_ALLOW_THREADS
+    for (int i = 0; i < 11; i++) PyBuffer_Release(all[i]);
+    return PyLong_FromLong(bad);
+}
+
+/* elastic_motion(q_a, q_e, q_p (guess, overwritten), qd_a, qd_e, qdd_a, qdd_e, li, ld, params, ne, X, V, A)
+ * -> -1, or (index, code): code 1 singular, 2 closure did not converge.
+ * params = (a, tol, max_iter, singular_tol).  Newton on Psi = 0 (eqs. 2.86-2.89) from the guess,
+ * then qd_p = J qd_i (eq. 2.96) and qdd_p = J qdd_i + gamma (eq. 2.97) at the deformed pose. */
+static PyObject *elastic_motion(PyObject *self, PyObject *args)
+{
+    Py_buffer qab, qeb, qpb, qdab, qdeb, qddab, qddeb, lib, ldb, pb, Xb, Vb, Ab;
+    int ne;
+    if (!PyArg_ParseTuple(args, "y*y*w*y*y*y*y*y*y*y*iw*w*w*", &qab, &qeb, &qpb, &qdab, &qdeb, &qddab, &qddeb,
+                          &lib, &ldb, &pb, &ne, &Xb, &Vb, &Ab))
+        return NULL;
+    Py_buffer *all[] = {&qab, &qeb, &qpb, &qdab, &qdeb, &qddab, &qddeb, &lib, &ldb, &pb, &Xb, &Vb, &Ab};
+    Link L[4];
+    Py_ssize_t n = qab.len / (Py_ssize_t)(2 * sizeof(double));
+    int ni = 2 + ne;
+    const double *par = pb.buf;
+    Py_ssize_t d = (Py_ssize_t)sizeof(double);
+    int ok = ne >= 0 && ne <= 4 * MAXK && pb.len >= 4 * d && lib.len >= 8 * (Py_ssize_t)sizeof(long long)
+             && parse_links(lib.buf, ldb.buf, ldb.len / d, L, ne) == 0
+             && qeb.len >= d * n * ne && qpb.len >= d * n * 8 && qdab.len >= d * n * 2 && qdeb.len >= d * n * ne
+             && qddab.len >= d * n * 2 && qddeb.len >= d * n * ne && Xb.len >= d * n * 2 && Vb.len >= d * n * 2
+             && Ab.len >= d * n * 2;
+    if (!ok) {
+        for (int i = 0; i < 13; i++) PyBuffer_Release(all[i]);
+        PyErr_SetString(PyExc_ValueError, "elastic_motion: bad arguments");
+        return NULL;
+    }
+    const double a = par[0], tol = par[1], stol = par[3];
+    const int max_iter = (int)par[2];
+    long bad = -1, code = 0;
+    Py_BEGIN_ALLOW_THREADS
+    double J[8 * MAXNI], res[8], dz[8], gam[8], qdp[8], qdi[MAXNI], qddi[MAXNI];
+    for (Py_ssize_t t = 0; t < n && bad < 0; t++) {
+        const double *qa = (const double *)qab.buf + 2 * t, *qe = (const double *)qeb.buf + ne * t;
+        double *qp = (double *)qpb.buf + 8 * t;
+        Leg G[2];
+        int conv = 0;
+        for (int it = 0; it <= max_iter; it++) {
+            legs_of(L, qa, qe, qp, G);
+            double err = 0.0;
+            for (int leg = 0; leg < 2; leg++) {
+                const Leg *g = &G[leg];
+                double bx = leg == 0 ? -a : a;
+                res[4 * leg] = qp[3 * leg] - (g->c1 * g->v1[0] - g->s1 * g->v1[1]) - bx;
+                res[4 * leg + 1] = qp[3 * leg + 1] - (g->s1 * g->v1[0] + g->c1 * g->v1[1]);
+                res[4 * leg + 2] = qp[6] - qp[3 * leg] - (g->c2 * g->v2[0] - g->s2 * g->v2[1]);
+                res[4 * leg + 3] = qp[7] - qp[3 * leg + 1] - (g->s2 * g->v2[0] + g->c2 * g->v2[1]);
+            }
+            for (int r = 0; r < 8; r++) if (!(fabs(res[r]) <= err)) err = fabs(res[r]);
+            if (err <= tol) { conv = 1; break; }
+            if (it == max_iter) break;
+            if (singular(G, stol)) { bad = (long)t; code = 1; break; }
+            closure_solve(G[0].w, G[1].w, res, dz);
+            for (int r = 0; r < 8; r++) qp[r] -= dz[r];
+        }
+        if (bad >= 0) break;
+        if (!conv) { bad = (long)t; code = 2; break; }
+        if (singular(G, stol)) { bad = (long)t; code = 1; break; }
+        jacobian(L, G, ni, J);
+        const double *qda = (const double *)qdab.buf + 2 * t, *qde = (const double *)qdeb.buf + ne * t;
+        const double *qdda = (const double *)qddab.buf + 2 * t, *qdde = (const double *)qddeb.buf + ne * t;
+        qdi[0] = qda[0]; qdi[1] = qda[1]; qddi[0] = qdda[0]; qddi[1] = qdda[1];
+        for (int i = 0; i < ne; i++) { qdi[2 + i] = qde[i]; qddi[2 + i] = qdde[i]; }
+        for (int r = 0; r < 8; r++) {
+            double acc = 0.0;
+            for (int i = 0; i < ni; i++) acc += J[r * ni + i] * qdi[i];
+            qdp[r] = acc;
+        }
+        convective(L, G, qda, qde, qdp, gam);
+        double *X = (double *)Xb.buf + 2 * t, *V = (double *)Vb.buf + 2 * t, *A = (double *)Ab.buf + 2 * t;
+        for (int r = 0; r < 2; r++) {
+            double acc = 0.0;
+            for (int i = 0; i < ni; i++) acc += J[(6 + r) * ni + i] * qddi[i];
+            X[r] = qp[6 + r];
+            V[r] = qdp[6 + r];
+            A[r] = acc + gam[6 + r];
+        }
+    }
+    Py_END_ALLOW_THREADS
+    for (int i = 0; i < 13; i++) PyBuffer_Release(all[i]);
+    if (bad < 0) return PyLong_FromLong(-1);
+    return Py_BuildValue("(ll)", bad, code);
+}
+
+static PyMethodDef methods[] = {
+    {"newmark", newmark, METH_VARARGS, "Newmark recurrence of a linear time-varying system (see the C source)."},
+    {"rigid_terms", rigid_terms, METH_VARARGS, "M*, H* of the reduced model along a rigid motion (see the C source)."},
+    {"elastic_motion", elastic_motion, METH_VARARGS, "End-effector motion of the deformed mechanism (see the C source)."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_engine", NULL, -1, methods};
+
+PyMODINIT_FUNC PyInit__engine(void) { return PyModule_Create(&module); }
