@@ -41,9 +41,9 @@ app = typer.Typer(
     rich_markup_mode=None,
     help="Vibration-aware trajectory design for an elastic five-bar pick-and-place robot.\n\n"
     "Stages: path -> profile -> ik -> modal / simulate -> report.  Each stage writes one HDF5 "
-    "artefact (default outputs/<case name>/<stage>.h5) and re-runs missing or stale upstream stages.",
+    "artefact (default outputs/<case name>/<stage>.h5), computing the upstream stages whose inputs "
+    "have no artefact yet and reusing the others; `adeptsim plot ARTEFACT` draws one.",
 )
-
 
 
 @app.callback()
@@ -51,7 +51,7 @@ def _main(
     version: Annotated[bool, typer.Option("--version", callback=_print_version, is_eager=True,
                                           help="print the adeptsim version and exit")] = False,
 ) -> None:
-    """Vibration-aware trajectory design for an elastic five-bar pick-and-place robot."""
+    """The options before the command (``--version``)."""
 
 
 CaseArg = Annotated[Path, typer.Argument(help="case file (YAML); see `adeptsim schema`", metavar="CASE",
@@ -96,20 +96,6 @@ def user_errors(source: Path | None = None, sets: list[str] | None = None) -> It
     except KeyboardInterrupt:
         _guards.announce_interrupt()
         raise typer.Exit(_guards.EXIT_INTERRUPTED)
-
-
-def _guard_target(target: Path, stage: str) -> None:
-    """Never overwrite a file that is not an adeptsim artefact (a user's file would be lost)."""
-    from ..artifacts import peek_input_hash
-    from ..pipeline import STAGES
-
-    if target.exists():
-        if target.is_dir():
-            raise ArtifactError(f"{target}: output is a directory; give a file name with -o")
-        for st in STAGES:
-            if peek_input_hash(target, st) is not None:
-                return
-        raise ArtifactError(f"{target}: exists and is not an adeptsim artefact; refusing to overwrite it")
 
 
 def emit(result_json: dict[str, Any], as_json: bool, target: Path) -> None:
