@@ -4,7 +4,9 @@ The figure depends on the artefact's stage (:mod:`adeptsim.plot.artifact_figures
 blended cycle (path), s, X', X'' against t (profile), joint angles, rates and accelerations
 (ik), the conditioning maps (workspace), frequency maps, frequencies along the cycle or the
 point table as bars (modal), torques, end-effector error, elastic coordinates and their
-spectrum with t_f and the hold marked (simulate).  matplotlib is imported only here.
+spectrum with t_f and the hold marked (simulate), shaper sensitivity curves (shape), FE
+against AMM frequencies or the replayed torques and error (fecheck).  matplotlib is imported
+only here.
 """
 
 from __future__ import annotations

@@ -394,7 +394,7 @@ def _draw_fecheck_replay(art: Artifact) -> Figure:
         ax_tau.plot(t, art["replay/amm_tau"][:, j], color=colour, lw=1.0, label=f"τ$_{{{j + 1}1}}$ assumed modes")
         ax_tau.plot(t, art["replay/fe_tau"][:, j], color=colour, lw=1.0, ls="--", label=f"τ$_{{{j + 1}1}}$ finite elements")
     ax_tau.set_ylabel("actuator torque [N m]")
-    ax_tau.set_title("(a) motor torques that make both models follow the same q_a(t)", loc="left")
+    ax_tau.set_title("(a) motor torques that make both models follow the same $q_a(t)$", loc="left")
     Xd = art["replay/X_desired"]
     ea = np.linalg.norm(art["replay/amm_X"] - Xd, axis=1)
     ef = np.linalg.norm(art["replay/fe_X"] - Xd, axis=1)
