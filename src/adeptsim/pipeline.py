@@ -158,10 +158,11 @@ def case_folder(case: Case, root: Path = Path("outputs"), base: Case | None = No
 
 def output_dir(case: Case, overrides: list[str] | None, root: Path = Path("outputs"),
                base: Case | None = None) -> Path:
-    """The case folder of ``case`` loaded with ``overrides`` (``base``: the case without them)."""
+    """The case folder of ``case`` loaded with ``overrides``; ``base``, the case without them,
+    tells whether they change anything (without it, overrides are taken to change the case)."""
     if not overrides:
         return Path(root) / case.name
-    return case_folder(case, root, base if base is not None else case)
+    return case_folder(case, root, base)
 
 
 def view_name(stage: str, case: Case, options: dict | None = None) -> str:
