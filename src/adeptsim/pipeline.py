@@ -148,9 +148,9 @@ input_hash = identity
 
 
 def case_folder(case: Case, root: Path = Path("outputs"), base: Case | None = None) -> Path:
-    """``<root>/<name>`` for a case file as written (or overrides that change nothing);
-    ``<root>/<name>-<8 hex of the resolved case>`` for a case changed by overrides or given
-    as data, so that every distinct case has its own folder and equal cases share one."""
+    """``<root>/<name>`` for the case as written, ``base`` (overrides that change nothing
+    included); ``<root>/<name>-<8 hex of the resolved case>`` for a case that differs from
+    ``base`` (or without a base), so that every distinct case has its own folder."""
     if base is not None and base.full_hash() == case.full_hash():
         return Path(root) / case.name
     return Path(root) / f"{case.name}-{case.full_hash()[:8]}"
