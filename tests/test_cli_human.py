@@ -83,3 +83,18 @@ def test_stage_prints_units_without_json(workdir, runner):
 def test_nested_metrics_one_line_per_leaf():
     lines = format_metrics({"shapers": {"zv": {"residual_ratio": [0.125, 0.0631], "shaper_duration_s": 0.00389}}})
     assert lines == ["  shapers.zv.residual_ratio   0.125, 0.063", "  shapers.zv.shaper_duration  3.89 ms"]
+
+
+def test_progress_without_a_terminal(capsys, monkeypatch):
+    from adeptsim.cli.progress import ProgressBar
+
+    monkeypatch.delenv("ADEPTSIM_PROGRESS", raising=False)
+    with ProgressBar("quiet") as bar:  # a stage's bar: nothing in a log
+        for i in range(50):
+            bar(i / 49)
+    with ProgressBar("reproduce", lines=True) as bar:  # a long job: one line per tenth
+        for i in range(75):
+            bar((i + 1) / 75, note=f"{i + 1}/75 runs done")
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 10 and all(ln.startswith("adeptsim: reproduce ") for ln in err)
+    assert err[-1].split()[2] == "100%" and err[-1].endswith("75/75 runs done")
