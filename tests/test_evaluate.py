@@ -148,3 +148,10 @@ def test_readme_example_runs(workdir):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=workdir, timeout=300)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip(), "the example prints its results"
+
+
+def test_an_output_root_that_cannot_be_written_is_a_typed_error(workdir):
+    Path("blocked").write_text("a file, not a folder")
+    with pytest.raises(AdeptError) as info:
+        ev.evaluate(SET1, stage="path", write=True, out_root="blocked/outputs")
+    assert "blocked" in str(info.value)

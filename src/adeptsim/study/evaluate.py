@@ -22,7 +22,7 @@ from collections import OrderedDict
 from pathlib import Path
 from typing import Any, Iterable
 
-from ..errors import AdeptError, InputError
+from ..errors import AdeptError, ArtifactError, InputError
 
 __all__ = ["evaluate", "evaluate_many", "clear_cache", "resolve_case", "stage_options"]
 
@@ -179,7 +179,10 @@ def _evaluate(case: Any, overrides, stage: str, options, write: bool, out_root) 
         return jsonable(art.json)
     root = Path(out_root)
     folder = pipeline.case_folder(c, root, base)
-    art = pipeline.run_stage(st, c, root=root, folder=folder, options=opts, cache=_CACHE)
+    try:
+        art = pipeline.run_stage(st, c, root=root, folder=folder, options=opts, cache=_CACHE)
+    except OSError as exc:  # a folder that cannot be written: the user's input, a typed error
+        raise ArtifactError(f"{exc.filename or root}: cannot write the artefact ({exc.strerror or exc})") from None
     return {**jsonable(art.json), "artifact": str(art.path)}
 
 
