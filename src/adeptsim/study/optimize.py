@@ -191,7 +191,7 @@ def make_sampler(case, worker: int = 0):
         # is modelled per group of co-occurring keys instead of key by key
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            return optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(20, max(5, opt.trials // 10)),
+            return optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(10, max(5, opt.trials // 10)),
                                               multivariate=True, group=True)
     if kind == "nsga2":
         return optuna.samplers.NSGAIISampler(seed=seed,
@@ -312,7 +312,10 @@ def _worker(data: dict, url: str, name: str, worker: int) -> None:  # pragma: no
     from ..spec import Case
 
     case = Case.model_validate(data)
-    run_trials(case, open_storage(url), name, worker=worker)
+    try:
+        run_trials(case, open_storage(url), name, worker=worker)
+    except KeyboardInterrupt:  # Ctrl-C reaches every process of the group; the parent reports it
+        pass
 
 
 def start_workers(case, url: str, name: str, jobs: int) -> list:
