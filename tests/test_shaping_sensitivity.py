@@ -13,7 +13,7 @@ from adeptsim.stages.shape_stage import sensitivity_curves
 @pytest.mark.slow
 def test_zv_mode_1_follows_the_undamped_closed_form():
     """ZV on mode 1: shaped / unshaped amplitude of mode 1 = |cos(pi r / 2)| (0.31 at 0.8, 1.2)."""
-    case = load_case("cases/thesis/set2.yaml", ["profile.law=bangbang"])
+    case = load_case("cases/thesis/set2.yaml", ["profile.law=bangbang", "sampling.rate=10000"])  # 100 us steps
     r = np.array([0.8, 1.2])
     out = sensitivity_curves(case, ["zv"], r, modes=(1,), space="task")
     mode1 = np.array(out["shapers"]["zv"]["modal_ratio"])[:, 0]
@@ -22,7 +22,7 @@ def test_zv_mode_1_follows_the_undamped_closed_form():
 
 @pytest.mark.slow
 def test_ei_below_zv_where_zv_exceeds_ten_percent():
-    case = load_case("cases/thesis/set2.yaml", ["profile.law=bangbang"])
+    case = load_case("cases/thesis/set2.yaml", ["profile.law=bangbang", "sampling.rate=10000"])  # 100 us steps
     out = sensitivity_curves(case, ["zv", "ei"], [0.8, 1.2], modes=(1, 2), space="task")
     zv, ei = (np.array(out["shapers"][s]["residual_ratio"]) for s in ("zv", "ei"))
     big = zv > 0.10

@@ -26,7 +26,7 @@ from scipy.optimize import brentq, minimize_scalar
 from adeptsim.errors import InputError
 
 __all__ = ["Trajectory", "Peaks", "evaluate_trajectory", "sample_trajectory", "trajectory_peaks", "jump_grid",
-           "path_deviation"]
+           "path_deviation", "sampled_peaks"]
 
 
 @dataclass(frozen=True)
@@ -222,3 +222,22 @@ def path_deviation(path, position, sigma_guess) -> np.ndarray:
         P_, T_, _ = path.evaluate(sig)
         sig = np.clip(sig + np.einsum("ij,ij->i", X - P_, T_), 0.0, L)
     return np.linalg.norm(X - path.evaluate(sig)[0], axis=1)
+
+
+def sampled_peaks(path, law, cycle_time: float, traj: Trajectory) -> Peaks:
+    """Peaks of a law that is not piecewise polynomial (a shaped law): the largest speed and
+    acceleration norm over the samples of ``traj`` and over the right limits at the law's
+    breakpoints (evaluated ``1e-10`` s after each jump; the samples hold the left limits).
+    Between samples such a law is smooth, so at 20 kHz the peaks are exact to about
+    ``(2 pi f h)^2 / 8`` for content at ``f`` (1e-5 at 100 Hz)."""
+    t_f = _check_cycle_time(cycle_time)
+    t, speed, acc = traj.t, traj.speed, traj.accel_norm
+    bp = np.asarray(getattr(law, "breakpoints", np.empty(0)), dtype=float) * t_f
+    if bp.size:
+        right = evaluate_trajectory(path, law, t_f, bp + 1e-10)
+        t = np.concatenate([t, right.t])
+        speed = np.concatenate([speed, right.speed])
+        acc = np.concatenate([acc, right.accel_norm])
+    i, j = int(np.argmax(speed)), int(np.argmax(acc))
+    return Peaks(max_speed=float(speed[i]), max_accel=float(acc[j]), t_max_speed=float(t[i]),
+                 t_max_accel=float(t[j]))

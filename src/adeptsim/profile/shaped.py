@@ -192,55 +192,69 @@ class ShapedLaw(Law):
     def __repr__(self) -> str:
         return f"ShapedLaw({self.base!r}, shapers={self.shaper_names}, T_b={self.base_duration:.6g}, T={self.total:.6g})"
 
-    def _base_pieces(self, piece: int) -> list:
-        """Per copy: the base piece (``-1`` before, ``n`` after the base motion) inside ``piece``."""
-        a, b = self.intervals[piece]
-        mid = 0.5 * (a + b) * self.total
-        out = []
-        for _, chain in self.copies:
-            u = float(_compose([mid], chain)[0][0]) / self.base_duration
-            out.append(-1 if u < 0 else (self.base.n_pieces if u > 1 else int(self.base.piece_index(u))))
-        return out
+    def _piece_table(self) -> np.ndarray:
+        """``(n_copies, n_pieces)`` base piece of each copy inside each piece of the shaped law
+        (``-1`` before, ``n`` after the base motion), from the piece midpoints (computed once)."""
+        if getattr(self, "_table", None) is None:
+            mids = self.intervals.mean(axis=1) * self.total
+            nb = self.base.n_pieces
+            rows = []
+            for _, chain in self.copies:
+                u = _compose(mids, chain)[0] / self.base_duration
+                rows.append(np.where(u < 0, -1, np.where(u > 1, nb, self.base.piece_index(np.clip(u, 0, 1)))))
+            self._table = np.array(rows, dtype=int).reshape(len(self.copies), len(mids))
+        return self._table
 
-    def warped(self, eta, piece: int | None = None):
-        """Per copy: ``(amplitude, u, u', u'', u''', base piece or None)`` at normalised times."""
+    def warped(self, eta, pieces=None):
+        """Per copy: amplitude, the warped time u and its three derivatives, and the base piece
+        of every eta (None: let the base law choose)."""
         t = np.atleast_1d(np.asarray(eta, dtype=float)) * self.total
-        pieces = self._base_pieces(piece) if piece is not None else [None] * len(self.copies)
-        for (amp, chain), bk in zip(self.copies, pieces):
+        table = self._piece_table() if pieces is not None else None
+        for c, (amp, chain) in enumerate(self.copies):
             u, u1, u2, u3 = _compose(t, chain)
-            yield amp, u, u1, u2, u3, bk
+            yield amp, u, u1, u2, u3, (None if table is None else table[c][pieces])
 
     def _base_eval(self, eta_b, bk):
+        """The base law at ``eta_b`` with base piece ``bk`` per point (None: its own pieces)."""
         if bk is None:
             return self.base.evaluate(eta_b)
-        if bk < 0 or bk >= self.base.n_pieces:
-            z = np.zeros_like(eta_b)
-            return (z if bk < 0 else z + 1.0), z, z, z
-        return self.base.evaluate(eta_b, piece=bk)
+        out = [np.zeros_like(eta_b) for _ in range(4)]
+        out[0][bk >= self.base.n_pieces] = 1.0
+        for b in np.unique(bk):
+            if 0 <= b < self.base.n_pieces:
+                m = bk == b
+                for o, v in zip(out, self.base.evaluate(eta_b[m], piece=int(b))):
+                    o[m] = v
+        return tuple(out)
 
-    def evaluate(self, eta, piece: int | None = None):
+    def _eval_at(self, eta, pieces):
         eta = np.atleast_1d(np.asarray(eta, dtype=float))
         Tb, T = self.base_duration, self.total
         s, s1, s2, s3 = (np.zeros_like(eta) for _ in range(4))
-        for amp, u, u1, u2, u3, bk in self.warped(eta, piece):
+        for amp, u, u1, u2, u3, bk in self.warped(eta, pieces):
             b0, b1, b2, b3 = self._base_eval(u / Tb, bk)
             b1, b2, b3 = b1 / Tb, b2 / Tb**2, b3 / Tb**3
             s += amp * b0
             s1 += amp * b1 * u1
             s2 += amp * (b2 * u1**2 + b1 * u2)
             s3 += amp * (b3 * u1**3 + 3.0 * b2 * u1 * u2 + b1 * u3)
-        if piece is None and self.breakpoints.size:  # a breakpoint belongs to the piece before it
-            k = np.searchsorted(self.breakpoints, eta)
-            at = np.flatnonzero((k < self.breakpoints.size) &
-                                (np.abs(eta - self.breakpoints[np.minimum(k, self.breakpoints.size - 1)]) <= 1e-13))
-            for i in at:
-                vals = self.evaluate(eta[i:i + 1], piece=int(k[i]))
-                s[i], s1[i], s2[i], s3[i] = (v[0] / self.total**n for n, v in enumerate(vals))
-        if piece is None:  # exact rest outside [0, 1]
-            s = np.where(eta > 1.0, 1.0, np.where(eta < 0.0, 0.0, s))
-            for arr in (s1, s2, s3):
-                arr[(eta > 1.0) | (eta < 0.0)] = 0.0
         return s, s1 * T, s2 * T**2, s3 * T**3
+
+    def evaluate(self, eta, piece: int | None = None):
+        """``(s, s', s'', s''')`` w.r.t. eta; each eta with the pieces of the copies that hold it
+        (a breakpoint with the piece before it); ``piece`` continues one piece."""
+        eta = np.atleast_1d(np.asarray(eta, dtype=float))
+        if piece is not None:
+            return self._eval_at(eta, np.full(eta.shape, int(piece)))
+        s, s1, s2, s3 = self._eval_at(eta, np.clip(self.piece_index(eta), 0, self.n_pieces - 1))
+        s = np.where(eta > 1.0, 1.0, np.where(eta < 0.0, 0.0, s))  # exact rest outside [0, 1]
+        for arr in (s1, s2, s3):
+            arr[(eta > 1.0) | (eta < 0.0)] = 0.0
+        return s, s1, s2, s3
+
+    def right_limits(self):
+        """``(s, s', s'', s''')`` just after each breakpoint (with the piece that starts there)."""
+        return self._eval_at(self.breakpoints, np.arange(1, self.breakpoints.size + 1))
 
     def task_motion(self, path, t):
         """``space: task``: ``X = sum_c A_c X_b(u_c(t))`` with the base trajectory ``X_b`` over

@@ -9,7 +9,8 @@ import numpy as np
 from ..artifacts import Quantity, StageResult
 from ..pipeline import register
 from ..spec import Case
-from ..trajectory import path_deviation, sample_trajectory, trajectory_peaks
+from ..profile import MotionLaw
+from ..trajectory import path_deviation, sample_trajectory, sampled_peaks, trajectory_peaks
 from .common import build_law, build_path, cycle_time_of
 
 #: The robot, payload and gravity enter through time_optimal (rigid dynamics) and the modal
@@ -20,13 +21,9 @@ SECTIONS = ("path", "profile", "sampling", "robot", "gravity", "payload")
 def profile_summary(case: Case, law, path, traj) -> dict:
     """The JSON numbers of a sampled trajectory (shared with ``adeptsim shape``)."""
     t_f = cycle_time_of(case, law)
-    if getattr(law, "space", "path") == "task":
-        k = int(np.argmax(traj.speed))
-        j = int(np.argmax(traj.accel_norm))
-        peaks = (float(traj.speed[k]), float(traj.accel_norm[j]), float(traj.t[k]), float(traj.t[j]))
-    else:
-        p = trajectory_peaks(path, law, t_f)
-        peaks = (p.max_speed, p.max_accel, p.t_max_speed, p.t_max_accel)
+    # piecewise-polynomial laws: exact peaks; shaped laws: samples and both sides of every jump
+    p = trajectory_peaks(path, law, t_f) if isinstance(law, MotionLaw) else sampled_peaks(path, law, t_f, traj)
+    peaks = (p.max_speed, p.max_accel, p.t_max_speed, p.t_max_accel)
     dev = path_deviation(path, traj.position, traj.sigma)
     return {"max_speed_m_s": float(peaks[0]), "max_accel_m_s2": float(peaks[1]),
             "t_max_speed_s": float(peaks[2]), "t_max_accel_s": float(peaks[3]),
