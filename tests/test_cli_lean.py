@@ -60,3 +60,23 @@ def test_path_and_profile_load_no_heavy_module(tmp_path, stage):
     assert {"numpy", "h5py", "pydantic"} <= mods  # the stage did run
     assert not mods & set(HEAVY), mods & set(HEAVY)
     assert (tmp_path / "outputs" / "set1" / f"{stage}.h5").is_file()
+
+
+@pytest.mark.parametrize("stage", ["ik", "modal"])
+def test_numeric_stages_load_no_plotting_or_study_module(tmp_path, stage):
+    mods = loaded([stage, SET1], tmp_path)
+    assert not mods & set(HEAVY), mods & set(HEAVY)
+
+
+@pytest.mark.slow
+def test_simulate_loads_no_plotting_or_study_module(tmp_path):
+    mods = loaded(["simulate", SET1], tmp_path)
+    assert not mods & set(HEAVY), mods & set(HEAVY)
+
+
+def test_the_probe_sees_matplotlib_where_a_figure_is_drawn(tmp_path):
+    # positive control: `plot` must load matplotlib, so the probe would catch a leak elsewhere
+    loaded(["path", SET1], tmp_path)
+    mods = loaded(["plot", tmp_path / "outputs" / "set1" / "path.h5"], tmp_path)
+    assert "matplotlib" in mods
+    assert (tmp_path / "outputs" / "set1" / "path.png").is_file()
