@@ -189,3 +189,13 @@ def test_shape_figure(arts):
     total = [ln for ln in ax.get_lines() if ln.get_label() == "ZV: total residual"][0]
     assert np.array_equal(total.get_xdata(), [0.9, 1.1])
     assert np.array_equal(total.get_ydata(), a["sensitivity/zv/residual_ratio"])
+
+
+def test_plot_of_a_stored_artefact_lands_outside_the_store(arts):
+    root, found, r = arts
+    os.chdir(root)
+    stored = next((root / "outputs" / ".store" / "path").glob("*.h5"))
+    res = run(r, "plot", stored)
+    assert res.exit_code == 0, res.stderr
+    assert not list((root / "outputs" / ".store").rglob("*.png"))  # the store holds artefacts only
+    _png_ok(root / f"path-{stored.stem[:12]}.png")

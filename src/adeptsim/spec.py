@@ -511,6 +511,8 @@ def load_case(path: str | Path, overrides: list[str] | None = None) -> Case:
         text = path.read_text()
     except FileNotFoundError:
         raise InputError("", f"{path}: case file not found") from None
+    except IsADirectoryError:
+        raise InputError("", f"{path}: is a folder; give a case file (YAML)") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError("", f"{path}: cannot read case file ({exc.__class__.__name__})") from None
     try:

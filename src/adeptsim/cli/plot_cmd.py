@@ -30,6 +30,16 @@ def _is_png(path: Path) -> bool:
         return False
 
 
+def _default_png(artefact: Path, art) -> Path:
+    """``ARTEFACT`` with ``.png``; for an artefact inside the store (``outputs/.store/``), which
+    holds artefacts only, ``<stage>-<identity>.png`` in the current folder."""
+    from ..pipeline import in_store
+
+    if in_store(artefact):
+        return Path(f"{art.stage}-{art.input_hash[:12]}.png")
+    return artefact.with_suffix(".png")
+
+
 @app.command("plot")
 def plot_cmd(
     artefact: Annotated[Path, typer.Argument(metavar="ARTEFACT", help="an artefact (.h5) of any stage",
@@ -42,7 +52,7 @@ def plot_cmd(
         from ..artifacts import read_artifact
 
         art = read_artifact(artefact)
-        out = Path(output) if output is not None else artefact.with_suffix(".png")
+        out = Path(output) if output is not None else _default_png(artefact, art)
         if out.suffix.lower() != ".png":
             raise InputError("-o", f"'{out}': the figure is a PNG; give a file name ending in .png")
         guards.check_writable(out, option="-o" if output is not None else "")
