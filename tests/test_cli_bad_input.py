@@ -134,7 +134,7 @@ CASES = [
     ("malformed-yaml", "name: x\npath:\n  blend: {type: lame\n", ["path", BAD], ["malformed YAML", "line"]),
     ("not-a-mapping", "- just\n- a list\n", ["path", BAD], ["mapping"]),
     ("missing-case-file", None, ["path", "nope.yaml"], ["nope.yaml", "not found"]),
-    ("case-is-a-folder", None, ["path", "cases"], ["cases", "cannot read"]),
+    ("case-is-a-folder", None, ["path", "cases"], ["cases", "is a folder"]),
     ("corrupt-upstream", None, ["profile", SET1, "--path", "afile"], ["afile"]),
     ("refuse-foreign-output", None, ["path", SET1, "-o", "afile"], ["afile", "refusing to overwrite"]),
     ("modal-point-outside", None, ["modal", SET1, "--point", "0.9,0.1"], ["--point 0.9,0.1", "outside the workspace"]),
