@@ -7,7 +7,7 @@ import math
 import pytest
 
 from adeptsim.errors import InputError
-from adeptsim.study.sweep import check_writable, guard_table
+from adeptsim.study.sweep_table import check_writable, guard_table
 from adeptsim.study.sweep_table import SweepTable, read_h5, read_rows
 
 

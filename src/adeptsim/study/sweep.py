@@ -30,9 +30,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from ..errors import AdeptError, InputError
+from ..errors import AdeptError
 from .sweep_spec import Sweep, SweepCase
-from .sweep_table import SweepTable, flatten, read_rows
+from .sweep_cluster import connect, dashboard_note, preload, remove_worker_tmp
+from .sweep_table import SweepTable, check_writable, flatten, guard_table, read_rows, remove_dirs
 
 
 @dataclass
@@ -136,100 +137,6 @@ def fresh_rows(sweep: Sweep, out_dir: Path, ids: dict[int, str]) -> list[dict]:
     return kept
 
 
-def check_writable(out_dir: Path) -> list[Path]:
-    """Create ``out_dir`` and probe it with a temporary file; return the folders created (so a
-    later failure can remove them).  Raises :class:`InputError` if it cannot be written."""
-    out_dir = Path(out_dir)
-    created = []
-    p = out_dir
-    while not p.exists() and p != p.parent:
-        created.append(p)
-        p = p.parent
-    try:
-        if out_dir.exists() and not out_dir.is_dir():
-            raise NotADirectoryError(str(out_dir))
-        out_dir.mkdir(parents=True, exist_ok=True)
-        probe = out_dir / f".sweep-probe-{os.getpid()}"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        remove_dirs(created)
-        raise InputError("--out", f"{out_dir}: output folder is not writable ({exc.__class__.__name__}: "
-                                  f"{exc.strerror or exc}); choose another with --out") from None
-    return created
-
-
-def remove_dirs(created: list[Path]) -> None:
-    for d in created:  # innermost first
-        try:
-            d.rmdir()
-        except OSError:
-            pass
-
-
-def _ignore_sigint() -> None:
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def connect(workers: int | None, scheduler: str | None, timeout: float = 10.0):
-    """A Dask client on a new local cluster (``workers`` processes, 1 thread each) or on the
-    scheduler at ``scheduler``.  Returns ``(client, cluster or None)``; an unreachable scheduler
-    raises :class:`InputError`."""
-    import logging
-
-    from distributed import Client, LocalCluster
-
-    if scheduler:
-        try:
-            client = Client(scheduler, timeout=timeout)
-        except (OSError, TimeoutError, ValueError) as exc:
-            reason = " ".join(str(exc).split())[:160] or exc.__class__.__name__
-            raise InputError("--scheduler", f"cannot reach a Dask scheduler at {scheduler} within "
-                                            f"{timeout:g} s ({reason})") from None
-        return client, None
-    import warnings
-
-    n = workers or os.cpu_count() or 1
-    logging.getLogger("distributed").setLevel(logging.ERROR)
-    try:
-        with warnings.catch_warnings():
-            # "Port 8787 is already in use ... on port N instead": the link printed says where
-            warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, silence_logs=logging.ERROR)
-    except (OSError, RuntimeError, TimeoutError) as exc:
-        cause = exc.__cause__ or exc
-        raise AdeptError(f"cannot start a local Dask cluster of {n} workers ({type(cause).__name__}: "
-                         f"{' '.join(str(cause).split())[:160]})") from None
-    client = Client(cluster)
-    client.run(_ignore_sigint)  # Ctrl-C is handled by the client, which stops the workers in order
-    return client, cluster
-
-
-def _remove_worker_tmp(out_root: Path, pids: list[int]) -> None:
-    """Remove the temporary artefact files of stopped local workers (an interrupted write)."""
-    root = Path(out_root)
-    if not root.is_dir():
-        return
-    for pid in pids:
-        for tmp in root.rglob(f".*.tmp-{pid}"):
-            try:
-                tmp.unlink()
-            except OSError:
-                pass
-
-
-def _preload(stage: str) -> None:
-    """Import the API and the stage's modules on a worker before the first case arrives, so
-    that no case pays the start-up (its wall time is its own)."""
-    from .. import pipeline
-    from . import evaluate  # noqa: F401
-
-    for name in (stage, *pipeline.upstream_of(stage)):
-        pipeline.STAGES[name]
-
-
 def _failed(error: str) -> dict:
     return {"status": "failed", "error": error, "artifact": None, "input_hash": None, "metrics": {},
             "wall_time_s": None}
@@ -304,7 +211,7 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, schedu
                 client.close()
             if cluster is not None:
                 cluster.close()
-            _remove_worker_tmp(out_root, local_pids)
+            remove_worker_tmp(out_root, local_pids)
     return summary
 
 
@@ -320,8 +227,8 @@ def _run(sweep, todo, ids, client, cluster, scheduler, table, summary, futures, 
             else f"scheduler {scheduler} ({summary.workers} workers, {nthreads} threads)"
         log(f"sweep {sweep.name}: {len(todo)} cases of stage '{sweep.stage}' on {where}")
         if summary.dashboard:
-            log(f"Dask dashboard: {summary.dashboard}" + _dashboard_note())
-    client.run(_preload, sweep.stage)
+            log(f"Dask dashboard: {summary.dashboard}" + dashboard_note())
+    client.run(preload, sweep.stage)
     pending = iter(todo)
     ac = as_completed()
 
@@ -355,37 +262,3 @@ def _run(sweep, todo, ids, client, cluster, scheduler, table, summary, futures, 
         submit_next()
         if progress:
             progress(summary, n_run / max(time.monotonic() - t_run, 1e-9))
-
-
-def guard_table(out_dir: Path) -> None:
-    """Refuse an output folder whose ``sweep.csv``/``sweep.h5`` is not a sweep table (a user's file)."""
-    from .sweep_table import FIXED
-
-    csv_path, h5_path = Path(out_dir) / "sweep.csv", Path(out_dir) / "sweep.h5"
-    if csv_path.exists():
-        try:
-            header = csv_path.read_text().split("\n", 1)[0].split(",")
-        except (OSError, UnicodeDecodeError):
-            header = []
-        if not set(FIXED) <= set(header):
-            raise InputError("--out", f"{csv_path}: exists and is not a sweep table; refusing to overwrite it "
-                                      "(choose another --out)")
-    if h5_path.exists():
-        import h5py
-
-        try:
-            with h5py.File(h5_path, "r") as f:
-                ok = "columns" in f.attrs and "table" in f
-        except OSError:
-            ok = False
-        if not ok:
-            raise InputError("--out", f"{h5_path}: exists and is not a sweep table; refusing to overwrite it "
-                                      "(choose another --out)")
-
-
-def _dashboard_note() -> str:
-    try:
-        import bokeh  # noqa: F401
-    except ImportError:
-        return " (not served: bokeh is not installed; `pip install bokeh` enables it)"
-    return ""

@@ -25,6 +25,8 @@ import time
 from pathlib import Path
 from typing import Any, Iterable
 
+from ..errors import InputError
+
 FIXED = ("case", "status", "error", "artifact", "wall_time_s", "case_id", "input_hash")
 TEXT = ("status", "error", "artifact", "case_id", "input_hash")
 
@@ -213,3 +215,58 @@ def read_h5(path: Path) -> tuple[list[str], dict[str, Any]]:
             ds = g[c]
             data[c] = ds.asstr()[()] if ds.dtype.kind in ("O", "S") else ds[()]
     return cols, data
+
+
+def check_writable(out_dir: Path) -> list[Path]:
+    """Create ``out_dir`` and probe it with a temporary file; return the folders created (so a
+    later failure can remove them).  Raises :class:`InputError` if it cannot be written."""
+    out_dir = Path(out_dir)
+    created = []
+    p = out_dir
+    while not p.exists() and p != p.parent:
+        created.append(p)
+        p = p.parent
+    try:
+        if out_dir.exists() and not out_dir.is_dir():
+            raise NotADirectoryError(str(out_dir))
+        out_dir.mkdir(parents=True, exist_ok=True)
+        probe = out_dir / f".sweep-probe-{os.getpid()}"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        remove_dirs(created)
+        raise InputError("--out", f"{out_dir}: output folder is not writable ({exc.__class__.__name__}: "
+                                  f"{exc.strerror or exc}); choose another with --out") from None
+    return created
+
+
+def remove_dirs(created: list[Path]) -> None:
+    for d in created:  # innermost first
+        try:
+            d.rmdir()
+        except OSError:
+            pass
+
+
+def guard_table(out_dir: Path) -> None:
+    """Refuse an output folder whose ``sweep.csv``/``sweep.h5`` is not a sweep table (a user's file)."""
+    csv_path, h5_path = Path(out_dir) / "sweep.csv", Path(out_dir) / "sweep.h5"
+    if csv_path.exists():
+        try:
+            header = csv_path.read_text().split("\n", 1)[0].split(",")
+        except (OSError, UnicodeDecodeError):
+            header = []
+        if not set(FIXED) <= set(header):
+            raise InputError("--out", f"{csv_path}: exists and is not a sweep table; refusing to overwrite it "
+                                      "(choose another --out)")
+    if h5_path.exists():
+        import h5py
+
+        try:
+            with h5py.File(h5_path, "r") as f:
+                ok = "columns" in f.attrs and "table" in f
+        except OSError:
+            ok = False
+        if not ok:
+            raise InputError("--out", f"{h5_path}: exists and is not a sweep table; refusing to overwrite it "
+                                      "(choose another --out)")

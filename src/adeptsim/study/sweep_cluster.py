@@ -1,0 +1,81 @@
+"""The Dask side of a sweep: a client on a new local cluster or an existing scheduler, the
+workers made ready (imports done, Ctrl-C left to the client) and cleaned up after.  Dask is
+imported inside these functions only."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ..errors import AdeptError, InputError
+
+
+def _ignore_sigint() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def connect(workers: int | None, scheduler: str | None, timeout: float = 10.0):
+    """A Dask client on a new local cluster (``workers`` processes, 1 thread each) or on the
+    scheduler at ``scheduler``.  Returns ``(client, cluster or None)``; an unreachable scheduler
+    raises :class:`InputError`."""
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout=timeout)
+        except (OSError, TimeoutError, ValueError) as exc:
+            reason = " ".join(str(exc).split())[:160] or exc.__class__.__name__
+            raise InputError("--scheduler", f"cannot reach a Dask scheduler at {scheduler} within "
+                                            f"{timeout:g} s ({reason})") from None
+        return client, None
+    import warnings
+
+    n = workers or os.cpu_count() or 1
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+    try:
+        with warnings.catch_warnings():
+            # "Port 8787 is already in use ... on port N instead": the link printed says where
+            warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, silence_logs=logging.ERROR)
+    except (OSError, RuntimeError, TimeoutError) as exc:
+        cause = exc.__cause__ or exc
+        raise AdeptError(f"cannot start a local Dask cluster of {n} workers ({type(cause).__name__}: "
+                         f"{' '.join(str(cause).split())[:160]})") from None
+    client = Client(cluster)
+    client.run(_ignore_sigint)  # Ctrl-C is handled by the client, which stops the workers in order
+    return client, cluster
+
+
+def remove_worker_tmp(out_root: Path, pids: list[int]) -> None:
+    """Remove the temporary artefact files of stopped local workers (an interrupted write)."""
+    root = Path(out_root)
+    if not root.is_dir():
+        return
+    for pid in pids:
+        for tmp in root.rglob(f".*.tmp-{pid}"):
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+
+
+def preload(stage: str) -> None:
+    """Import the API and the stage's modules on a worker before the first case arrives, so
+    that no case pays the start-up (its wall time is its own)."""
+    from .. import pipeline
+    from . import evaluate  # noqa: F401
+
+    for name in (stage, *pipeline.upstream_of(stage)):
+        pipeline.STAGES[name]
+
+
+def dashboard_note() -> str:
+    try:
+        import bokeh  # noqa: F401
+    except ImportError:
+        return " (not served: bokeh is not installed; `pip install bokeh` enables it)"
+    return ""
