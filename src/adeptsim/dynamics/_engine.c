@@ -107,29 +107,31 @@ static void lu_solve(const double *A, const int *piv, double *b, int m)
     }
 }
 
-/* newmark(h, idx, M, K, C, f, z, m, k_varies, c_varies, beta, gamma, flags) -> index of a singular step or -1
+/* newmark(h, idx, M, K, C, f, z, m, k_varies, c_varies, beta, gamma, flags, ld, off) -> index of a singular step or -1
  * flags: 1 = the matrices are symmetric (Cholesky, else LU), 2 = C is zero (skipped).
+ * M rows are (ld, ld) matrices whose block [off, off + m) is the mass matrix (ld = m, off = 0: M itself).
  * h (n-1,), idx (n,) int64 rows of M, M (u, m, m), K (m, m) or (n, m, m), C likewise, f (n, m):
  * float64 (idx int64), C-contiguous.
  * z (n, 3m) writable: row 0 holds (x0, v0, a0) on entry; rows 1..n-1 are filled. */
 static PyObject *newmark(PyObject *self, PyObject *args)
 {
     Py_buffer hb, ib, Mb, Kb, Cb, fb, zb;
-    int m, kv, cv, flags;
+    int m, kv, cv, flags, ld, off;
     double beta, gamma;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*w*iiiddi", &hb, &ib, &Mb, &Kb, &Cb, &fb, &zb, &m, &kv, &cv, &beta, &gamma,
-                          &flags))
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*w*iiiddiii", &hb, &ib, &Mb, &Kb, &Cb, &fb, &zb, &m, &kv, &cv, &beta, &gamma,
+                          &flags, &ld, &off))
         return NULL;
     Py_ssize_t n = hb.len / (Py_ssize_t)sizeof(double) + 1;
     const double *h = hb.buf, *M = Mb.buf, *K = Kb.buf, *C = Cb.buf, *f = fb.buf;
     const long long *idx = ib.buf;
-    Py_ssize_t nrow = Mb.len / ((Py_ssize_t)sizeof(double) * (Py_ssize_t)m * m);
+    if (ld < m || off < 0 || off + m > ld) ld = -1;
+    Py_ssize_t nrow = ld > 0 ? Mb.len / ((Py_ssize_t)sizeof(double) * (Py_ssize_t)ld * ld) : 0;
     double *z = zb.buf;
     Py_ssize_t mm = (Py_ssize_t)m * m;
     long bad = -1;
     int idx_ok = ib.len >= (Py_ssize_t)sizeof(long long) * n;
     for (Py_ssize_t k = 0; idx_ok && k < n; k++) idx_ok = idx[k] >= 0 && idx[k] < nrow;
-    if (m <= 0 || !idx_ok || fb.len < (Py_ssize_t)sizeof(double) * n * m ||
+    if (m <= 0 || ld <= 0 || !idx_ok || fb.len < (Py_ssize_t)sizeof(double) * n * m ||
         zb.len < (Py_ssize_t)sizeof(double) * n * 3 * m || Kb.len < (Py_ssize_t)sizeof(double) * (kv ? n : 1) * mm ||
         Cb.len < (Py_ssize_t)sizeof(double) * (cv ? n : 1) * mm) {
         PyBuffer_Release(&hb); PyBuffer_Release(&ib); PyBuffer_Release(&Mb); PyBuffer_Release(&Kb);
@@ -157,7 +159,7 @@ static PyObject *newmark(PyObject *self, PyObject *args)
         const double *x = z + k * 3 * m, *v = x + m, *a = v + m;
         double *x1 = z + (k + 1) * 3 * m, *v1 = x1 + m, *a1 = v1 + m;
         const long long row = idx[k + 1];
-        const double *Mk = M + row * mm;
+        const double *Mk = M + row * (Py_ssize_t)ld * ld + (Py_ssize_t)off * ld + off;
         const int reuse = (row == last_row && hk == last_h && !kv && !cv);
         const double *Kk = K + (kv ? (k + 1) * mm : 0);
         const double *Ck = C + (cv ? (k + 1) * mm : 0);
@@ -176,10 +178,12 @@ static PyObject *newmark(PyObject *self, PyObject *args)
             r[i] = s;
         }
         if (!reuse) {
-            for (Py_ssize_t i = 0; i < mm; i++) S[i] = Mk[i] + cvv * Ck[i] + cx * Kk[i];
+            for (int i = 0; i < m; i++)
+                for (int j = 0; j < m; j++) S[i * m + j] = Mk[i * ld + j] + cvv * Ck[i * m + j] + cx * Kk[i * m + j];
             use_chol = sym && chol(S, m) == 0;
             if (!use_chol) {
-                for (Py_ssize_t i = 0; i < mm; i++) S[i] = Mk[i] + cvv * Ck[i] + cx * Kk[i];
+                for (int i = 0; i < m; i++)
+                    for (int j = 0; j < m; j++) S[i * m + j] = Mk[i * ld + j] + cvv * Ck[i * m + j] + cx * Kk[i * m + j];
                 if (lu(S, piv, m) != 0) { bad = (long)(k + 1); break; }
             }
             last_row = row;

@@ -49,6 +49,7 @@ belonging to the link's coordinates.  Everything is batched over configurations 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -79,8 +80,10 @@ except ImportError:  # pragma: no cover - depends on the build
 ENGINE = "c" if _engine is not None else "numpy"
 
 
+@lru_cache(maxsize=64)
 def _link_table(mech: Mechanism) -> tuple[np.ndarray, np.ndarray]:
-    """The constant link data the compiled engine reads (layout in ``_engine.c``)."""
+    """The constant link data the compiled engine reads (layout in ``_engine.c``); one per
+    mechanism (a mechanism is immutable)."""
     li, ld = [], []
     for name in LINK_NAMES:
         link = mech.link(name)

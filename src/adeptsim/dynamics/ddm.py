@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from adeptsim.dynamics import closed_loop, idm
+from adeptsim.dynamics.integrators import _newmark as _engine
 from adeptsim.dynamics.integrators import BETA, GAMMA
 from adeptsim.errors import InputError, ReachError
 from adeptsim.model import mechanism as mm
@@ -158,10 +159,10 @@ def direct_dynamics(
         """M*, H* at the nodes of a block (x, v (b, n_i)); rigid or deformed passive coordinates."""
         qa, qe = x[:, :N_A], x[:, N_A:]
         if nonlinear:
-            qp_new = mm.solve_passive(mech, qa, qe, qp_guess)
+            qp_new = closed_loop.solve_passive(mech, qa, qe, qp_guess)
             red = closed_loop.reduced_dynamics(mech, qa, qe, qp_new, v[:, :N_A], v[:, N_A:], tool_mass=m, gravity=g)
         else:
-            qp_new = mm.solve_passive(mech, qa, None, qp_guess)
+            qp_new = closed_loop.solve_passive(mech, qa, np.zeros_like(qe), qp_guess)
             red = closed_loop.reduced_dynamics(mech, qa, None, qp_new, v[:, :N_A], tool_mass=m, gravity=g)
         return red.M, red.H, qp_new
 
@@ -219,12 +220,40 @@ def _block(k0, b, x0, v0, a0, jerk, qp0, t, T, terms, K, Cd, tol, max_iter):
     xg = x0 + tt[:, None] * v0 + 0.5 * tt[:, None] ** 2 * a0 + tt[:, None] ** 3 / 6.0 * jerk
     vg = v0 + tt[:, None] * a0 + 0.5 * tt[:, None] ** 2 * jerk
     qpg = np.repeat(qp0[None, :], b, axis=0)
-    Z = np.zeros((ni, ni))
     a_old = None
     cx = BETA * h * h
     cv = GAMMA * h
+    if _engine is not None:
+        Kf = np.zeros((ni, ni))
+        Kf[N_A:, N_A:] = K
+        Cf = np.zeros((ni, ni))
+        Cf[N_A:, N_A:] = Cd
+        flags = int(np.array_equal(Kf, Kf.T) and np.array_equal(Cf, Cf.T)) | (2 * int(not np.any(Cf)))
+        rows = np.concatenate([[0], np.arange(b)]).astype(np.int64)   # node 0's row is never read
     for it in range(1, max_iter + 1):
         Mst, H, qpg = terms(xg, vg, qpg)
+        if _engine is not None:
+            # the block's Newmark march with frozen coefficients: the compiled recurrence
+            f = np.zeros((b + 1, ni))
+            f[1:] = -H
+            f[1:, :N_A] += T[k0 + 1:k0 + 1 + b]
+            z = np.empty((b + 1, 3 * ni))
+            z[0, :ni], z[0, ni:2 * ni], z[0, 2 * ni:] = x0, v0, a0
+            bad = _engine.newmark(np.ascontiguousarray(h), rows, np.ascontiguousarray(Mst), Kf, Cf, f, z, ni, 0, 0,
+                                  BETA, GAMMA, flags, ni, 0)
+            if bad >= 0:
+                return False, None, None, None, qpg, it
+            xs, vs, acc = z[1:, :ni], z[1:, ni:2 * ni], z[1:, 2 * ni:]
+            if a_old is not None:
+                sa = max(np.max(np.abs(acc[:, :N_A])), 1e-300)
+                se = max(np.max(np.abs(acc[:, N_A:])), 1e-300) if ne else 1.0
+                da = np.max(np.abs(acc[:, :N_A] - a_old[:, :N_A])) / sa
+                de = np.max(np.abs(acc[:, N_A:] - a_old[:, N_A:])) / se if ne else 0.0
+                if max(da, de) <= tol:
+                    return True, xs, vs, acc, qpg, it
+            a_old = acc
+            xg, vg = xs, vs
+            continue
         S = Mst.copy()
         S[:, N_A:, N_A:] += cx[:, None, None] * K + cv[:, None, None] * Cd
         Sinv = np.linalg.inv(S)
@@ -252,5 +281,4 @@ def _block(k0, b, x0, v0, a0, jerk, qp0, t, T, terms, K, Cd, tol, max_iter):
                 return True, xs, vs, acc, qpg, it
         a_old = acc
         xg, vg = xs, vs
-    del Z
     return False, xs, vs, acc, qpg, max_iter

@@ -197,9 +197,9 @@ def inverse_dynamics(
     report(share)
     M_ea, H_e = red.M[idx, N_A:, :N_A], red.H[idx, N_A:]
     f0 = -(np.einsum("nij,nj->ni", M_ea, qdda) + H_e)
-    Mee_u = np.ascontiguousarray(red.M[:, N_A:, N_A:])
+    Mee_u = red.M[:, N_A:, N_A:]                          # read in place by the recurrence
     sym = C is None or np.array_equal(C, C.T)             # M* is symmetrised, K symmetric
-    sol = newmark_ltv(ta, Mee_u, K, f0, x0, v0, C=C, index=idx, symmetric=sym,
+    sol = newmark_ltv(ta, red.M, K, f0, x0, v0, C=C, index=idx, symmetric=sym, offset=N_A,
                       progress=None if progress is None else (lambda x: report(share + (1 - share) * x)))
     qe, qde, qdde = sol
     it = 0
@@ -213,7 +213,7 @@ def inverse_dynamics(
             R = (np.einsum("nij,nj->ni", rd.M[:, N_A:, N_A:] - Mee_u[idx], qdde)
                  + np.einsum("nij,nj->ni", rd.M[:, N_A:, :N_A] - M_ea, qdda)
                  + rd.H[:, N_A:] - H_e)
-            new = newmark_ltv(ta, Mee_u, K, f0 - R, x0, v0, C=C, index=idx, symmetric=sym)
+            new = newmark_ltv(ta, red.M, K, f0 - R, x0, v0, C=C, index=idx, symmetric=sym, offset=N_A)
             change = np.max(np.abs(new[0] - qe))
             qe, qde, qdde = new
             report(0.1 + 0.9 * it / NONLINEAR_MAX_ITER)

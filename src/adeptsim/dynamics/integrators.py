@@ -57,7 +57,7 @@ BLOCK = 2048
 
 
 def newmark_ltv(t, M, K, f, x0, v0, *, C=None, index=None, beta: float = BETA, gamma: float = GAMMA,
-                progress=None, engine: str | None = None, symmetric: bool | None = None):
+                progress=None, engine: str | None = None, symmetric: bool | None = None, offset: int = 0):
     """Integrate ``M(t) x'' + C x' + K x = f(t)`` by Newmark's method (module docstring).
 
     Parameters
@@ -72,6 +72,8 @@ def newmark_ltv(t, M, K, f, x0, v0, *, C=None, index=None, beta: float = BETA, g
     x0, v0 : ``(m,)`` initial state; the initial acceleration follows from the equation.
     progress : optional ``progress(fraction)`` callable.
     engine : ``"c"`` or ``"numpy"``; ``None`` means ``ENGINE``.
+    offset : the mass matrix of a node is ``M[row, offset:offset + m, offset:offset + m]`` (``m``
+        from ``f``), so that a block of a larger matrix is read in place.
     symmetric : the caller's word that ``M``, ``K``, ``C`` are symmetric (the compiled step then
         factorises by Cholesky); ``None``: checked here.
 
@@ -90,7 +92,12 @@ def newmark_ltv(t, M, K, f, x0, v0, *, C=None, index=None, beta: float = BETA, g
     M = np.asarray(M, dtype=float)
     f = np.asarray(f, dtype=float)
     n = t.shape[0]
-    m = M.shape[-1]
+    m = f.shape[-1] if f.ndim == 2 else M.shape[-1]
+    Mfull = M
+    if offset or M.shape[-1] != m:
+        if not (0 <= offset and offset + m <= M.shape[-1] and M.ndim == 3 and M.shape[1] == M.shape[2]):
+            raise InputError("offset", f"block [{offset}, {offset + m}) does not fit M {M.shape}")
+        M = M[:, offset:offset + m, offset:offset + m]
     idx = np.arange(n) if index is None else np.asarray(index, dtype=np.int64)
     if idx.shape != (n,) or M.ndim != 3 or (idx.size and not 0 <= idx.min() <= idx.max() < M.shape[0]):
         raise InputError("index", f"expected {n} rows of M ({M.shape[0]} given)")
@@ -117,14 +124,14 @@ def newmark_ltv(t, M, K, f, x0, v0, *, C=None, index=None, beta: float = BETA, g
     if use_c:
         Kc = np.ascontiguousarray(K, dtype=float)
         Cc = np.ascontiguousarray(Cm, dtype=float)
-        Mc = np.ascontiguousarray(M)
+        Mc = np.ascontiguousarray(Mfull)
         sym = symmetric if symmetric is not None else (
             np.array_equal(Mc, np.swapaxes(Mc, -1, -2)) and np.array_equal(Kc, np.swapaxes(Kc, -1, -2))
             and np.array_equal(Cc, np.swapaxes(Cc, -1, -2)))
         flags = int(sym) | (2 * int(not np.any(Cc)))
         bad = _newmark.newmark(np.ascontiguousarray(h_all), np.ascontiguousarray(idx), Mc, Kc, Cc,
                                np.ascontiguousarray(f), z, m, int(Kt is not None), int(Ct is not None),
-                               float(beta), float(gamma), flags)
+                               float(beta), float(gamma), flags, Mc.shape[-1], offset if Mc.shape[-1] != m else 0)
         if bad >= 0:
             raise np.linalg.LinAlgError(f"singular effective matrix at node {bad} (t = {t[bad]:.6g} s)")
         if progress is not None:
