@@ -55,3 +55,13 @@ def test_needs_motors():
     with pytest.raises(InputError) as exc:
         _law()
     assert exc.value.field == "robot.motors"
+
+
+def test_time_optimal_law_can_be_shaped():
+    """A shaper adds its duration to the law's own (the cycle time stays an output)."""
+    case, path, base, _ = _law("robot.motors={max_torque: [63, 63], max_speed: [50, 50]}")
+    case, path, law, tr = _law("robot.motors={max_torque: [63, 63], max_speed: [50, 50]}",
+                               "profile.shaper={type: zv, modes: [1], frequency: [50.0]}")
+    assert law.base_duration == pytest.approx(base.duration, rel=1e-12)
+    assert law.total == pytest.approx(base.duration + 0.01, rel=1e-9)
+    assert tr.t[-1] == pytest.approx(law.total, rel=1e-12) and np.linalg.norm(tr.velocity[-1]) < 1e-9

@@ -64,7 +64,7 @@ def draw_residuals(hist: dict, out: Path) -> Path:
             if lw_ != law:
                 continue
             ax.plot(1e3 * np.asarray(h["t"]), 1e6 * np.asarray(h["deviation"]),
-                    label="unshaped" if shaper == "none" else f"{shaper} shaper (modes 1, 2)", lw=1)
+                    label="unshaped" if shaper == "none" else f"{shaper} shaper (modes 1, 2, task space)", lw=1)
         ax.set_yscale("log")
         ax.set_xlabel("time after t_f [ms]")
         ax.set_ylabel("|X - X_static| [um]")
