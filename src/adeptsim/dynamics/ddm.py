@@ -43,7 +43,7 @@ import numpy as np
 from adeptsim.dynamics import closed_loop, idm
 from adeptsim.dynamics.integrators import _newmark as _engine
 from adeptsim.dynamics.integrators import BETA, GAMMA
-from adeptsim.errors import InputError, ReachError
+from adeptsim.errors import ClosureError, InputError, ReachError
 from adeptsim.model import mechanism as mm
 from adeptsim.model.mechanism import N_A
 from adeptsim.robot import Robot
@@ -187,13 +187,20 @@ def direct_dynamics(
     while k0 < n - 1:
         b = min(b_max, n - 1 - k0)
         while True:
-            ok, xb, vb, ab, qpb, it = _block(k0, b, x[k0], v[k0], a[k0], jerk, QP[k0], ta, T, terms, K, Cd,
-                                             tol, max_iter)
+            try:
+                ok, xb, vb, ab, qpb, it = _block(k0, b, x[k0], v[k0], a[k0], jerk, QP[k0], ta, T, terms, K, Cd,
+                                                 tol, max_iter)
+            except ClosureError as exc:
+                j = getattr(exc, "index", None)
+                tk = float(ta[min(k0 + 1 + j, n - 1)]) if j is not None else float(ta[k0])
+                raise ClosureError(f"direct dynamics: the mechanism cannot close its loops near t = {tk:.4g} s",
+                                   t=tk) from None
             if ok or b == 1:
                 break
             b = max(1, b // 2)
         if not ok:
-            raise ReachError(f"direct dynamics: no convergence at t = {ta[k0]:.6g} s (singular or too stiff motion)")
+            raise ClosureError(f"direct dynamics: no convergence at t = {ta[k0]:.6g} s (singular or too stiff motion)",
+                               t=float(ta[k0]))
         sl = slice(k0 + 1, k0 + 1 + b)
         x[sl], v[sl], a[sl], QP[sl] = xb, vb, ab, qpb
         its[k0:k0 + b] = it
@@ -205,7 +212,13 @@ def direct_dynamics(
     qa, qe = x[:, :N_A], x[:, N_A:]
     qda, qde = v[:, :N_A], v[:, N_A:]
     qdda, qdde = a[:, :N_A], a[:, N_A:]
-    X, V, A, qp_def = closed_loop.end_effector_motion(mech, qa, qe, QP, qda, qde, qdda, qdde)
+    try:
+        X, V, A, qp_def = closed_loop.end_effector_motion(mech, qa, qe, QP, qda, qde, qdda, qdde)
+    except ClosureError as exc:
+        k = getattr(exc, "index", None)
+        tk = float(ta[k]) if k is not None else None
+        raise ClosureError(f"direct dynamics: the deformed mechanism cannot close its loops at t = {tk:.4g} s"
+                           if tk is not None else str(exc), t=tk) from None
     return DdmResult(t=ta, q_a=qa.copy(), qd_a=qda.copy(), qdd_a=qdda.copy(), q_e=qe.copy(), qd_e=qde.copy(),
                      qdd_e=qdde.copy(), q_p=qp_def, X=X, V=V, A=A, iterations=its)
 

@@ -30,7 +30,7 @@ from adeptsim.checks import finite_vector, fraction, number
 from adeptsim.dynamics import closed_loop, idm
 from adeptsim.dynamics.metrics import PSD_FLOOR_HZ, PSD_MAX_PEAKS, PSD_PROMINENCE, compute_metrics, psd_peaks
 from adeptsim.dynamics.time_grid import DEFAULT_DT, DEFAULT_SETTLE_TIME, JUMP_TOL, desired_motion
-from adeptsim.errors import ReachError
+from adeptsim.errors import ClosureError, ReachError
 from adeptsim.model import mechanism as mm
 from adeptsim.robot import Robot
 
@@ -210,8 +210,14 @@ def simulate_cycle(
         mech, t, qa, qda, qdda, qp0, tool_mass=m, gravity=g, q_e0=qe0, qd_e0=initial_qd_e, damping=C,
         nonlinear=nonlinear, progress=None if progress is None else (lambda x: report(0.05 + 0.85 * x)),
     )
-    X_act, V_act, A_act, qp_act = closed_loop.end_effector_motion(
-        mech, qa, sol.q_e, sol.q_p, qda, sol.qd_e, qdda, sol.qdd_e)
+    try:
+        X_act, V_act, A_act, qp_act = closed_loop.end_effector_motion(
+            mech, qa, sol.q_e, sol.q_p, qda, sol.qd_e, qdda, sol.qdd_e)
+    except ClosureError as exc:
+        k = getattr(exc, "index", None)
+        tk = float(t[k]) if k is not None else None
+        raise ClosureError(f"the deformed mechanism cannot close its loops at t = {tk:.4g} s "
+                           "(the elastic deformation is too large)" if tk is not None else str(exc), t=tk) from None
     # static equilibrium at the place point
     i_end = t.size - 1
     qe_f, qp_f = idm.static_equilibrium(mech, qa[i_end:], qp0[i_end:], tool_mass=m, gravity=g, nonlinear=nonlinear)
