@@ -6,7 +6,9 @@ functions of :mod:`.figures` are reused where they already draw a stage's result
 cycle, the frequency maps, the frequencies along the cycle); the other stages get a figure
 here.  Every panel has axes with units; times are seconds, lengths mm or µm as they read best.
 
-A stage added later registers its own figure with :func:`figure_for` (``@figure_for("shape")``).
+The figures of the dynamic stages (simulate, shape, fecheck) live in
+:mod:`.artifact_dynamics_figures`.  A stage added later registers its own figure with
+:func:`figure_for` (``@figure_for("name")``).
 """
 
 from __future__ import annotations
@@ -232,186 +234,6 @@ def _draw_modal_points(art: Artifact) -> Figure:
     return fig
 
 
-# ----------------------------------------------------------------------------- simulate
-def _elastic_blocks(art: Artifact) -> list[tuple[str, int]]:
-    """(label, column of the first mode) of each link's block of ``sim/q_e``: the order is
-    q_e11 (left proximal), q_e12 (left distal), q_e21 (right proximal), q_e22 (right distal)."""
-    c = L.case_of(art)
-    n = art["sim/q_e"].shape[1]
-    n_p = int(c.get("robot", {}).get("proximal", {}).get("modes", n // 4))
-    n_d = n // 2 - n_p
-    starts = (0, n_p, n_p + n_d, 2 * n_p + n_d)
-    names = ("left proximal $q_{e11,1}$", "left distal $q_{e12,1}$", "right proximal $q_{e21,1}$",
-             "right distal $q_{e22,1}$")
-    return [(nm, s) for nm, s in zip(names, starts) if s < n]
-
-
-@figure_for("simulate")
-def _draw_simulate(art: Artifact) -> Figure:
-    t = art["sim/t"]
-    tf = float(art.attrs.get("cycle_time_s", L.case_of(art)["profile"]["cycle_time"]))
-    t_end = float(t[-1])
-    fig = Figure(figsize=(9.0, 11.0), layout="constrained")
-    gs = fig.add_gridspec(4, 1, height_ratios=[1.0, 1.0, 1.0, 0.9])
-    ax_tau = fig.add_subplot(gs[0])
-    ax_err = fig.add_subplot(gs[1], sharex=ax_tau)
-    ax_qe = fig.add_subplot(gs[2], sharex=ax_tau)
-    ax_psd = fig.add_subplot(gs[3])
-
-    tau = art["sim/tau"]
-    for j, colour in enumerate(("C0", "C3")):
-        ax_tau.plot(t, tau[:, j], color=colour, lw=1.0,
-                    label=f"τ$_{{{j + 1}1}}$ {_SIDES[j]} (peak |τ| {np.max(np.abs(tau[:, j])):.3g} N m)")
-    ax_tau.axhline(0.0, color="0.4", lw=0.6)
-    ax_tau.set_ylabel("actuator torque [N m]")
-    ax_tau.set_title("(a) actuator torques (perfect joint controller)", loc="left")
-
-    E = art["sim/position_error"]
-    e_norm = np.hypot(E[:, 0], E[:, 1])
-    scale, unit = _length_unit(e_norm)
-    ax_err.plot(t, E[:, 0] * scale, color="C1", lw=0.9, label="x")
-    ax_err.plot(t, E[:, 1] * scale, color="C2", lw=0.9, label="y")
-    ax_err.plot(t, e_norm * scale, color="k", lw=1.2, label="norm")
-    if "direct/X" in art.datasets:  # --direct: the run of the direct model (eq. 2.46) as well
-        Ed = art["direct/X"] - art["sim/X_desired"]
-        ax_err.plot(t, np.hypot(Ed[:, 0], Ed[:, 1]) * scale, color="tab:red", lw=1.0, ls="--",
-                    label="norm, direct model")
-    band = L.case_of(art).get("simulation", {}).get("settle_band")
-    settle = art.json.get("settling_time_s")
-    if band is not None:
-        ax_err.axhline(float(band) * scale, color="tab:purple", lw=0.8, ls=":",
-                       label=f"settling band {float(band) * scale:.3g} {unit}")
-    ax_err.axhline(0.0, color="0.4", lw=0.6)
-    ax_err.set_ylabel(f"end-effector error [{unit}]")
-    stxt = ("not settled within the window" if settle is None
-            else f"settled {settle * 1e3:.3g} ms after $t_f$")
-    ax_err.set_title(f"(b) end-effector position error, actual − desired; {stxt}", loc="left")
-
-    Q = art["sim/q_e"]
-    blocks = _elastic_blocks(art)
-    qs, qunit = _length_unit(Q[:, [s for _, s in blocks]])
-    for k, (name, s) in enumerate(blocks):
-        ax_qe.plot(t, Q[:, s] * qs, lw=0.9, color=f"C{k}", label=name)
-    ax_qe.axhline(0.0, color="0.4", lw=0.6)
-    ax_qe.set_ylabel(f"elastic coordinate [{qunit}]")
-    ax_qe.set_title("(c) first elastic coordinate of each link", loc="left")
-    ax_qe.set_xlabel("time t [s]")
-    ax_qe.set_xlim(float(t[0]), t_end)
-
-    for ax in (ax_tau, ax_err, ax_qe):
-        _mark_tf(ax, tf, t_end, label=ax is ax_tau)
-        ax.legend(loc="upper right", fontsize=7, ncols=2)
-
-    f, Pq = art["spectrum/f"], art["spectrum/psd_q_e"]
-    ax_psd.semilogy(f, Pq, color="k", lw=0.9)
-    peaks = art.json.get("psd_peaks_hz") or []
-    for fp in peaks[:4]:
-        ax_psd.axvline(fp, color="tab:red", lw=0.6, ls=":")
-    fmax = min(float(f[-1]), max(300.0, 2.0 * max(peaks[:4], default=0.0)))
-    ax_psd.set_xlim(0.0, fmax)
-    ok = Pq[(f > 0) & (f <= fmax)]
-    if ok.size and np.max(ok) > 0:
-        ax_psd.set_ylim(np.max(ok) * 1e-6, np.max(ok) * 3.0)
-    ax_psd.set_xlabel("frequency f [Hz]")
-    ax_psd.set_ylabel("PSD of $q_e$ [m²/Hz]")
-    ptxt = ", ".join(f"{p:.0f}" for p in peaks[:4])
-    ax_psd.set_title(f"(d) spectrum of the elastic coordinates (Welch, summed); peaks {ptxt} Hz (dotted)",
-                     loc="left")
-
-    form = art.attrs.get("formulation", "")
-    if "direct/X" in art.datasets:
-        form += ", with the direct model"
-    c = L.case_of(art)
-    _suptitle(fig, f"Simulated cycle ({form}): {_describe(art)}, payload {float(c.get('payload', 0.0)):g} kg, "
-                   f"hold {t_end - tf:.3g} s")
-    return fig
-
-
-# ----------------------------------------------------------------------------- shape
-@figure_for("shape")
-def _draw_shape(art: Artifact) -> Figure:
-    r = np.asarray(art["sensitivity/ratios"], dtype=float)
-    shapers = sorted({k.split("/")[1] for k in art.datasets if k.startswith("sensitivity/") and k.count("/") == 2})
-    modes = art.json.get("modes", [])
-    fig = Figure(figsize=(9.0, 7.6), layout="constrained")
-    ax_t, ax_u = fig.subplots(2, 1, sharex=True, height_ratios=[2.0, 1.0])
-    for i, sname in enumerate(shapers):
-        colour = f"C{i}"
-        ax_t.semilogy(r, art[f"sensitivity/{sname}/residual_ratio"], "o-", color=colour, lw=1.4,
-                      label=f"{sname.upper()}: total residual")
-        M = np.atleast_2d(art[f"sensitivity/{sname}/modal_ratio"])
-        for k in range(M.shape[1]):
-            name = f"mode {k + 1}" + (" (shaped)" if k + 1 in modes else "")
-            ax_t.semilogy(r, M[:, k], ls=(":", "--", "-.")[k % 3], color=colour, lw=1.0, label=f"{sname.upper()}: {name}")
-        ax_u.plot(r, np.asarray(art[f"sensitivity/{sname}/unshaped_residual"]) * 1e6, "o-", color=colour, lw=1.2,
-                  label=f"base law of {sname.upper()}")
-    ax_t.axhline(1.0, color="0.4", lw=0.8)
-    ax_t.axvline(1.0, color="0.6", lw=0.8, ls=":")
-    ax_t.set_ylabel("residual, shaped / unshaped [–]")
-    ax_t.set_title("(a) residual vibration relative to the unshaped base law (full elastic simulation)", loc="left")
-    ax_t.legend(loc="best", fontsize=7, ncols=2)
-    ax_u.set_ylabel("unshaped residual [µm]")
-    ax_u.set_xlabel("frequency ratio r = f / f$_{design}$ [–] (Young's modulus × r²)")
-    ax_u.set_title("(b) residual vibration of the unshaped base law", loc="left")
-    ax_u.legend(loc="best", fontsize=7)
-    _suptitle(fig, f"Input-shaper sensitivity ({art.attrs.get('space', art.json.get('space', ''))} space): "
-                   f"{_describe(art)}")
-    return fig
-
-
-# ----------------------------------------------------------------------------- fecheck
-@figure_for("fecheck")
-def _draw_fecheck(art: Artifact) -> Figure:
-    if "replay/t" in art.datasets:
-        return _draw_fecheck_replay(art)
-    P, Ff, Fa = art["points/position"], art["points/fe_frequencies"], art["points/amm_frequencies"]
-    n, nk = Ff.shape
-    fig = Figure(figsize=(4.0 + 2.2 * n, 4.6), layout="constrained")
-    axs = np.atleast_1d(fig.subplots(1, n, sharey=True))
-    k = np.arange(1, nk + 1)
-    for i, ax in enumerate(axs):
-        ax.bar(k - 0.2, Ff[i], 0.4, label="finite elements", color="C0")
-        ax.bar(k + 0.2, Fa[i], 0.4, label="assumed modes", color="C1")
-        ax.set_yscale("log")
-        _plain_log_ticks(ax)
-        ax.set_xticks(k)
-        ax.set_xlabel("mode number")
-        ax.set_title(f"X = ({P[i][0]:.3g}, {P[i][1]:.3g}) m")
-    axs[0].set_ylabel("natural frequency [Hz] (log scale)")
-    axs[0].legend(loc="upper left", fontsize=7.5)
-    _suptitle(fig, f"Finite elements against assumed modes, tool mass {float(art.summary['tool_mass']):g} kg: case "
-                   f"{L.case_of(art).get('name', '?')} (modes sorted by frequency, each model's own)")
-    return fig
-
-
-def _draw_fecheck_replay(art: Artifact) -> Figure:
-    t = art["replay/t"]
-    i_f = int(art.attrs.get("i_f", len(t) - 1))
-    tf, t_end = float(t[i_f]), float(t[-1])
-    fig = Figure(figsize=(9.0, 7.6), layout="constrained")
-    ax_tau, ax_err = fig.subplots(2, 1, sharex=True)
-    for j, colour in enumerate(("C0", "C3")):
-        ax_tau.plot(t, art["replay/amm_tau"][:, j], color=colour, lw=1.0, label=f"τ$_{{{j + 1}1}}$ assumed modes")
-        ax_tau.plot(t, art["replay/fe_tau"][:, j], color=colour, lw=1.0, ls="--", label=f"τ$_{{{j + 1}1}}$ finite elements")
-    ax_tau.set_ylabel("actuator torque [N m]")
-    ax_tau.set_title("(a) motor torques that make both models follow the same $q_a(t)$", loc="left")
-    Xd = art["replay/X_desired"]
-    ea = np.linalg.norm(art["replay/amm_X"] - Xd, axis=1)
-    ef = np.linalg.norm(art["replay/fe_X"] - Xd, axis=1)
-    scale, unit = _length_unit(np.concatenate([ea, ef]))
-    ax_err.plot(t, ea * scale, color="k", lw=1.0, label="assumed modes")
-    ax_err.plot(t, ef * scale, color="tab:orange", lw=1.0, ls="--", label="finite elements")
-    ax_err.set_ylabel(f"end-effector error |X − X$_d$| [{unit}]")
-    ax_err.set_title("(b) end-effector position error", loc="left")
-    ax_err.set_xlabel("time t [s]")
-    ax_err.set_xlim(float(t[0]), t_end)
-    for ax in (ax_tau, ax_err):
-        _mark_tf(ax, tf, t_end, label=ax is ax_tau)
-        ax.legend(loc="upper right", fontsize=7, ncols=2)
-    _suptitle(fig, f"Finite-element replay of a simulated cycle: {_describe(art)}")
-    return fig
-
-
 # ----------------------------------------------------------------------------- entry points
 def draw_artifact(artifact: Artifact | str | Path) -> Figure:
     """The figure of one artefact (its stage picks the drawing)."""
@@ -437,3 +259,6 @@ def plot_artifact(artifact: Artifact | str | Path, out: str | Path) -> Path:
         if tmp.exists():
             tmp.unlink()
     return out
+
+
+from . import artifact_dynamics_figures  # noqa: E402,F401  (registers simulate, shape, fecheck)
