@@ -155,3 +155,19 @@ def test_an_output_root_that_cannot_be_written_is_a_typed_error(workdir):
     with pytest.raises(AdeptError) as info:
         ev.evaluate(SET1, stage="path", write=True, out_root="blocked/outputs")
     assert "blocked" in str(info.value)
+
+
+@pytest.mark.parametrize("options,field", [
+    ({"load": [float("inf"), 0.0]}, "--load"),
+    ({"tool_mass": float("inf")}, "--tool-mass"),
+    ({"tool_mass": -1.0}, "--tool-mass"),
+    ({"grid": 5000}, "--grid"),
+    ({"points": [[float("nan"), 0.3]]}, "--point"),
+    ({"points": "abc"}, "--point"),
+    ({"along": True, "grid": 20}, "--point/--grid/--along"),
+    ({"grid": 20, "load": [1.0, 0.0]}, "--load"),
+])
+def test_modal_options_are_checked_before_anything_runs(workdir, counts, options, field):
+    with pytest.raises(InputError) as info:
+        ev.evaluate(SET1, stage="modal", options=options)
+    assert info.value.field == field and sum(counts.values()) == 0

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..artifacts import Quantity, StageResult
-from ..errors import ReachError
+from ..errors import InputError, ReachError
 from ..kinematics import igm, singularity_measures
 from ..model.modal import frequencies, static_deflection
 from ..pipeline import register
@@ -38,20 +38,53 @@ def _band(f: np.ndarray) -> list:
              float(0.5 * (np.nanmax(c) - np.nanmin(c)))] for c in f.T]
 
 
+#: Bounds of the options: the tool mass has the range of the case's payload; a load beyond
+#: MAX_LOAD_N [N] is far outside the linear static model; at most MAX_POINTS points.
+MAX_TOOL_MASS_KG, MAX_LOAD_N, MAX_POINTS, GRID_RANGE = 1000.0, 1.0e6, 10_000, (2, 1000)
+
+
+def _numbers(value, shape_text: str, flag: str) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(flag, f"{value!r} is not {shape_text}") from None
+    if not np.all(np.isfinite(arr)):
+        raise InputError(flag, f"{arr.tolist()}: every value must be a finite number")
+    return arr
+
+
 def modal_key(case: Case, o: dict) -> dict:
     """The resolved options of ``modal`` that change its result (its identity and its JSON):
-    the mode (points, grid, along), the tool mass, the points (default: the pick point), the load."""
-    m_tool = case.payload if o.get("tool_mass") is None else float(o["tool_mass"])
+    the mode (points, grid, along), the tool mass, the points (default: the pick point), the
+    load; each checked here, before anything runs."""
+    if sum([o.get("points") is not None, o.get("grid") is not None, bool(o.get("along"))]) > 1:
+        raise InputError("--point/--grid/--along", "give at most one of --point, --grid and --along")
+    if o.get("load") is not None and (o.get("grid") is not None or o.get("along")):
+        raise InputError("--load", "applies to --point only")
+    m_tool = case.payload
+    if o.get("tool_mass") is not None:
+        m_tool = float(_numbers(o["tool_mass"], "a mass in kg", "--tool-mass"))
+        if not 0.0 <= m_tool <= MAX_TOOL_MASS_KG:
+            raise InputError("--tool-mass", f"must be >= 0 kg and <= {MAX_TOOL_MASS_KG:g} kg, got {m_tool:g}")
     if o.get("grid") is not None:
-        return {"mode": "grid", "grid": int(o["grid"]), "tool_mass": m_tool}
+        g = o["grid"]
+        if isinstance(g, bool) or not isinstance(g, (int, np.integer)) or not GRID_RANGE[0] <= g <= GRID_RANGE[1]:
+            raise InputError("--grid", f"an integer from {GRID_RANGE[0]} to {GRID_RANGE[1]} points per axis, got {g!r}")
+        return {"mode": "grid", "grid": int(g), "tool_mass": m_tool}
     if o.get("along"):
         return {"mode": "along", "tool_mass": m_tool}
     pts = o.get("points")
-    pts = [list(map(float, p)) for p in np.atleast_2d(np.asarray(pts if pts is not None else [case.path.pick],
-                                                                  dtype=float))]
-    key = {"mode": "points", "points": pts, "tool_mass": m_tool, "margin": case.ik.singularity_margin}
+    arr = np.atleast_2d(_numbers(pts if pts is not None else [case.path.pick], "a list of [x, y] points [m]",
+                                 "--point"))
+    if arr.ndim != 2 or arr.shape[1] != 2 or not 1 <= arr.shape[0] <= MAX_POINTS:
+        raise InputError("--point", f"1 to {MAX_POINTS} points [x, y] [m], got an array of shape {arr.shape}")
+    key = {"mode": "points", "points": [list(map(float, p)) for p in arr], "tool_mass": m_tool,
+           "margin": case.ik.singularity_margin}
     if o.get("load") is not None:
-        key["load"] = [float(v) for v in o["load"]]
+        F = _numbers(o["load"], "a load [fx, fy] [N]", "--load")
+        if F.shape != (2,) or np.max(np.abs(F)) > MAX_LOAD_N:
+            raise InputError("--load", f"[fx, fy] with |f| <= {MAX_LOAD_N:g} N, got {F.tolist()}")
+        key["load"] = [float(v) for v in F]
     return key
 
 
