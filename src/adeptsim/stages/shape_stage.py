@@ -29,7 +29,8 @@ import numpy as np
 from ..artifacts import Quantity, StageResult
 from ..pipeline import register
 from ..spec import Case, ShaperSpec
-from .common import build_law, build_path, cycle_time_of, law_context
+from ..trajectory import sample_trajectory
+from .common import build_law, build_path, cycle_time_of
 from .profile_stage import profile_summary
 
 SECTIONS = ("robot", "gravity", "payload", "path", "profile", "sampling", "ik", "simulation")
@@ -65,11 +66,8 @@ def run_case(case: Case, *, robot=None, damping_ratio: float | None = None, prog
     from ..dynamics.simulate import simulate_cycle
 
     path = build_path(case.path)
-    law = build_law(case, path, context=None if case.profile.shaper is None and case.profile.law in
-                    ("poly7", "trapezoid", "bangbang") else law_context(case, path))
+    law = build_law(case, path)
     t_f = cycle_time_of(case, law)
-    from ..trajectory import sample_trajectory
-
     traj = sample_trajectory(path, law, t_f, case.sampling.rate)
     prof = profile_summary(case, law, path, traj)
     sim_robot = case.robot.to_core() if robot is None else robot
@@ -105,7 +103,7 @@ def base_case_of(case: Case, shaper: dict) -> Case:
     duration ``t_f - shaper duration`` (so that the ratio isolates the shaper, module doc)."""
     shaped = with_shaper(case, shaper)
     path = build_path(case.path)
-    law = build_law(shaped, path, context=law_context(shaped, path))
+    law = build_law(shaped, path)
     prof = shaped.profile.model_copy(update={"shaper": None, "cycle_time": float(law.base_duration)})
     return shaped.model_copy(update={"profile": prof})
 
