@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..artifacts import Quantity, StageResult
+from ..errors import InputError
 from ..kinematics import check_reachable, joint_trajectory, workspace_map
 from ..pipeline import register
 from ..spec import Case
@@ -79,11 +80,19 @@ def run_ik(case: Case, upstream: dict) -> StageResult:
     )
 
 
-WORKSPACE_GRID = 201
+WORKSPACE_GRID, WORKSPACE_GRID_RANGE = 201, (11, 2001)
 
 
-@register("workspace", sections=GEOMETRY, key=lambda case, o: {"grid": int(o.get("grid", WORKSPACE_GRID))},
-          variant=lambda key: f"grid{key['grid']}")
+def workspace_key(case: Case, o: dict) -> dict:
+    """The grid of ``ik --workspace`` (its identity), checked before anything runs."""
+    g = o.get("grid", WORKSPACE_GRID)
+    lo, hi = WORKSPACE_GRID_RANGE
+    if isinstance(g, bool) or not isinstance(g, (int, np.integer)) or not lo <= g <= hi:
+        raise InputError("--grid", f"an integer from {lo} to {hi} points per axis, got {g!r}")
+    return {"grid": int(g)}
+
+
+@register("workspace", sections=GEOMETRY, key=workspace_key, variant=lambda key: f"grid{key['grid']}")
 def run_workspace(case: Case, upstream: dict, grid: int = WORKSPACE_GRID) -> StageResult:
     robot = case.robot.to_core()
     reach = robot.proximal.length + robot.distal.length

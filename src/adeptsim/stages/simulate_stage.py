@@ -23,6 +23,9 @@ SECTIONS = ("robot", "gravity", "payload", "path", "profile", "sampling", "ik", 
 def simulate_key(case: Case, o: dict) -> dict:
     """The options of ``simulate`` that change its result (identity and JSON): the formulation,
     whether the direct model is run, and the content of the torque file that drives it."""
+    for flag in ("nonlinear", "direct"):
+        if not isinstance(o.get(flag, False), (bool, np.bool_)):
+            raise InputError(f"--{flag}", f"a flag: true or false, got {o[flag]!r}")
     key = {"formulation": "nonlinear" if o.get("nonlinear") else "linearised", "direct": bool(o.get("direct"))}
     if key["direct"] and o.get("torques") is not None:
         key["torques_sha256"] = file_digest(o["torques"])
