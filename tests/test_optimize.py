@@ -236,3 +236,14 @@ def test_no_shaper_choice_leaves_the_section_out():
         again = load_case(CASE, overrides_of(params))  # the --set form of the same design
         assert (again.profile.shaper is None) == (shaper is None)
     assert kinds == {"none", "zv"}
+
+
+def test_shaped_example_samples_law_limits_only_for_the_jerk_limited_law():
+    shaped = Path(CASE).with_name("adept_6kg_shaped.yaml")
+    case = load_case(shaped)
+    draws = [d for d in _draw(case, n=30) if d is not None]
+    assert {p["profile.law"] for _, p in draws} == {"poly7", "jerk_limited"}
+    for data, params in draws:
+        jl = data["profile"]["law"] == "jerk_limited"
+        assert all((k in params) == jl for k in ("profile.max_speed", "profile.max_accel", "profile.max_jerk"))
+        Case.model_validate(data)

@@ -21,7 +21,7 @@ def optimize_cmd(
     out: Annotated[Optional[Path], typer.Option("--out", metavar="DIR", help="folder for optimize.h5, pareto.csv, best.yaml, figures/ [default: outputs/<case>]")] = None,
     storage: Annotated[Optional[str], typer.Option("--storage", metavar="URL", help="Optuna storage (SQLAlchemy URL) [default: sqlite:///<out>/study.db]")] = None,
     study: Annotated[Optional[str], typer.Option("--study", metavar="NAME", help="study name in the storage [default: the case name]")] = None,
-    jobs: Annotated[int, typer.Option("--jobs", min=1, max=64, help="processes sharing the study (Optuna's parallelism)")] = 1,
+    jobs: Annotated[int, typer.Option("--jobs", min=1, max=64, metavar="N", help="processes sharing the study (Optuna's parallelism)")] = 1,
     figures: Annotated[bool, typer.Option("--figures/--no-figures", help="draw the figures and simulate the thesis's twelve trajectories for them")] = True,
 ) -> None:
     """Find the trajectory that minimises the case's optimize.objectives under its constraints
