@@ -51,3 +51,16 @@ def test_bad_shaping_input(workdir, runner, sets, needles):
 def test_shape_command_bad_shaper(workdir, runner):
     res = run(runner, "shape", SET2, "--shaper", "nope", "--ratios", "1.0")
     assert failed_cleanly(res, "--shaper", "nope")
+
+
+@pytest.mark.slow
+def test_shape_command_writes_the_sensitivity(workdir, runner):
+    res = run(runner, "shape", SET2, "--set", "profile.law=bangbang", "--set", "sampling.rate=10000",
+              "--shaper", "zv", "--mode", "1", "--ratios", "1.0", "--json")
+    assert res.exit_code == 0, res.stderr
+    js = json.loads(res.stdout)
+    assert js["ratios"] == [1.0] and js["modes"] == [1] and js["space"] == "task"
+    zv = js["shapers"]["zv"]
+    assert abs(zv["shaper_duration_s"] - 0.0085) < 3e-4          # half a period of mode 1 (~59 Hz)
+    assert zv["modal_ratio"][0][0] < 0.2                          # mode 1 cancelled at r = 1
+    assert list(Path("outputs").rglob("shape*.h5"))
