@@ -61,10 +61,12 @@ def _at(exc: ClosureError) -> str:
 
 def _idm_closure(exc: ClosureError, case: Case) -> InputError:
     """A loop-closure failure of the inverse model, in the case's terms."""
+    t_f, t = case.profile.cycle_time, getattr(exc, "t", None)
+    when = (f"{_at(exc)} of the {t_f:g} s cycle" if t is None or t <= t_f
+            else f"{_at(exc)}, in the hold after the {t_f:g} s cycle")
     return InputError("profile.cycle_time",
-                      f"the elastic robot cannot follow this motion (loop closure lost at {_at(exc)} of the "
-                      f"{case.profile.cycle_time:g} s cycle, payload {case.payload:g} kg): lengthen "
-                      f"profile.cycle_time or lower the payload")
+                      f"the elastic robot cannot follow this motion (loop closure lost at {when}, payload "
+                      f"{case.payload:g} kg): lengthen profile.cycle_time or lower the payload")
 
 
 def _ddm_failure(exc: ReachError, torques: Path | None) -> InputError:
