@@ -99,7 +99,8 @@ def sweep_cmd(
     for msg in summary.failures[:5]:
         log(f"failed: {msg}")
     ok = summary.done - summary.failed
-    where = f"on {summary.workers} workers" if summary.workers else "(nothing left to run)"
+    plural = "s" if summary.workers != 1 else ""
+    where = f"on {summary.workers} worker{plural}" if summary.workers else "(nothing left to run)"
     line = (f"{summary.total} cases: {ok} ok, {summary.failed} failed, {summary.skipped} reused from an "
             f"earlier run; {summary.wall_time_s:.1f} s {where}")
     if as_json:

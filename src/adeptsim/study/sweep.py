@@ -223,7 +223,8 @@ def _run(sweep, todo, ids, client, cluster, scheduler, table, summary, futures, 
     nthreads = sum(client.nthreads().values()) or 1
     summary.workers = len(client.nthreads())
     if log:
-        where = f"a local cluster of {summary.workers} worker processes" if cluster is not None \
+        plural = "es" if summary.workers != 1 else ""
+        where = f"a local cluster of {summary.workers} worker process{plural}" if cluster is not None \
             else f"scheduler {scheduler} ({summary.workers} workers, {nthreads} threads)"
         log(f"sweep {sweep.name}: {len(todo)} cases of stage '{sweep.stage}' on {where}")
         if summary.dashboard:
