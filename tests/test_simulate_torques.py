@@ -108,3 +108,12 @@ def test_the_driven_run_gives_the_main_metrics(workdir, runner):
     # open loop, 1 % more torque than the desired motion needs: the driven run leaves it behind
     assert m["max_position_error_m"] > 10 * m["idm_max_position_error_m"]
     assert [p.name for p in folder.glob("simulate-direct*.h5")] == [f"simulate-direct-torques{m['torques_sha256'][:8]}.h5"]
+
+
+@pytest.mark.slow
+def test_a_motion_the_elastic_robot_cannot_follow_names_the_cycle_time_and_the_time(workdir, runner):
+    # 1000 kg at the tool over a 50 ms cycle: the deflection grows until the loops cannot close
+    res = run(runner, "simulate", SET1, *FAST, "--set", "payload=1000", "--set", "profile.cycle_time=0.05",
+              "-o", "s.h5")
+    failed_cleanly(res, "profile.cycle_time", "loop closure lost at t = ", "lengthen profile.cycle_time")
+    assert "configuration" not in res.stderr and not Path("s.h5").exists()
