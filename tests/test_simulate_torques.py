@@ -113,7 +113,7 @@ def test_the_driven_run_gives_the_main_metrics(workdir, runner):
 @pytest.mark.slow
 def test_a_motion_the_elastic_robot_cannot_follow_names_the_cycle_time_and_the_time(workdir, runner):
     # 1000 kg at the tool over a 50 ms cycle: the deflection grows until the loops cannot close
-    res = run(runner, "simulate", SET1, *FAST, "--set", "payload=1000", "--set", "profile.cycle_time=0.05",
-              "-o", "s.h5")
+    res = run(runner, "simulate", SET1, "--set", "sampling.rate=2000", "--set", "payload=1000",
+              "--set", "profile.cycle_time=0.05", "-o", "s.h5")  # lost in the hold, at about 0.16 s
     failed_cleanly(res, "profile.cycle_time", "loop closure lost at t = ", "lengthen profile.cycle_time")
     assert "configuration" not in res.stderr and not Path("s.h5").exists()
