@@ -121,3 +121,20 @@ def test_shaper_longer_than_the_cycle_is_refused():
     with pytest.raises(InputError) as exc:
         shape_law(Poly7(), [get_shaper("2hump_ei")], duration=0.05, fit="total", frequencies=[10.0])
     assert exc.value.field == "profile.shaper"
+
+
+@pytest.mark.parametrize("base", [Poly7(), Trapezoid(0.25)])
+def test_convolution_of_a_smooth_law_holds_at_rest_ends(base):
+    """Copies that have finished (or not started) are at rest, not the continued polynomial."""
+    T, f = 0.3, 45.0
+    law = shape_law(base, [get_shaper("zvd"), get_shaper("zv")], duration=T, fit="total", frequencies=[f, 70.0])
+    t = np.linspace(0.0, T, 3001)
+    Tb = law.base_duration
+    d1, d2 = 1.0 / (2 * f), 1.0 / 140.0
+    ref = np.zeros_like(t)
+    for a, ti in zip([0.25, 0.5, 0.25], [0, d1, 2 * d1]):
+        for b, tj in zip([0.5, 0.5], [0, d2]):
+            ref += a * b * base.evaluate((t - ti - tj) / Tb)[0]
+    s, s1, _, _ = law.evaluate(t / T)
+    np.testing.assert_allclose(s, ref, atol=1e-12)
+    assert s[-1] == 1.0 and s1[-1] == 0.0

@@ -38,8 +38,8 @@ Duration
     and the total is ``t_end``.  The shaper duration is ``t_f - T_b``.
 
 Everything is evaluated in closed form from the base law (its pieces), the phase splines
-and their derivatives: ``s, s', s'', s'''`` at any time, no resampling.  Each jump of the
-base law's ``s''`` (at its breakpoints and ends) reappears once per copy, at the times
+and their derivatives: ``s, s', s'', s'''`` at any time, no resampling.  Each edge of the
+base law (start, breakpoints, end; ``s''`` may jump there) reappears once per copy, at the times
 returned in ``breakpoints``; they are put on sample nodes (``jump_nodes``).
 """
 
@@ -150,16 +150,6 @@ def _copies(shapers: Sequence[Shaper], phases: Sequence[Phase]):
     return out
 
 
-def _base_jumps(base: Law) -> np.ndarray:
-    """Normalised times of the jumps of the base law's ``s''`` (its ends included)."""
-    edges = np.concatenate([[0.0], base.breakpoints, [1.0]])
-    n = len(edges) - 1
-    left = np.array([0.0] + [float(base.evaluate([edges[k]], piece=k - 1)[2][0]) for k in range(1, n + 1)])
-    right = np.array([float(base.evaluate([edges[k]], piece=k)[2][0]) for k in range(n)] + [0.0])
-    scale = max(float(np.max(np.abs(np.concatenate([left, right])))), 1e-300)
-    return edges[np.abs(right - left) > 1e-9 * scale]
-
-
 class ShapedLaw(Law):
     """A base law convolved with one (time-varying) shaper per mode (module doc).
 
@@ -177,7 +167,9 @@ class ShapedLaw(Law):
         self.duration = self.total if base.duration is not None else None
         self.shaper_names = tuple(shaper_names)
         self.frequencies_hz = frequencies_hz
-        jumps = _base_jumps(base) * self.base_duration
+        # each copy changes regime at every edge of the base law (start, breakpoints, end),
+        # whether s'' jumps there or not: these are the breakpoints of the shaped law
+        jumps = np.concatenate([[0.0], np.asarray(base.breakpoints, dtype=float), [1.0]]) * self.base_duration
         times = [_uncompose(jumps, chain) for _, chain in copies]
         bp = np.unique(np.concatenate(times)) / self.total if times else np.empty(0)
         bp = bp[(bp > 1e-12) & (bp < 1.0 - 1e-12)]
