@@ -46,6 +46,7 @@ def compute(out: Path, *, cases_dir: Path = Path("cases/thesis"), sets=SETS, law
             variants=VARIANTS, damped: bool = True, ratios=RATIOS, sensitivity_shapers=("zv", "zvd", "ei"),
             progress: Callable[[float], None] | None = None, log: Callable[[str], None] | None = None) -> Path:
     """Run the chapter's simulations and write ``out/shaping.json`` atomically (module doc)."""
+    from ..errors import AdeptError
     from ..spec import load_case
     from ..stages.shape_stage import run_case, sensitivity_curves
 
@@ -57,16 +58,20 @@ def compute(out: Path, *, cases_dir: Path = Path("cases/thesis"), sets=SETS, law
         case_file = Path(cases_dir) / f"{s}.yaml"
         ov = _overrides(law, shaper, space)
         keep = s == "set2" and label in ("none", "zvd")
-        r = run_case(load_case(case_file, ov), damping_ratio=0.0, history=keep)
-        if keep:
-            hist[f"{s}/{law}/{label}"] = r.pop("history")
-        row = {"set": s, "law": law, "shaper": label, "overrides": ov, **r}
-        if damped:
-            d = run_case(load_case(case_file, ov + DAMPED))
-            row["settling_time_1pct_s"] = d["settling_time_s"]
+        row = {"set": s, "law": law, "shaper": label, "overrides": ov}
+        try:  # a case the model refuses is reported in its row, the others still run
+            r = run_case(load_case(case_file, ov), damping_ratio=0.0, history=keep)
+            if keep:
+                hist[f"{s}/{law}/{label}"] = r.pop("history")
+            row.update(r)
+            if damped:
+                row["settling_time_1pct_s"] = run_case(load_case(case_file, ov + DAMPED))["settling_time_s"]
+        except AdeptError as exc:
+            row["error"] = str(exc)
         rows.append(row)
         if log:
-            log(f"shaping: {s} {law} {label}: residual {1e6 * r['residual_vibration_m']:.3g} um")
+            log(f"shaping: {s} {law} {label}: " + (row["error"] if "error" in row else
+                                                   f"residual {1e6 * row['residual_vibration_m']:.3g} um"))
         if progress:
             progress((k + 1) / (len(jobs) + (1 if ratios else 0)))
     sens = None
@@ -113,7 +118,11 @@ def table_lines(rows: list[dict], set_name: str) -> list[str]:
              "|---|---|---|---|---|---|---|---|---|---|"]
     base = {r["law"]: r for r in rows if r["set"] == set_name and r["shaper"] == "none"}
     for r in (r for r in rows if r["set"] == set_name):
+        if "error" in r:
+            lines.append(f"| {r['law']} | {r['shaper']} | failed: {r['error']} |" + " |" * 7)
+            continue
         b = base.get(r["law"])
+        b = None if b is None or "error" in b else b
         dt = "" if b is None or r is b else f"{100 * (r['max_torque_nm'] / b['max_torque_nm'] - 1):+.1f} %"
         red = "" if b is None or r is b else f"{100 * (1 - r['residual_vibration_m'] / b['residual_vibration_m']):.1f} %"
         lines.append(f"| {r['law']} | {r['shaper']} | {r['cycle_time_s']:.3f} | {1e3 * r['shaper_duration_s']:.1f} | "
