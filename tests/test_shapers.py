@@ -138,3 +138,15 @@ def test_convolution_of_a_smooth_law_holds_at_rest_ends(base):
     s, s1, _, _ = law.evaluate(t / T)
     np.testing.assert_allclose(s, ref, atol=1e-12)
     assert s[-1] == 1.0 and s1[-1] == 0.0
+
+
+def test_sampled_peaks_agree_with_the_exact_peaks_of_an_analytic_law():
+    """sampled_peaks (used for shaped laws) against trajectory_peaks (roots of the pieces)."""
+    from adeptsim.trajectory import sampled_peaks, trajectory_peaks
+
+    path = build_cycle()
+    for law in (BangBang(), Trapezoid(0.125), Poly7()):
+        tr = sample_trajectory(path, law, 0.43, 20000.0)
+        exact, approx = trajectory_peaks(path, law, 0.43), sampled_peaks(path, law, 0.43, tr)
+        assert approx.max_speed == pytest.approx(exact.max_speed, rel=1e-6)
+        assert approx.max_accel == pytest.approx(exact.max_accel, rel=1e-4)
