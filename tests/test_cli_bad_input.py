@@ -222,3 +222,32 @@ def test_a_real_sigint_after_start_up_leaves_no_artefact(folder):
         assert proc.returncode == 130, (proc.returncode, err)
         assert err.strip().splitlines()[-1] == "adeptsim: interrupted; no artefact written"
         assert not list((folder / "outputs").rglob("simulate*.h5"))
+
+
+def test_an_interrupt_that_lands_in_a_finalizer_is_raised_again_not_lost():
+    """A Ctrl-C during a weakref callback cannot propagate there (Python prints "Exception
+    ignored in ..." and carries on); the console script's hook raises it again in the main flow."""
+    import weakref
+
+    from adeptsim.cli import guards
+
+    seen = []
+    previous = sys.unraisablehook
+    sys.unraisablehook = guards._redeliver_interrupts(seen.append)
+    try:
+        class Obj:
+            pass
+
+        def callback(_):
+            raise KeyboardInterrupt
+
+        obj = Obj()
+        ref = weakref.ref(obj, callback)  # noqa: F841 (kept alive so that its callback runs)
+        with pytest.raises(KeyboardInterrupt):
+            del obj  # the callback raises inside the finalizer: unraisable
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 30:  # raised again here, ~10 ms later
+                time.sleep(0.001)
+    finally:
+        sys.unraisablehook = previous
+    assert seen == []  # not reported as an ignored exception

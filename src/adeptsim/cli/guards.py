@@ -120,11 +120,31 @@ def quiet_startup_interrupts() -> None:
     sys.excepthook = hook
 
 
+def _redeliver_interrupts(previous: Callable) -> Callable:
+    """A ``sys.unraisablehook`` that does not lose a Ctrl-C: a KeyboardInterrupt raised while a
+    finalizer or weakref callback runs cannot propagate (Python would print "Exception ignored
+    in ..." with a traceback and carry on), so it is raised again in the main flow."""
+
+    def hook(unraisable) -> None:
+        if unraisable.exc_type is not None and issubclass(unraisable.exc_type, KeyboardInterrupt):
+            import _thread
+            import threading
+
+            # from another thread, a moment later: raised here it would be lost again
+            threading.Timer(0.01, _thread.interrupt_main).start()
+            return
+        previous(unraisable)
+
+    return hook
+
+
 def run_main(app: Callable[[], object]) -> None:
     """Run the Typer ``app`` as the console script.  Typer turns a Ctrl-C outside the commands'
     own handling (e.g. during a command's imports) into a silent exit 130 (``Exit(130) from``
     the KeyboardInterrupt); here that one gets the interrupt line like every other interrupt.
-    A command that handled the interrupt itself (and said so) is left alone."""
+    A command that handled the interrupt itself (and said so) is left alone; an interrupt that
+    lands in a finalizer is raised again rather than lost (:func:`_redeliver_interrupts`)."""
+    sys.unraisablehook = _redeliver_interrupts(sys.unraisablehook)
     try:
         app()
     except SystemExit as exc:
