@@ -124,6 +124,42 @@ def describe_source(path: str | Path, overrides: list[str] | None, field: str = 
 _UNION_TAGS = ("function-after", "function-before", "literal", "float", "int", "none", "str", "tuple")
 
 
+_BOUND_ERRORS = ("greater_than", "greater_than_equal", "less_than", "less_than_equal")
+
+
+def _unit_of(loc: tuple) -> str:
+    """The unit ``[...]`` that the schema's description of field ``loc`` states, or ``""``."""
+    from pydantic import BaseModel
+
+    from .spec import Case
+
+    model, info = Case, None
+    for part in loc:
+        if not isinstance(part, str):
+            continue  # an index into a tuple field
+        fields = getattr(model, "model_fields", None)
+        if not fields or part not in fields:
+            break
+        info = fields[part]
+        subs = [a for a in (info.annotation, *getattr(info.annotation, "__args__", ()))
+                if isinstance(a, type) and issubclass(a, BaseModel)]
+        model = subs[0] if subs else None
+    m = re.search(r"\[([^\]]+)\]", (info.description or "") if info is not None else "")
+    return m.group(1) if m and m.group(1) != "1" else ""
+
+
+def _shown(value: Any) -> str:
+    """A value as the user wrote it (YAML 1.1 reads ``1e30`` as text, which pydantic converts)."""
+    if isinstance(value, str):
+        try:
+            float(value)
+            return value
+        except ValueError:
+            pass
+    got = repr(value)
+    return got if len(got) <= 60 else got[:57] + "..."
+
+
 def _format_validation_error(path: str | Path, overrides: list[str], exc: ValidationError) -> str:
     """One line listing every error (one per field), each with its dotted field."""
     parts: dict[str, str] = {}
@@ -140,8 +176,8 @@ def _format_validation_error(path: str | Path, overrides: list[str], exc: Valida
             msg = "unknown key (see `adeptsim schema` for the allowed keys)"
         elif ("input" in err and not isinstance(err["input"], (dict, list))
               and err["type"] not in ("missing", "value_error")):  # a value error states the value itself
-            got = repr(err["input"])
-            msg = f"{msg} (got {got if len(got) <= 60 else got[:57] + '...'})"
+            unit = _unit_of(err["loc"]) if err["type"] in _BOUND_ERRORS else ""
+            msg = f"{msg}{' ' + unit if unit else ''} (got {_shown(err['input'])})"
         parts[loc] = f"{loc}: {msg}" if loc else msg
         behind += [t for t in overrides_behind(overrides, loc, msg) if t not in behind]
     source = f"{path}" + (f" ({', '.join('--set ' + t for t in behind)})" if behind else "")
