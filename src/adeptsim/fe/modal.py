@@ -29,6 +29,7 @@ def _matrices(fe: FiveBarFE):
 
     mbs = fe.mbs
     settings = exu.SimulationSettings()
+    settings.solution.file.write = False      # else Exudyn writes solution/ into the working folder
     settings.staticSolver.verboseMode = 0
     quiet = exu.config.printToConsole
     exu.config.printToConsole = False
