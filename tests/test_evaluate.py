@@ -11,6 +11,7 @@ from collections import Counter
 from dataclasses import replace
 from pathlib import Path
 
+import h5py
 import pytest
 
 from adeptsim import pipeline
@@ -171,3 +172,18 @@ def test_modal_options_are_checked_before_anything_runs(workdir, counts, options
     with pytest.raises(InputError) as info:
         ev.evaluate(SET1, stage="modal", options=options)
     assert info.value.field == field and sum(counts.values()) == 0
+
+
+def test_the_memory_cache_does_not_outlive_the_files(workdir, counts):
+    import shutil
+
+    first = ev.evaluate(SET1, stage="profile", write=True)
+    shutil.rmtree("outputs")  # the cache still holds path and profile; their files are gone
+    again = ev.evaluate(SET1, stage="profile", write=True)
+    assert Path(again["artifact"]).is_file() and Path("outputs/set1/path.h5").is_file()
+    assert again == first
+    # both came from memory and were written again, not computed again
+    assert counts["path"] == 1 and counts["profile"] == 1
+    with h5py.File("outputs/set1/profile.h5") as f:
+        ident = json.loads(f.attrs["upstream_hashes"])["path"]
+    assert Path(f"outputs/.store/path/{ident}.h5").is_file()

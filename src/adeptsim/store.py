@@ -15,7 +15,7 @@ from __future__ import annotations
 import inspect
 import os
 import shutil
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable
 
@@ -80,7 +80,8 @@ def _upstream(stage: str, case: Case, options: dict, ctx: Context) -> dict[str, 
     ups = {}
     for u in upstream_of(stage, options):
         u_ident = identity(u, case)
-        fresh = u in ctx.explicit or (ctx.cache is not None and u_ident in ctx.cache) or ctx.stored(u, u_ident)
+        in_memory = ctx.cache is not None and u_ident in ctx.cache
+        fresh = u in ctx.explicit or ctx.stored(u, u_ident) or (in_memory and not ctx.write)
         view = ctx.folder / view_name(u, case) if ctx.write and ctx.folder is not None else None
         if not fresh:
             ctx.say(f"running upstream stage '{u}' -> {view if view is not None else f'identity {u_ident}'}")
@@ -107,12 +108,13 @@ def _compute(stage: str, case: Case, options: dict, ctx: Context, dest: Path | N
 
 
 def _write(stage: str, art: Artifact, dest: Path) -> Artifact:
-    """Write the in-memory artefact ``art`` to ``dest`` (atomically) and read it back."""
+    """Write the in-memory artefact ``art`` to ``dest`` (atomically); returns it with its path
+    (the same arrays and JSON as reading the file back, without the read)."""
     path = write_artifact(dest, stage=stage, case_yaml=art.case_yaml, case_hash=art.case_hash,
                           input_hash=art.input_hash, upstream=art.upstream, result=art.result, options=art.options)
     if in_store(path):
         path.chmod(0o444)  # a stored artefact (and its hard-linked views) is not written in place
-    return read_artifact(path, stage)
+    return replace(art, path=path)
 
 
 def obtain(stage: str, case: Case, ctx: Context, options: dict | None = None, *,
@@ -125,12 +127,18 @@ def obtain(stage: str, case: Case, ctx: Context, options: dict | None = None, *,
         return check_artifact(ctx.explicit[stage], stage, case, options)
     ident = identity(stage, case, options)
     art = ctx.cache.get(ident) if reuse and ctx.cache is not None else None
-    if art is not None and (art.path is not None or not ctx.write):
-        return art
-    if art is not None and art.result is not None and ctx.stored(stage, ident) is None:
-        art = _write(stage, art, store_path(ctx.root, stage, ident))  # computed in memory before
-    else:
-        art = _read_stored(stage, ident, ctx) if reuse else None
+    if art is not None and ctx.write:
+        # the memory cache outlives folders: use it for this root only if the store has the file
+        sp = ctx.stored(stage, ident)
+        if sp is not None:
+            art = replace(art, path=sp)
+        elif art.result is not None:  # computed in memory before: write it (and its upstream) here
+            _upstream(stage, case, options, ctx)
+            art = _write(stage, art, store_path(ctx.root, stage, ident))
+        else:
+            art = None
+    elif art is None and reuse:
+        art = _read_stored(stage, ident, ctx)
     if art is None:
         dest = store_path(ctx.root, stage, ident) if ctx.write else None
         art = _compute(stage, case, options, ctx, dest, run_options)
