@@ -51,7 +51,7 @@ def rigid_inverse_dynamics(robot: Robot, X, V, A, *, payload: float = 0.0, gravi
     """Actuator torques ``(n, 2)`` [N m] of the rigid five-bar following ``X, V, A`` ``(n, 2)``.
 
     ``payload`` [kg] is a point mass at the end effector; ``gravity`` ``(2,)`` [m/s^2] the
-    gravitational acceleration (+y away from the base by default, NOTES.md).
+    gravitational acceleration (+y away from the base by default, docs/thesis_account.md).
     """
     Xa = np.atleast_2d(np.asarray(X, dtype=float))
     Va = np.atleast_2d(np.asarray(V, dtype=float))

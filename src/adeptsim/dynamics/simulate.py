@@ -158,7 +158,7 @@ def simulate_cycle(
         Lumped mass at the end effector [kg], >= 0.
     gravity:
         Gravitational acceleration ``(gx, gy)`` [m/s^2]; default ``(0, +9.81)`` (+y away from
-        the base, NOTES.md).
+        the base, docs/thesis_account.md).
     settle_time:
         Hold window after ``t_f`` [s].
     damping_ratio:
