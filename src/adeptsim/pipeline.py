@@ -196,4 +196,4 @@ def cached_stages() -> set[str]:
 
 # ---- running (in adeptsim.store; re-exported here) --------------------------------------------------
 
-from .store import Context, check_artifact, guard_target, obtain, run_for_cli, run_stage  # noqa: E402,F401
+from .store import RUN_OPTIONS, Context, check_artifact, guard_target, obtain, run_for_cli, run_stage  # noqa: E402,F401

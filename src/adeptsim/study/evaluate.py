@@ -144,15 +144,34 @@ def resolve_case(case: Any, overrides: list[str] | None = None):
     raise InputError("case", f"a spec.Case, a YAML path or a dict of case data, got {type(case).__name__}")
 
 
+def _registered_options(stage: str) -> tuple[str, ...] | None:
+    """The keyword options of another registered stage (e.g. ``shape``, ``fecheck``), or None."""
+    import inspect
+
+    from .. import pipeline
+
+    try:
+        fn = pipeline.STAGES[stage].run
+    except KeyError:
+        return None
+    params = inspect.signature(fn).parameters.values()
+    return tuple(p.name for p in params if p.kind is p.KEYWORD_ONLY and p.name not in pipeline.RUN_OPTIONS)
+
+
 def stage_options(stage: str, options: dict | None) -> tuple[str, dict]:
     """The registered stage and its keyword options for ``stage`` and the CLI-like ``options``
     (``ik`` with ``workspace=True`` is the ``workspace`` stage)."""
-    if stage not in OPTIONS:
-        raise InputError("stage", f"unknown stage '{stage}'; allowed: {', '.join(OPTIONS)}")
+    allowed = OPTIONS.get(stage)
+    if allowed is None:
+        allowed = _registered_options(stage)
+    if allowed is None:
+        raise InputError("stage", f"unknown stage '{stage}'; allowed: {', '.join(OPTIONS)} (and registered stages)")
+    if options is not None and not isinstance(options, dict):
+        raise InputError("options", f"a mapping of the stage's options, got {type(options).__name__}")
     opts = dict(options or {})
-    unknown = sorted(set(opts) - set(OPTIONS[stage]))
+    unknown = sorted(set(opts) - set(allowed))
     if unknown:
-        allowed = ", ".join(OPTIONS[stage]) or "none"
+        allowed = ", ".join(allowed) or "none"
         raise InputError("options", f"unknown option(s) {', '.join(unknown)} for stage '{stage}'; allowed: {allowed}")
     if stage == "ik":
         if opts.pop("workspace", False):
