@@ -21,7 +21,9 @@ def connect(workers: int | None, scheduler: str | None, timeout: float = 10.0):
     scheduler at ``scheduler``.  Returns ``(client, cluster or None)``; an unreachable scheduler
     raises :class:`InputError`."""
     import logging
+    import warnings
 
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler:
@@ -32,12 +34,12 @@ def connect(workers: int | None, scheduler: str | None, timeout: float = 10.0):
             raise InputError("--scheduler", f"cannot reach a Dask scheduler at {scheduler} within "
                                             f"{timeout:g} s ({reason})") from None
         return client, None
-    import warnings
-
     n = workers or os.cpu_count() or 1
     logging.getLogger("distributed").setLevel(logging.ERROR)
     try:
-        with warnings.catch_warnings():
+        # the workers' statistical profiler samples every 10 ms in the task's process: off, so
+        # that a case on a worker costs what it costs in-process (the dashboard loses its profile)
+        with warnings.catch_warnings(), dask.config.set({"distributed.worker.profile.enabled": False}):
             # "Port 8787 is already in use ... on port N instead": the link printed says where
             warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, silence_logs=logging.ERROR)
