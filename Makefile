@@ -7,15 +7,18 @@ STAMP := $(VENV)/.installed
 $(PY):
 	python3 -m venv $(VENV)
 
-$(STAMP): $(PY) pyproject.toml
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+# uv (from PyPI) installs the dependencies in parallel, several times faster than pip on
+# this project's many wheels; pip stays the fallback.  setup.py builds the C engine.
+$(STAMP): $(PY) pyproject.toml setup.py src/adeptsim/dynamics/_engine.c
+	$(PY) -m pip install --quiet uv && $(VENV)/bin/uv pip install --quiet --python $(PY) -e '.[test]' \
+	  || $(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
 install: $(STAMP)
 
+# two workers (pytest-xdist), one module's tests on one worker so its shared fixtures run once
 test: $(STAMP)
-	$(PY) -m pytest
+	$(PY) -m pytest -n 2 --dist loadscope
 
 demo: $(STAMP)
 	bash cases/demo.sh $(VENV)/bin/adeptsim
