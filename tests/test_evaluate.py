@@ -97,6 +97,11 @@ def test_batch_over_damping_runs_path_profile_and_ik_once(workdir, counts):
     assert not Path("outputs").exists()  # write=False touches no disk
 
 
+def test_batch_over_payloads_shares_path_profile_and_ik(workdir, counts):
+    out = ev.evaluate_many([(SET1, [f"payload={m}"]) for m in (0.1, 1.0, 6.0)], stage="ik")
+    assert counts == Counter({"path": 1, "profile": 1, "ik": 1}) and out[0] == out[1] == out[2]
+
+
 def test_batch_errors_are_returned_or_raised(workdir, counts):
     cases = [(SET1, ["payload=-1"]), SET1]
     got = ev.evaluate_many(cases, stage="profile", errors="return")

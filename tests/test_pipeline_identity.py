@@ -62,6 +62,12 @@ def test_identity_covers_each_result_changing_option():
     for st in ("path", "profile", "ik"):
         assert pipeline.identity(st, damped) == pipeline.identity(st, case), st
     assert pipeline.identity("simulate", damped) != pipeline.identity("simulate", case)
+    heavier = load_case(SET1, ["payload=6"])
+    for st in ("path", "profile", "ik"):  # the thesis's laws do not read the payload
+        assert pipeline.identity(st, heavier) == pipeline.identity(st, case), st
+    shaped = load_case(SET1, ["profile.shaper={type: zv}"])  # frequency auto: the modal model reads it
+    assert pipeline.identity("profile", load_case(SET1, ["profile.shaper={type: zv}", "payload=6"])) != \
+        pipeline.identity("profile", shaped)
     slower = load_case(SET1, ["profile.cycle_time=0.5"])
     assert pipeline.identity("path", slower) == pipeline.identity("path", case)
     assert pipeline.identity("profile", slower) != pipeline.identity("profile", case)

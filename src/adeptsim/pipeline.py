@@ -30,7 +30,8 @@ STORE = ".store"
 @dataclass(frozen=True)
 class Stage:
     name: str
-    sections: tuple[str, ...]
+    #: the case sections (dotted keys) it reads, or ``case -> sections`` when that depends on the case
+    sections: tuple[str, ...] | Callable[[Case], tuple[str, ...]]
     upstream: tuple[str, ...]
     run: StageFn
     #: ``(case, options) -> dict``: the resolved options that change the result (its identity).
@@ -121,6 +122,13 @@ def upstream_of(stage: str, options: dict | None = None) -> tuple[str, ...]:
     return st.upstream + tuple(u for u in extra if u not in st.upstream)
 
 
+def sections_of(stage: str, case: Case) -> tuple[str, ...]:
+    """The case sections ``stage`` reads for ``case`` (``sections`` may be a function of the
+    case: a law that reads the robot makes the robot an input of ``profile``)."""
+    secs = STAGES[stage].sections
+    return tuple(secs(case)) if callable(secs) else tuple(secs)
+
+
 def option_key(stage: str, case: Case, options: dict | None = None) -> dict:
     """The resolved result-changing options of ``stage`` (part of its identity and its JSON)."""
     st = STAGES[stage]
@@ -134,7 +142,7 @@ def identity(stage: str, case: Case, options: dict | None = None) -> str:
     return _hash({
         "stage": stage,
         "schema_version": SCHEMA_VERSION,
-        "sections": case.section_hash(st.sections),
+        "sections": case.section_hash(sections_of(stage, case)),
         "options": option_key(stage, case, options),
         "upstream": {u: identity(u, case) for u in upstream_of(stage, options)},
     })

@@ -22,8 +22,8 @@ from typing import Any, Callable
 from .artifacts import (Artifact, memory_artifact, peek_attrs, read_artifact, restamp_case,
                         write_artifact)
 from .errors import ArtifactError
-from .pipeline import (STAGES, STORE, case_folder, cached_stages, identity, in_store, option_key, store_path,
-                       upstream_of, view_name)
+from .pipeline import (STAGES, STORE, case_folder, cached_stages, identity, in_store, option_key, sections_of,
+                       store_path, upstream_of, view_name)
 from .spec import Case
 
 
@@ -57,7 +57,7 @@ def check_artifact(path: Path, stage: str, case: Case, options: dict | None = No
     art = read_artifact(path, stage)
     expected = identity(stage, case, options)
     if art.input_hash != expected:
-        secs = ", ".join(STAGES[stage].sections)
+        secs = ", ".join(sections_of(stage, case))
         raise ArtifactError(
             f"{path}: this '{stage}' artefact was made from a different case or options "
             f"(sections {secs}; identity {art.input_hash}, this case needs {expected}); "

@@ -18,6 +18,15 @@ from .common import build_law, build_path, cycle_time_of
 SECTIONS = ("path", "profile", "sampling", "robot", "gravity", "payload")
 
 
+def profile_sections(case: Case) -> tuple[str, ...]:
+    """The sections the profile reads: the robot, payload and gravity only for a law that reads
+    them (so a payload sweep of the thesis's laws reuses one profile)."""
+    p = case.profile
+    reads_robot = (p.law == "time_optimal" or p.jerk_time == "auto"
+                   or (p.shaper is not None and p.shaper.frequency == "auto"))
+    return SECTIONS if reads_robot else SECTIONS[:3]
+
+
 def profile_summary(case: Case, law, path, traj) -> dict:
     """The JSON numbers of a sampled trajectory (shared with ``adeptsim shape``)."""
     t_f = cycle_time_of(case, law)
@@ -32,7 +41,7 @@ def profile_summary(case: Case, law, path, traj) -> dict:
             "path_deviation_m": float(np.max(dev))}
 
 
-@register("profile", sections=SECTIONS, upstream=("path",))
+@register("profile", sections=profile_sections, upstream=("path",))
 def run_profile(case: Case, upstream: dict) -> StageResult:
     # The path artefact has been checked against this case's path section (same hash), so the
     # exact evaluator rebuilt from the case is the one that made it.
