@@ -82,8 +82,8 @@ def memory(folder: Path, n_cases: int) -> None:
     from adeptsim.study.sweep_spec import load_sweep
     from adeptsim.study.sweep_table import read_h5, read_rows
 
-    a = int(round(np.sqrt(n_cases)))
-    b = n_cases // a
+    b = 25 if n_cases % 25 == 0 else int(np.sqrt(n_cases))  # 1000 = 40 x 25, 100 = 4 x 25
+    a = n_cases // b
     sweeps = {
         "modal": {"base": str(SET2), "stage": "modal",
                   "grid": {"payload": [round(float(v), 4) for v in np.linspace(0.0, 8.0, a)],
