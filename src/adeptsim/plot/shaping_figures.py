@@ -43,13 +43,13 @@ def draw_sensitivity(sens: dict, out: Path) -> Path:
         ax.plot(r, 100 * np.asarray(v["residual_ratio"]), "o-", color=f"C{k}", label=f"{name}, elastic model")
         ax.plot(rr, 100 * sensitivity(get_shaper(name), rr), ":", color=f"C{k}", lw=1,
                 label=f"{name}, one undamped mode (closed form)")
-    ax.axhline(5, color="0.5", lw=0.8, ls="--")
+    ax.axhline(5, color="0.5", lw=0.8, ls="--", label="5 % (EI tolerance)")
     ax.set_xlabel("frequency ratio r = f / f_design [-]")
     ax.set_ylabel("residual vibration, shaped / unshaped [%]")
     ax.set_ylim(0, max(60.0, 100 * max(max(v["residual_ratio"]) for v in sens["shapers"].values()) * 1.05))
     ax.set_title(f"Shaper sensitivity, {sens['case']} (modes {sens['modes']}, {sens['space']} space)")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.16))
     return _save(fig, out)
 
 
