@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from scipy.special import fresnel
 
 from adeptsim.errors import InputError
 from adeptsim.path import build_cycle
@@ -58,18 +61,28 @@ def test_table_3_4_lame_and_polar(row, col):
 # The thesis speeds imply L_total = 0.83347 / 2.1875 = 0.38102 m, i.e. a 40.51 mm blend: neither
 # the 41.333 mm of Table 3.1 nor the 41.998 mm of the exact symmetric clothoid pair (which the
 # totals of Tables 4.3 and 4.12 need).  The column is not reproduced; the project reports its own.
-CLOTHOID_PROJECT = {"speed": [0.83999, 0.76799, 0.51199, 0.43885], "accel": [7.4814, 5.0640, 6.7520, 11.5748]}
+# Speeds, closed form: s'_max L_total / t_f with the peak rates 35/16, 2, 4/3, 8/7 of the laws
+# (eqs. 3.20-3.28, tests/test_profile.py) and L_total = 0.4 - 4 x 25 mm + 2 sqrt(2) a / (C + S)
+# (eq. 3.4 with a = 25 mm; the Fresnel integrals of eq. 3.2 at pi/4 are scipy's at sqrt(1/2)).
+_S, _C = fresnel(math.sqrt(0.5))
+CLOTHOID_L_TOTAL = 0.4 - 4 * 0.025 + 2 * math.sqrt(2) * 0.025 / (_C + _S)
+CLOTHOID_SPEED = [r * CLOTHOID_L_TOTAL / 1.0 for r in (35 / 16, 2.0, 4 / 3, 8 / 7)]  # t_f = 1 s
+# REGRESSION VALUE: the accelerations are adeptsim's own output at commit b943c1f, not an
+# independent reference (the peak of |T s'' L + kappa N (s' L)^2| along the clothoid has no
+# closed form here; the thesis column is not reproduced, see above).
+CLOTHOID_PROJECT_ACCEL = [7.4814, 5.0640, 6.7520, 11.5748]
 
 
 @pytest.mark.parametrize("row", range(4), ids=[f"{n}{p.get('accel_fraction', '')}" for n, p in PROFILES])
 def test_table_3_4_clothoid_column_is_computed(row):
+    """Speed against its closed form; acceleration a REGRESSION VALUE (adeptsim's own output)."""
     ref = load()["table_3_4"]
     name, params = PROFILES[row]
     path = chapter3_path("clothoid")
     speed, accel = table_speed_accel(path, get_law(name, **params))
     assert np.isfinite(speed) and np.isfinite(accel)
-    assert speed == pytest.approx(CLOTHOID_PROJECT["speed"][row], abs=1e-5)
-    assert accel == pytest.approx(CLOTHOID_PROJECT["accel"][row], abs=1e-4)
+    assert speed == pytest.approx(CLOTHOID_SPEED[row], abs=1e-5)  # closed form (above)
+    assert accel == pytest.approx(CLOTHOID_PROJECT_ACCEL[row], abs=1e-4)  # REGRESSION VALUE (above)
     # the speed ratio to the thesis is the path-length ratio (speed = s'_max L_total); the
     # thesis's bang-bang speeds are all ~0.14 % low (its sampled peak misses eta = 1/2)
     if name != "bangbang":
