@@ -15,6 +15,7 @@ the peak resident memory of the client and of the largest worker.
     .venv/bin/python bench/bench_sweep.py            # both (long: the full 200-case sweep)
     .venv/bin/python bench/bench_sweep.py --quick    # 12 simulate cases, 100-case memory sweeps
     .venv/bin/python bench/bench_sweep.py --speed-only / --memory-only
+    .venv/bin/python bench/bench_sweep.py --speed-only --grid 5 4      # 40 simulate cases
 """
 
 from __future__ import annotations
@@ -77,7 +78,7 @@ def speed(folder: Path, n_payload: int, n_tf: int) -> None:
     print(f"  ratio per case 1 worker / in-process  = {r1in:.3f}   (target <= 1.15: {'met' if r1in <= 1.15 else 'NOT met'})")
 
 
-def memory(folder: Path, n_cases: int) -> None:
+def memory(folder: Path, n_cases: int, stages: list[str]) -> None:
     from adeptsim.study.sweep import run_sweep
     from adeptsim.study.sweep_spec import load_sweep
     from adeptsim.study.sweep_table import read_h5, read_rows
@@ -92,7 +93,7 @@ def memory(folder: Path, n_cases: int) -> None:
                "grid": {"profile.cycle_time": [round(float(v), 4) for v in np.linspace(0.3, 0.6, b)],
                         "payload": [round(float(v), 4) for v in np.linspace(0.1, 6.0, a)]}},
     }
-    for stage, data in sweeps.items():
+    for stage, data in ((k, v) for k, v in sweeps.items() if k in stages):
         sweep = load_sweep(_sweep_file(folder, f"mem-{stage}", data))
         t0 = time.perf_counter()
         s = run_sweep(sweep, folder / f"mem-{stage}", workers=2, out_root=folder / f"mem-root-{stage}")
@@ -112,14 +113,18 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="12 simulate cases and 100-case memory sweeps")
     ap.add_argument("--speed-only", action="store_true")
     ap.add_argument("--memory-only", action="store_true")
+    ap.add_argument("--grid", nargs=2, type=int, metavar=("N_PAYLOAD", "N_CYCLE_TIME"),
+                    help="size of the speed sweep (x 2 laws) instead of 10 x 10")
+    ap.add_argument("--memory-cases", type=int, default=None, help="cases of each memory sweep (default 1000)")
+    ap.add_argument("--memory-stages", nargs="+", default=["modal", "ik"], choices=["modal", "ik"])
     ap.add_argument("--keep", action="store_true", help="keep the scratch folder")
     args = ap.parse_args()
     folder = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
     try:
         if not args.memory_only:
-            speed(folder, *((3, 2) if args.quick else (10, 10)))
+            speed(folder, *(args.grid or ((3, 2) if args.quick else (10, 10))))
         if not args.speed_only:
-            memory(folder, 100 if args.quick else 1000)
+            memory(folder, args.memory_cases or (100 if args.quick else 1000), args.memory_stages)
     finally:
         if args.keep:
             print(f"scratch folder: {folder}")
