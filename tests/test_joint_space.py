@@ -89,7 +89,8 @@ def test_placement_reachable_for_every_combination(blend, law_name):
     # the default placement stays far from both singularities: min figures along the cycle
     assert m["serial"].min() > 0.78
     assert m["parallel"].min() > 0.9
-    assert m["transmission"].min() == pytest.approx(0.6409, abs=5e-4)  # at (0, 0.30)
+    # at (0, 0.30); 0.6409 is the hand calculation transmission_by_hand of tests/test_kinematics.py
+    assert m["transmission"].min() == pytest.approx(0.6409, abs=5e-4)
     assert np.abs(np.diff(js["q"], axis=0)).max() < 1e-3  # continuous (q11 crosses pi)
 
 

@@ -251,10 +251,29 @@ def thesis_placement(n_per_mm: int = 4):
     return np.linspace(0, 1, len(X)), X
 
 
+def transmission_by_hand(X=(0.0, 0.30), robot: Robot = ROBOT) -> float:
+    """1 / cond(J) at X from the velocity loop of each leg, independent of adeptsim.kinematics:
+    elbow by the law of cosines (working mode: elbows outwards), then differentiating
+    X = E_i + l2 u_i gives u_i . Xd = l1 (u_i . n_i) qd_i1, so J = [u_1; u_2]^-1 diag(l1 u_i . n_i)."""
+    l1, l2, a = robot.proximal.length, robot.distal.length, robot.base_offset
+    X = np.asarray(X, dtype=float)
+    rows, diag = [], []
+    for b, side in ((-a, 1.0), (a, -1.0)):
+        d = X - (b, 0.0)
+        r = np.hypot(*d)
+        q = np.arctan2(d[1], d[0]) + side * np.arccos((l1**2 + r**2 - l2**2) / (2 * l1 * r))
+        u = (X - (b + l1 * np.cos(q), l1 * np.sin(q))) / l2
+        rows.append(u)
+        diag.append(l1 * (u @ (-np.sin(q), np.cos(q))))
+    return float(1.0 / np.linalg.cond(np.linalg.solve(np.array(rows), np.diag(diag))))
+
+
 def test_thesis_placement_is_reachable_and_well_conditioned():
     t, X = thesis_placement()
     m = check_reachable(ROBOT, t, X)
-    # min conditioning figure along the placement (reported): about 0.641 at (0, 0.30)
+    # min conditioning figure along the placement: at (0, 0.30), where the hand calculation
+    # above gives 0.64089 (the literal 0.6409 is that value rounded)
+    assert transmission_by_hand((0.0, 0.30)) == pytest.approx(0.6409, abs=5e-5)
     assert m["transmission"].min() == pytest.approx(0.6409, abs=5e-4)
     assert m["serial"].min() > 0.78 and m["parallel"].min() > 0.9
     assert np.abs(np.diff(m["q"], axis=0)).max() < 0.01
