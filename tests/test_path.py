@@ -9,6 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
+from scipy.special import fresnel
 
 from adeptsim.errors import InputError
 from adeptsim.path import BLENDS, ClothoidBlend, CyclePath, LameBlend, PolarBlend, build_cycle
@@ -59,8 +60,15 @@ def test_table_3_1_symmetric_clothoid():
 
 
 def test_unsymmetric_clothoid_e44():
-    # docs/thesis_account.md: d = 25 mm, e = 44 mm gives "about 56.7 mm" (loose check).
-    assert ClothoidBlend(25 * MM, 44 * MM).length / MM == pytest.approx(56.7, abs=0.2)
+    """d = 25 mm, e = 44 mm.  56.7 mm is a REGRESSION VALUE (adeptsim's own 56.692 mm, rounded);
+    the independent check is the total path length 0.3751 m of Table 4.12 (extended clothoid)."""
+    length = ClothoidBlend(25 * MM, 44 * MM).length
+    # REGRESSION VALUE: adeptsim's own output at commit b943c1f, not an independent reference
+    assert length / MM == pytest.approx(56.7, abs=0.2)
+    # Table 4.12: L_total = 400 mm - 2 (d + e) + 2 x blend, so blend = (0.3751 - 0.4 + 2 x 0.069) / 2
+    # = 56.55 mm (printed to 0.1 mm of L_total; the same loose 0.2 mm)
+    implied = (load()["table_4_12"]["total_path_length"][3] - 0.4 + 2 * (25 + 44) * MM) / 2
+    assert length == pytest.approx(implied, abs=0.2 * MM)
 
 
 def test_clothoid_ray_ratio_limit():
@@ -78,6 +86,9 @@ def test_clothoid_ray_ratio_limit():
     assert _f(0.0, d, below) < 0.0 < _f(math.pi / 2, d, below)
     assert _f(0.0, d, above) > 0.0 and _f(math.pi / 2, d, above) > 0.0
     near = ClothoidBlend(d, below)  # still a valid pair, one clothoid nearly vanishes
+    # closed form of the limit: a single clothoid turning pi/2 over length L ends at
+    # (L C_std(1), L S_std(1)) (scipy's Fresnel integrals), so d = L S_std(1): L = d / S_std(1) = 57.044 mm
+    assert d / fresnel(1.0)[0] / MM == pytest.approx(57.04, abs=0.005)
     assert near.theta0 < 1e-5 and near.length / MM == pytest.approx(57.04, abs=0.01)
     with pytest.raises(InputError) as exc:
         ClothoidBlend(d, above)
