@@ -36,7 +36,6 @@ import hashlib
 import json
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Callable
 
 from ..errors import AdeptError, InputError
@@ -207,8 +206,6 @@ def open_storage(url: str):
 
     sqlite = url.startswith("sqlite")
     kwargs = {"connect_args": {"timeout": 120}} if sqlite else {}
-    db = Path(url.split(":///", 1)[1]) if sqlite and ":///" in url else None
-    new_db = db is not None and str(db) not in ("", ":memory:") and not db.exists()
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
@@ -217,15 +214,15 @@ def open_storage(url: str):
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
         raise InputError("--storage", f"cannot open storage '{url}' ({exc.__class__.__name__}: {first[:160]})") from None
     if sqlite:
-        _sqlite_pragmas(storage.engine, wal=new_db)
+        _sqlite_pragmas(storage.engine)
     return storage
 
 
-def _sqlite_pragmas(engine, wal: bool) -> None:
+def _sqlite_pragmas(engine) -> None:
     """Commits without a full fsync each (``synchronous=NORMAL``): a trial writes a dozen small
-    rows, and on a busy disk a synced commit costs tens of ms.  A study database this command
-    creates is put in WAL mode (readers and the ``--jobs`` writers do not block each other);
-    an existing database keeps its journal mode."""
+    rows, and on a busy disk a synced commit costs tens of ms.  The journal mode is left as it
+    is (a rollback journal), so that a database this command only reads stays byte for byte
+    the same."""
     from sqlalchemy import event
 
     @event.listens_for(engine, "connect")
@@ -235,9 +232,6 @@ def _sqlite_pragmas(engine, wal: bool) -> None:
         cur.close()
 
     engine.dispose()  # the connections opened while creating the tables get the pragma too
-    if wal:
-        with engine.connect() as conn:
-            conn.exec_driver_sql("PRAGMA journal_mode=WAL")
 
 
 def check_study(storage, name: str, fp: str, url: str) -> bool:
