@@ -44,7 +44,7 @@ def test_path_json_and_artifact(workdir, runner):
     assert res.exit_code == 0, res.stderr
     out = json.loads(res.stdout)
     assert set(out) >= {"total_length_m", "blend_length_m"}
-    # two corners of 42.156 mm replace 2 x (25 + 25) mm of legs: L_total = 0.4 - 2*0.05 + 2*0.042156
+    # two corners of 42.156 mm (Table 3.1, Lame) replace 2 x (25 + 25) mm of legs: L_total = 0.4 - 2*0.05 + 2*0.042156
     assert out["total_length_m"] == pytest.approx(0.4 - 0.1 + 2 * 0.042156, abs=2e-5)
     f = workdir / "outputs/set1/path.h5"
     with h5py.File(f) as h:
@@ -82,7 +82,7 @@ def test_set_overrides_get_their_own_folder(workdir, runner):
     assert res.exit_code == 0, res.stderr
     dirs = sorted(p.name for p in (workdir / "outputs").iterdir() if not p.name.startswith("."))  # .store
     assert dirs[0] == "set1" and len(dirs) == 2 and dirs[1].startswith("set1-")
-    assert json.loads(res.stdout)["blend_length_m"] == pytest.approx(0.041106, abs=1e-5)
+    assert json.loads(res.stdout)["blend_length_m"] == pytest.approx(0.041106, abs=1e-5)  # Table 3.1, polar
 
 
 def test_stale_upstream_is_rerun(workdir, runner):

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy.integrate import quad
 
 from adeptsim.model.links import distal_model, link_model, proximal_model
 from adeptsim.model.shapes import TABLE_2_1, AxialModes, BendingModes
@@ -48,6 +49,8 @@ def test_bending_mass_matrix_eq_2_54(prox):
     # Erratum: the printed third-mode couplings 0.2586 and 0.03587 l come from the rounded
     # Table 2.1 coefficients; the exact mode gives 2 / (alpha_3 l) = 0.2546 and 0.03244 l
     assert M[1, 5] == pytest.approx(2 / 7.854757, rel=1e-6)
+    # closed form: int xi phi_3 = phi_3''(0) / (alpha_3 l)^4 (phi'''' = (alpha_3 l)^4 phi integrated by
+    # parts, free end) = 2 |a_3| / (alpha_3 l)^2 = 2 x 1.000777 / 7.854757^2 = 0.032442
     assert M[2, 5] / l == pytest.approx(0.03244, abs=1e-5)
 
 
@@ -58,7 +61,14 @@ def test_printed_third_mode_entries_come_from_rounded_table_2_1():
     assert M[1, 5] == pytest.approx(0.2586, abs=1e-4)  # eq. 2.54
     assert M[2, 5] / L1 == pytest.approx(0.03587, abs=1e-5)  # eq. 2.54
     assert M[5, 5] == pytest.approx(1.006, abs=5e-4)  # delta_2 of eq. 2.54
-    # ... but not the 3952 of eq. 2.55 either (printed value unexplained; erratum)
+    # ... but not the 3952 of eq. 2.55 either (printed value unexplained; erratum).  3828 is
+    # int (phi_3'')^2 of the rounded mode, by scipy quad (independent of the module's quadrature):
+    a3, b3 = TABLE_2_1[2]
+
+    def d2(x):  # phi_3'' of eq. 2.4 with the rounded Table 2.1 (a_3, alpha_3 l)
+        return b3**2 * (-np.sin(b3 * x) - a3 * np.cos(b3 * x) - np.sinh(b3 * x) - a3 * np.cosh(b3 * x))
+
+    assert quad(lambda x: d2(x) ** 2, 0.0, 1.0, epsabs=1e-10)[0] == pytest.approx(3828, abs=1)  # 3827.86
     assert lm.stiffness_integrals[2, 2] == pytest.approx(3828, abs=1)
 
 
@@ -165,4 +175,4 @@ def test_first_moment_and_tip(prox):
     assert c[0] == pytest.approx(L1 / 2)
     assert c[1] == pytest.approx(1e-3 * 2 / 1.875104, rel=1e-5)  # int phi_1 = 2 / (alpha_1 l)
     tip = prox.tip_displacement(q)
-    assert tip[0] == 0.0 and tip[1] == pytest.approx(1e-3 * 2 * 1.362221, rel=1e-5)
+    assert tip[0] == 0.0 and tip[1] == pytest.approx(1e-3 * 2 * 1.362221, rel=1e-5)  # phi_1(1) = 2 |a_1|
