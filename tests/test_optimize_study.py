@@ -204,10 +204,10 @@ def test_a_users_best_yaml_is_not_overwritten(case_file, runner, fake, workdir):
 @pytest.mark.slow
 def test_real_study_best_yaml_reproduces_with_simulate(workdir, runner):
     data = yaml.safe_load(open("cases/optimize/adept_6kg.yaml"))
-    data["optimize"].update(space={"profile.cycle_time": {"low": 0.42, "high": 0.46}}, trials=2)
+    data["optimize"].update(space={"profile.cycle_time": {"low": 0.42, "high": 0.46}}, trials=2, constraints={})
     data["simulation"]["settle_time"] = 0.05
     (workdir / "real.yaml").write_text(yaml.safe_dump(data))
-    res = cli(runner, "optimize", "real.yaml", "--no-figures", "--json", "--set", "optimize.constraints={}")
+    res = cli(runner, "optimize", "real.yaml", "--no-figures", "--json")
     assert res.exit_code == 0, res.stderr
     s = json.loads(res.stdout)
     assert s["n_trials"] == 2 and s["best"] is not None
