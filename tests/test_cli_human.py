@@ -13,6 +13,8 @@ from adeptsim.cli.human import format_metrics, format_value, number
 from cli_helpers import run
 
 
+# The inputs are realistic values taken from adeptsim's output; what is checked is only the
+# formatting (3 significant digits, one scale per group), which the expected text follows by hand.
 @pytest.mark.parametrize("key, value, text", [
     ("dt_s", 4.999999999999449e-05, "50 us"),                       # the 50 us step, float noise dropped
     ("settling_time_s", None, "not within the window"),

@@ -50,7 +50,7 @@ def test_linear_deflection_is_reciprocal_and_close():
     np.testing.assert_allclose(dx[:, 1], dy[:, 0], rtol=1e-10, atol=1e-18)
     dxn, _ = modal.static_deflection(ROBOT, X, [100.0, 0.0])
     np.testing.assert_allclose(dxn, dx, atol=2e-8)  # geometric nonlinearity ~0.01 um
-    # example of docs/thesis_account.md: [0.5, 0.1], Fx = 100 N -> (15.08, -14.05) um
+    # example of docs/thesis_account.md: [0.5, 0.1], Fx = 100 N -> (15.08, -14.05) um (Table 2.5, AMM, rounded)
     np.testing.assert_allclose(dx[0] * 1e6, [15.08, -14.05], atol=0.01)
     # q_e = K^-1 J_x^T F, energy balance F.dX = q_e^T K q_e
     K = mm.build_mechanism(ROBOT).stiffness

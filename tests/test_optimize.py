@@ -130,6 +130,7 @@ def test_constraint_violations_follow_the_limits():
     m = {"max_torque": 60.0, "max_joint_rate": 5.0, "min_transmission": 0.25, "settled": 0.0}
     assert opt.constraint_names(c.optimize.constraints) == [
         "max_torque_nm", "max_joint_rate_rad_s", "min_transmission", "settled"]
+    # by hand: (60 - 50) / 50, (5 - 10) / 10, (0.5 - 0.25) / 0.5, 1 - settled
     assert opt.constraint_values(m, c.optimize.constraints) == pytest.approx([0.2, -0.5, 0.5, 1.0])
     m.update(max_torque=50.0, min_transmission=0.5, settled=1.0)
     assert all(v <= 0 for v in opt.constraint_values(m, c.optimize.constraints))
@@ -189,8 +190,9 @@ def test_total_time_charges_the_settling_time():
     try:
         fake.ts = 0.05
         m = opt.design_metrics(data)
+        # by hand: cycle 0.43 s + settling 0.05 s; the larger of the fake torques
         assert m["total_time"] == pytest.approx(0.48) and m["settled"] == 1.0 and m["max_torque"] == 12.0
-        fake.ts = None  # not settled within simulation.settle_time = 0.2 s
+        fake.ts = None  # not settled within simulation.settle_time = 0.2 s: 0.43 + 0.2 s
         m = opt.design_metrics(data)
         assert m["total_time"] == pytest.approx(0.63) and m["settled"] == 0.0 and math.isnan(m["settling_time"])
     finally:

@@ -61,6 +61,7 @@ def test_shape_command_writes_the_sensitivity(workdir, runner):
     js = json.loads(res.stdout)
     assert js["ratios"] == [1.0] and js["modes"] == [1] and js["space"] == "task"
     zv = js["shapers"]["zv"]
-    assert abs(zv["shaper_duration_s"] - 0.0085) < 3e-4          # half a period of mode 1 (~59 Hz)
+    # half a period of mode 1: thesis section 4.2.1 gives 58 +/- 1 Hz with 6 kg, 1 / (2 f1) = 8.5-8.8 ms
+    assert abs(zv["shaper_duration_s"] - 0.0085) < 3e-4
     assert zv["modal_ratio"][0][0] < 0.2                          # mode 1 cancelled at r = 1
     assert list(Path("outputs").rglob("shape*.h5"))
