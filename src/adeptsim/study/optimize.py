@@ -285,7 +285,7 @@ def run_trials(case, storage, name: str, *, worker: int = 0,
     from optuna.study import MaxTrialsCallback
     from optuna.trial import TrialState
 
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    optuna.logging.set_verbosity(optuna.logging.ERROR)  # a trial failed by Ctrl-C is reported by the CLI
     total = case.optimize.trials
     study = load_or_create(case, storage, name, worker)
     remaining = total - finished(study)
