@@ -101,7 +101,7 @@ def test_resume_completes_the_requested_trials_without_repeating(case_file, fake
 
 def test_same_seed_same_trials_and_best(case_file, fake, tmp_path):
     case = load_case(case_file)
-    a, b, c = run(case, tmp_path / "a", figures=False), run(case, tmp_path / "b", figures=False), None
+    a, b = run(case, tmp_path / "a", figures=False), run(case, tmp_path / "b", figures=False)
     pa, pb = _params(tmp_path / "a" / "study.db"), _params(tmp_path / "b" / "study.db")
     assert pa == pb and a["best"] == b["best"]
     assert (tmp_path / "a" / "best.yaml").read_text() == (tmp_path / "b" / "best.yaml").read_text()
