@@ -222,3 +222,12 @@ def test_real_study_best_yaml_reproduces_with_simulate(workdir, runner):
     assert best["total_time"] == best["cycle_time"] + (t_s if t_s is not None else 0.05)
     # the fastest feasible design is the fast end of the (total time, peak torque) front
     assert best["total_time"] == min(p["metrics"]["total_time"] for p in s["pareto"])
+
+
+def test_more_trials_by_set_extend_the_same_study(case_file, runner, fake, workdir):
+    for n in (3, 5):
+        res = cli(runner, "optimize", case_file, "--no-figures", "--json", "--set", f"optimize.trials={n}")
+        assert res.exit_code == 0, res.stderr
+        assert json.loads(res.stdout)["n_trials"] == n
+    assert len(fake) == 5  # the three of the first run were not repeated
+    assert [p.name for p in (workdir / "outputs").iterdir()] == ["adept_6kg"]

@@ -42,7 +42,7 @@ def optimize_cmd(
 
             raise InputError("optimize", "this case has no optimize section; see `adeptsim schema` (optimize.space, "
                                          "objectives, constraints, trials)")
-        out_dir = Path(out) if out is not None else output_dir(c, sets)
+        out_dir = Path(out) if out is not None else _default_out(case, sets, output_dir, load_case)
         from .guards import check_writable  # before any computation: a folder that cannot be written
         check_writable(out_dir, kind="folder", option="--out" if out is not None else "output folder")
         with ProgressBar("optimize") as bar:
@@ -62,6 +62,17 @@ def optimize_cmd(
         sys.stdout.write(json.dumps(summary) + "\n")
         return
     _print_summary(summary, out_dir, time.monotonic() - t0)
+
+
+#: Overrides that continue a study rather than define another one (the folder stays).
+_RUN_KEYS = ("optimize.trials", "optimize.seed", "optimize.sampler")
+
+
+def _default_out(case_file: Path, sets: list[str], output_dir, load_case) -> Path:
+    """``outputs/<name>`` (or the folder of the case as overridden), ignoring ``--set`` of the
+    trial count, seed or sampler: ``--set optimize.trials=500`` extends the same study."""
+    kept = [s for s in sets if s.split("=", 1)[0].strip() not in _RUN_KEYS]
+    return output_dir(load_case(case_file, kept), kept, base=load_case(case_file) if kept else None)
 
 
 def _print_summary(s: dict, out_dir: Path, wall: float) -> None:
