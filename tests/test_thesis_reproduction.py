@@ -72,7 +72,8 @@ def test_table_3_1_blend_lengths(thesis):
     rows = {r["row"].split(" (")[0]: r for r in _rows(thesis, "3.1")}
     for name in ("Lamé", "polar", "extended Lamé"):
         assert abs(rows[name]["ours"] - rows[name]["thesis"]) < 0.01, rows[name]
-    # the symmetric clothoid of exact Fresnel integrals is not the printed 41.333 mm (docs/thesis_account.md)
+    # the symmetric clothoid of exact Fresnel integrals is not the printed 41.333 mm (docs/thesis_account.md);
+    # closed form 41.998 mm = sqrt(2) x 25 mm / (C + S) at pi/4 (eq. 3.4, tests/test_path.py)
     assert abs(rows["clothoid"]["ours"] - 41.998) < 0.01
 
 
