@@ -37,9 +37,14 @@ def connect(workers: int | None, scheduler: str | None, timeout: float = 10.0):
     n = workers or os.cpu_count() or 1
     logging.getLogger("distributed").setLevel(logging.ERROR)
     try:
-        # the workers' statistical profiler samples every 10 ms in the task's process: off, so
-        # that a case on a worker costs what it costs in-process (the dashboard loses its profile)
-        with warnings.catch_warnings(), dask.config.set({"distributed.worker.profile.enabled": False}):
+        # So that a case on a worker costs what it costs in-process: no statistical profiler
+        # (it samples the task's stack every 10 ms), and glibc's malloc left as it is: Dask sets
+        # MALLOC_TRIM_THRESHOLD_ for its workers, which switches off glibc's dynamic mmap
+        # threshold, so every numpy temporary is mapped and unmapped again (1.6 x the CPU time
+        # of a simulate case here).
+        no_overhead = {"distributed.worker.profile.enabled": False,
+                       "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+        with warnings.catch_warnings(), dask.config.set(no_overhead):
             # "Port 8787 is already in use ... on port N instead": the link printed says where
             warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, silence_logs=logging.ERROR)
