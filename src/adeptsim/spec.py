@@ -367,7 +367,9 @@ class Case(_Model):
         return _hash_obj(self.model_dump(mode="json"))
 
     def to_yaml(self) -> str:
-        return yaml.safe_dump(self.model_dump(mode="json"), sort_keys=False)
+        # libyaml's dumper where PyYAML has it: the same text as safe_dump, faster
+        return yaml.dump(self.model_dump(mode="json"), Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper),
+                         sort_keys=False)
 
 
 def _hash_obj(obj: Any) -> str:

@@ -10,7 +10,7 @@ from __future__ import annotations
 from fractions import Fraction
 from typing import Any, Iterable, Sequence
 
-import yaml
+from ..artifacts import case_data
 
 BLEND_NAMES = {"lame": "Lamé", "clothoid": "Clothoid pair", "polar": "Polar polynomial",
                "sharp": "Sharp corner"}
@@ -24,7 +24,7 @@ LAW_COLOURS = {("poly7", None): "C0", ("bangbang", None): "C1", ("trapezoid", 0.
 
 def case_of(art) -> dict:
     """The resolved case of an artefact as a dict."""
-    return yaml.safe_load(art.case_yaml) or {}
+    return case_data(art.case_yaml)
 
 
 def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:

@@ -16,9 +16,8 @@ import io
 import json
 from pathlib import Path
 
-import yaml
 
-from ..artifacts import read_artifact
+from ..artifacts import case_data, read_artifact
 from ..errors import ArtifactError
 from .index import collect_artifacts, law_label, path_label
 
@@ -74,7 +73,7 @@ def collect_rows(inputs: list[Path], stage: str | None = None) -> tuple[list[str
     if len(stages) > 1:
         counts = ", ".join(f"{s}: {sum(a.stage == s for a in arts)}" for s in stages)
         raise ArtifactError(f"a mix of stages ({counts}); choose one with --stage")
-    cases = [yaml.safe_load(a.case_yaml) for a in arts]
+    cases = [case_data(a.case_yaml) for a in arts]
     flats = [flat_case(c) for c in cases]
     keys = sorted({k for f in flats for k in f} - {"name"})
     differing = [k for k in keys if len({json.dumps(f.get(k), sort_keys=True) for f in flats}) > 1]

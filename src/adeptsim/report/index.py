@@ -9,9 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
 
-from ..artifacts import SCHEMA_VERSION, Artifact, read_artifact
+from ..artifacts import SCHEMA_VERSION, Artifact, case_data, read_artifact
 from ..errors import ArtifactError
 
 PROFILES = ("poly7", "bangbang", "trapezoid_1_4", "trapezoid_1_8")
@@ -150,7 +149,7 @@ def build_index(paths: list[Path], *, stages: tuple[str, ...] | None = None) -> 
         versions.add(art.schema_version)
         if stages is not None and art.stage not in stages:
             continue
-        case = yaml.safe_load(art.case_yaml)
+        case = case_data(art.case_yaml)
         idx.entries.append(Entry(art, case, path_label(case["path"]["blend"]),
                                  law_label(case["profile"]), studies(case)))
     if versions - {SCHEMA_VERSION}:

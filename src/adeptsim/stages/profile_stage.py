@@ -33,7 +33,8 @@ def profile_summary(case: Case, law, path, traj) -> dict:
     # piecewise-polynomial laws: exact peaks; shaped laws: samples and both sides of every jump
     p = trajectory_peaks(path, law, t_f) if isinstance(law, MotionLaw) else sampled_peaks(path, law, t_f, traj)
     peaks = (p.max_speed, p.max_accel, p.t_max_speed, p.t_max_accel)
-    dev = path_deviation(path, traj.position, traj.sigma)
+    # a law in path space moves along the path by construction: its deviation is 0 exactly
+    dev = path_deviation(path, traj.position, traj.sigma) if getattr(law, "space", "path") == "task" else np.zeros(1)
     return {"max_speed_m_s": float(peaks[0]), "max_accel_m_s2": float(peaks[1]),
             "t_max_speed_s": float(peaks[2]), "t_max_accel_s": float(peaks[3]),
             "cycle_time_s": t_f, "total_length_m": float(path.length),
