@@ -1,14 +1,18 @@
-"""Every kind of bad input, through the installed command in a subprocess (issue 13, input half).
+"""Every kind of bad input, through the command line in a process of its own (issue 13, input half).
 
 Each case runs in a fresh folder holding a copy of ``cases/`` and must end with exit code 2,
 exactly one line on stderr (``adeptsim: error: ...``, with the expected words), no traceback,
 and no new file anywhere in the folder (so none under ``outputs/``).  Each case uses the
-cheapest stage that shows its error; one pytest case per input, so pytest-xdist spreads them.
-The interrupts at start-up end with exit 130 and the interrupt line instead.
+cheapest stage that shows its error.  Each runs the console script's entry point in a process
+forked for it from a zygote that imported ``adeptsim.cli`` once (``tests/cli_zygote.py``: a
+separate process per input, without 64 interpreter start-ups); one case also runs through the
+installed ``adeptsim`` command, and the interrupts at start-up (exit 130 and the interrupt
+line) run as real subprocesses, since they test the start-up itself.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import signal
@@ -47,9 +51,29 @@ def files_in(folder: Path) -> set[Path]:
 
 
 def run_cli(folder: Path, args: list[str], timeout: float = 120) -> subprocess.CompletedProcess:
+    """The installed ``adeptsim`` command in a subprocess."""
     env = dict(os.environ, COLUMNS="200")
     return subprocess.run(adeptsim_cmd() + args, cwd=folder, capture_output=True, text=True,
                           timeout=timeout, env=env)
+
+
+@pytest.fixture(scope="module")
+def zygote():
+    proc = subprocess.Popen([sys.executable, str(REPO / "tests" / "cli_zygote.py")], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True)
+    yield proc
+    proc.stdin.close()
+    proc.wait(timeout=60)
+
+
+def run_forked(zygote, folder: Path, args: list[str], scratch: Path) -> subprocess.CompletedProcess:
+    """``adeptsim ARGS`` in a process forked from the zygote (module docstring)."""
+    out, err = scratch / "stdout", scratch / "stderr"
+    zygote.stdin.write(json.dumps({"cwd": str(folder), "args": args, "out": str(out), "err": str(err),
+                                   "env": {"COLUMNS": "200"}}) + "\n")
+    zygote.stdin.flush()
+    code = json.loads(zygote.stdout.readline())["code"]
+    return subprocess.CompletedProcess(args, code, out.read_text(), err.read_text())
 
 
 def sets(*overrides: str) -> list[str]:
@@ -146,12 +170,7 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize("text,args,needles", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
-def test_bad_input_ends_in_one_line_exit_2_and_no_file(folder, text, args, needles):
-    if text is not None:
-        (folder / BAD).write_text(text)
-    before = files_in(folder)
-    res = run_cli(folder, args)
+def _check_bad_input(res, folder, before, needles):
     lines = res.stderr.strip().splitlines()
     assert res.returncode == 2, (res.returncode, res.stderr)
     assert "Traceback" not in res.stderr
@@ -161,6 +180,23 @@ def test_bad_input_ends_in_one_line_exit_2_and_no_file(folder, text, args, needl
     assert "[+" not in lines[0]  # every error listed, none hidden
     assert files_in(folder) == before, files_in(folder) - before
     assert not (folder / "outputs").exists() or not any(p.is_file() for p in (folder / "outputs").rglob("*"))
+
+
+@pytest.mark.parametrize("text,args,needles", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
+def test_bad_input_ends_in_one_line_exit_2_and_no_file(folder, zygote, tmp_path_factory, text, args, needles):
+    if text is not None:
+        (folder / BAD).write_text(text)
+    before = files_in(folder)
+    _check_bad_input(run_forked(zygote, folder, args, tmp_path_factory.mktemp("io")), folder, before, needles)
+
+
+@pytest.mark.parametrize("case", [CASES[0], CASES[-1]], ids=[CASES[0][0], CASES[-1][0]])
+def test_the_installed_command_fails_the_same_way(folder, case):
+    _, text, args, needles = case
+    if text is not None:
+        (folder / BAD).write_text(text)
+    before = files_in(folder)
+    _check_bad_input(run_cli(folder, args), folder, before, needles)
 
 
 def test_a_partial_section_keeps_the_other_defaults(folder):
