@@ -36,18 +36,12 @@ from pathlib import Path
 
 import numpy as np
 
+from adeptsim.report.reproduce import LAWS as _LAWS
+from adeptsim.report.reproduce import PATHS
+
 REPO = Path(__file__).resolve().parents[1]
 CASES = REPO / "cases" / "thesis"
-PATHS = {
-    "lame": ["path.blend.type=lame", "path.blend.d=0.025", "path.blend.e=0.025"],
-    "clothoid": ["path.blend.type=clothoid", "path.blend.d=0.025", "path.blend.e=0.025"],
-    "polar": ["path.blend.type=polar", "path.blend.d=0.025", "path.blend.e=0.025"],
-    "lame_ext": ["path.blend.type=lame", "path.blend.d=0.025", "path.blend.e=0.175"],
-    "clothoid_ext": ["path.blend.type=clothoid", "path.blend.d=0.025", "path.blend.e=0.044"],
-}
-LAWS = (["profile.law=poly7"], ["profile.law=bangbang"],
-        ["profile.law=trapezoid", "profile.accel_fraction=0.25"],
-        ["profile.law=trapezoid", "profile.accel_fraction=0.125"])
+LAWS = tuple(_LAWS.values())
 
 
 def _prepare(name: str, overrides: list[str]):

@@ -2,17 +2,9 @@
 # `make demo`: the main job on a thesis case, with a short human-readable summary.
 set -euo pipefail
 ADEPTSIM=${1:-${ADEPTSIM:-}}
-# The adeptsim command: $ADEPTSIM if set, else this clone's .venv (made by `make demo` or
-# `make test`), else adeptsim on PATH; no venv needs to be activated.
+# The adeptsim command (cases/find_adeptsim.sh): $ADEPTSIM, else this clone's .venv, else PATH.
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-if [[ -z ${ADEPTSIM:-} ]]; then
-  if [[ -x $repo/.venv/bin/adeptsim ]]; then ADEPTSIM=$repo/.venv/bin/adeptsim
-  elif command -v adeptsim >/dev/null 2>&1; then ADEPTSIM=adeptsim
-  else echo "adeptsim not found: run 'make demo' in $repo (creates .venv) or set ADEPTSIM" >&2; exit 127
-  fi
-fi
-adeptsim=$ADEPTSIM
-[[ $adeptsim == */* ]] && adeptsim=$(cd "$(dirname "$adeptsim")" && pwd)/$(basename "$adeptsim")
+source "$(dirname "${BASH_SOURCE[0]}")/find_adeptsim.sh"
 py=$(dirname "$(command -v "$adeptsim")")/python
 cd "$repo"
 mkdir -p outputs

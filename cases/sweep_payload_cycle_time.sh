@@ -8,17 +8,9 @@ set -euo pipefail
 base=${1:-cases/thesis/set1.yaml}
 csv=${2:-outputs/sweep_payload_cycle_time.csv}
 stage=${STAGE:-simulate}
-# The adeptsim command: $ADEPTSIM if set, else this clone's .venv (made by `make demo` or
-# `make test`), else adeptsim on PATH; no venv needs to be activated.
+# The adeptsim command (cases/find_adeptsim.sh): $ADEPTSIM, else this clone's .venv, else PATH.
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-if [[ -z ${ADEPTSIM:-} ]]; then
-  if [[ -x $repo/.venv/bin/adeptsim ]]; then ADEPTSIM=$repo/.venv/bin/adeptsim
-  elif command -v adeptsim >/dev/null 2>&1; then ADEPTSIM=adeptsim
-  else echo "adeptsim not found: run 'make demo' in $repo (creates .venv) or set ADEPTSIM" >&2; exit 127
-  fi
-fi
-adeptsim=$ADEPTSIM
-[[ $adeptsim == */* ]] && adeptsim=$(cd "$(dirname "$adeptsim")" && pwd)/$(basename "$adeptsim")
+source "$(dirname "${BASH_SOURCE[0]}")/find_adeptsim.sh"
 sweep=sweep-payload-tf          # name of this sweep's output folders
 
 for payload in 0.1 1.0 2.0 4.0 6.0; do

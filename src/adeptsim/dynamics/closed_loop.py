@@ -53,6 +53,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from adeptsim.checks import rows as _arr
 from adeptsim.errors import ClosureError, InputError, ReachError
 from adeptsim.model import mechanism as mm
 from adeptsim.model.mechanism import DEFAULT_SINGULAR_TOL, LINK_NAMES, N_A, N_P, Mechanism
@@ -137,15 +138,6 @@ class ReducedTerms:
     J: np.ndarray
     gamma: np.ndarray
     qd_p: np.ndarray
-
-
-def _arr(x, width, name, n=None):
-    a = np.asarray(x, dtype=float)
-    if a.ndim == 1:
-        a = a[None, :]
-    if a.ndim != 2 or a.shape[1] != width or (n is not None and a.shape[0] != n):
-        raise InputError(name, f"expected shape ({'n' if n is None else n}, {width}), got {np.shape(x)}")
-    return a
 
 
 def _convective(mech: Mechanism, q_a, q_e, q_p, qd_a, qd_e, qd_p) -> np.ndarray:

@@ -223,6 +223,16 @@ def direct_dynamics(
                      qdd_e=qdde.copy(), q_p=qp_def, X=X, V=V, A=A, iterations=its)
 
 
+def _converged(acc, a_old, ne, tol) -> bool:
+    """The accelerations of two relaxation sweeps agree within ``tol`` (relative, per group
+    ``q_a`` / ``q_e``)."""
+    sa = max(np.max(np.abs(acc[:, :N_A])), 1e-300)
+    se = max(np.max(np.abs(acc[:, N_A:])), 1e-300) if ne else 1.0
+    da = np.max(np.abs(acc[:, :N_A] - a_old[:, :N_A])) / sa
+    de = np.max(np.abs(acc[:, N_A:] - a_old[:, N_A:])) / se if ne else 0.0
+    return max(da, de) <= tol
+
+
 def _block(k0, b, x0, v0, a0, jerk, qp0, t, T, terms, K, Cd, tol, max_iter):
     """Waveform relaxation on the steps k0 .. k0+b (module docstring)."""
     ni = x0.size
@@ -257,13 +267,8 @@ def _block(k0, b, x0, v0, a0, jerk, qp0, t, T, terms, K, Cd, tol, max_iter):
             if bad >= 0:
                 return False, None, None, None, qpg, it
             xs, vs, acc = z[1:, :ni], z[1:, ni:2 * ni], z[1:, 2 * ni:]
-            if a_old is not None:
-                sa = max(np.max(np.abs(acc[:, :N_A])), 1e-300)
-                se = max(np.max(np.abs(acc[:, N_A:])), 1e-300) if ne else 1.0
-                da = np.max(np.abs(acc[:, :N_A] - a_old[:, :N_A])) / sa
-                de = np.max(np.abs(acc[:, N_A:] - a_old[:, N_A:])) / se if ne else 0.0
-                if max(da, de) <= tol:
-                    return True, xs, vs, acc, qpg, it
+            if a_old is not None and _converged(acc, a_old, ne, tol):
+                return True, xs, vs, acc, qpg, it
             a_old = acc
             xg, vg = xs, vs
             continue
@@ -285,13 +290,8 @@ def _block(k0, b, x0, v0, a0, jerk, qp0, t, T, terms, K, Cd, tol, max_iter):
             xk = xp + cx[j] * ak
             vk = vp + cv[j] * ak
             xs[j], vs[j], acc[j] = xk, vk, ak
-        if a_old is not None:
-            sa = max(np.max(np.abs(acc[:, :N_A])), 1e-300)
-            se = max(np.max(np.abs(acc[:, N_A:])), 1e-300) if ne else 1.0
-            da = np.max(np.abs(acc[:, :N_A] - a_old[:, :N_A])) / sa
-            de = np.max(np.abs(acc[:, N_A:] - a_old[:, N_A:])) / se if ne else 0.0
-            if max(da, de) <= tol:
-                return True, xs, vs, acc, qpg, it
+        if a_old is not None and _converged(acc, a_old, ne, tol):
+            return True, xs, vs, acc, qpg, it
         a_old = acc
         xg, vg = xs, vs
     return False, xs, vs, acc, qpg, max_iter
