@@ -53,7 +53,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from adeptsim.checks import rows as _arr
+from adeptsim.checks import rows
 from adeptsim.errors import ClosureError, InputError, ReachError
 from adeptsim.model import mechanism as mm
 from adeptsim.model.mechanism import DEFAULT_SINGULAR_TOL, LINK_NAMES, N_A, N_P, Mechanism
@@ -138,6 +138,11 @@ class ReducedTerms:
     J: np.ndarray
     gamma: np.ndarray
     qd_p: np.ndarray
+
+
+def _arr(x, width, name, n=None):
+    """``x`` as ``(n, width)`` rows (:func:`adeptsim.checks.rows`)."""
+    return rows(x, name, width, n)
 
 
 def _convective(mech: Mechanism, q_a, q_e, q_p, qd_a, qd_e, qd_p) -> np.ndarray:
