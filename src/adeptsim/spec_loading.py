@@ -27,8 +27,9 @@ class DuplicateKeyError(yaml.constructor.ConstructorError):
     """A mapping of the YAML text names one key twice (the second would silently win)."""
 
 
-class _CaseLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that refuses a key given twice in one mapping."""
+class _CaseLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """PyYAML's safe loader (libyaml's parser where PyYAML has it: the same nodes and marks,
+    many times faster) that refuses a key given twice in one mapping."""
 
     def construct_mapping(self, node, deep=False):
         if isinstance(node, yaml.MappingNode):

@@ -21,7 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
+from scipy.optimize import brentq
 
 from adeptsim.errors import InputError
 
@@ -160,6 +160,22 @@ def _eta_of_sigma(law, path_length: float, sigma: float) -> float:
     return brentq(lambda x: float(law.evaluate(x)[0][0]) - target, 0.0, 1.0, xtol=1e-15, rtol=4 * np.finfo(float).eps)
 
 
+def _refine_max(f, lo: float, hi: float, points: int = 65, rounds: int = 6) -> tuple[float, float]:
+    """``(max, argmax)`` of a smooth ``f`` on ``[lo, hi]`` holding one local maximum: the bracket
+    around the best of ``points`` samples is zoomed ``rounds`` times (each by ``(points - 1) / 2``,
+    so from a bracket of 1/64 to about 1e-11; the value is then exact to rounding, its error
+    being quadratic in the location's).  Each round is one vectorised evaluation of ``f``."""
+    for _ in range(rounds):
+        x = np.linspace(lo, hi, points)
+        v = f(x)
+        i = int(np.argmax(v))
+        lo, hi = x[max(i - 1, 0)], x[min(i + 1, points - 1)]
+    x = np.linspace(lo, hi, points)
+    v = f(x)
+    i = int(np.argmax(v))
+    return float(v[i]), float(x[i])
+
+
 def trajectory_peaks(path, law, cycle_time: float) -> Peaks:
     """Peak speed and acceleration norm (the quantities of Table 3.4), independent of any sampling.
 
@@ -168,8 +184,8 @@ def trajectory_peaks(path, law, cycle_time: float) -> Peaks:
     ``sigma(t)`` crosses a path breakpoint (``path.breakpoints``: line/blend junctions and the
     clothoid meeting point); on each piece the acceleration norm is smooth and is evaluated
     with that piece's formulas (so piece ends give one-sided limits) on 129 points, and the
-    three best local maxima are refined with bounded Brent minimisation
-    (:func:`scipy.optimize.minimize_scalar`, ``xatol = 1e-13``).
+    three best local maxima are refined by zooming a sampled bracket (:func:`_refine_max`, to
+    about 1e-11 in eta).
     """
     t_f = _check_cycle_time(cycle_time)
     L = path.length
@@ -198,10 +214,8 @@ def trajectory_peaks(path, law, cycle_time: float) -> Peaks:
         cand = [(float(val[i]), float(grid[i])) for i in (0, len(grid) - 1)]
         inner = np.flatnonzero((val[1:-1] >= val[:-2]) & (val[1:-1] >= val[2:])) + 1
         for i in inner[np.argsort(val[inner])[::-1][:3]]:
-            res = minimize_scalar(lambda x, f=norm: -float(f(x)[0]), bounds=(grid[i - 1], grid[i + 1]),
-                                  method="bounded", options={"xatol": 1e-13})
             cand.append((float(val[i]), float(grid[i])))
-            cand.append((-float(res.fun), float(res.x)))
+            cand.append(_refine_max(norm, grid[i - 1], grid[i + 1]))
         found.extend(cand)
 
     values = np.array([v for v, _ in found])
