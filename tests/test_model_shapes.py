@@ -94,3 +94,18 @@ def test_bad_inputs():
         BendingModes(2, alpha_l=[1.0])
     with pytest.raises(InputError):
         BendingModes(2)(np.zeros((2, 2)))
+
+
+def test_bracketed_root_agrees_with_scipy_brentq():
+    """adeptsim.roots (bisection, kept off scipy.optimize for the import time) against brentq."""
+    from scipy.optimize import brentq
+
+    from adeptsim.roots import bracketed_root
+
+    def g(b):
+        return np.cos(b) + 1.0 / np.cosh(b)
+
+    for k in range(1, 7):
+        a, b = (k - 1) * np.pi, k * np.pi
+        assert abs(bracketed_root(g, a, b) - brentq(g, a, b, xtol=1e-15, rtol=4 * np.finfo(float).eps)) <= 4e-15 * b
+    assert bracketed_root(lambda x: x ** 3 - 2.0, 0.0, 2.0) == pytest.approx(2.0 ** (1 / 3), rel=1e-15)

@@ -21,7 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
+from adeptsim.roots import bracketed_root
 
 from adeptsim.errors import InputError
 
@@ -155,9 +155,10 @@ def jump_grid(t: np.ndarray, jumps: np.ndarray, t_f: float, rate: float) -> np.n
 
 
 def _eta_of_sigma(law, path_length: float, sigma: float) -> float:
-    """Invert ``L s(eta) = sigma`` (s is continuous and non-decreasing) with brentq."""
+    """Invert ``L s(eta) = sigma`` (s is continuous and non-decreasing) by bisection."""
     target = sigma / path_length
-    return brentq(lambda x: float(law.evaluate(x)[0][0]) - target, 0.0, 1.0, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+    return bracketed_root(lambda x: float(law.evaluate(x)[0][0]) - target, 0.0, 1.0, xtol=1e-15,
+                          rtol=4 * np.finfo(float).eps)
 
 
 def _refine_max(f, lo: float, hi: float, points: int = 65, rounds: int = 6) -> tuple[float, float]:

@@ -7,7 +7,7 @@ Two families, both functions of the dimensionless abscissa ``xi = x / l`` in ``[
       phi_k(xi) = sin(b_k xi) + a_k cos(b_k xi) - sinh(b_k xi) - a_k cosh(b_k xi),
 
   with ``b_k = alpha_k l`` the k-th positive root of the clamped-free frequency equation
-  ``1 + cos(b) cosh(b) = 0`` (found with :func:`scipy.optimize.brentq`, any number of modes;
+  ``1 + cos(b) cosh(b) = 0`` (found by bisection, :func:`adeptsim.roots.bracketed_root`, any number of modes;
   Table 2.1 prints the first three rounded: 1.8751, 4.6941, 7.8548) and
   ``a_k = -(cosh b_k + cos b_k) / (sinh b_k - sin b_k)``, the value that makes the free end
   moment-free (``phi''(1) = 0``; the clamped conditions ``phi(0) = phi'(0) = 0`` hold for any
@@ -48,7 +48,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import brentq
+from adeptsim.roots import bracketed_root
 
 from adeptsim.errors import InputError
 
@@ -79,7 +79,7 @@ def _roots(n: int) -> tuple[float, ...]:
     def g(b: float) -> float:
         return np.cos(b) + 1.0 / np.cosh(b)
 
-    return tuple(brentq(g, (k - 1) * np.pi, k * np.pi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+    return tuple(bracketed_root(g, (k - 1) * np.pi, k * np.pi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
                  for k in range(1, n + 1))
 
 
