@@ -93,6 +93,25 @@ class Blend(ABC):
         at arc lengths ``s`` (array, [m], within ``[0, length]``) in the canonical frame."""
 
 
+
+class _Hermite:
+    """Piecewise cubic Hermite interpolant of ``y(x)`` with slopes ``dy`` at increasing knots
+    ``x`` (the end pieces extend beyond the knots): what ``scipy.interpolate.CubicHermiteSpline``
+    computes, in numpy (importing scipy.interpolate costs seconds with scipy 1.17)."""
+
+    def __init__(self, x, y, dy):
+        self.x, self.y, self.dy = (np.asarray(a, dtype=float) for a in (x, y, dy))
+
+    def __call__(self, s):
+        x, y, dy = self.x, self.y, self.dy
+        s = np.asarray(s, dtype=float)
+        k = np.clip(np.searchsorted(x, s, side="right") - 1, 0, x.size - 2)
+        h = x[k + 1] - x[k]
+        u = (s - x[k]) / h
+        u2, u3 = u * u, u * u * u
+        return ((2 * u3 - 3 * u2 + 1) * y[k] + (u3 - 2 * u2 + u) * h * dy[k]
+                + (-2 * u3 + 3 * u2) * y[k + 1] + (u3 - u2) * h * dy[k + 1])
+
 class PhiBlend(Blend):
     """A blend given as a curve ``r(phi)``, ``phi`` in ``[0, pi/2]``, in a *quadrant frame*,
     re-parameterised exactly by arc length.
@@ -135,9 +154,7 @@ class PhiBlend(Blend):
         panel = (b - a) * (self._speed(nodes) @ self._gl_w)
         self._cum = np.concatenate([[0.0], np.cumsum(panel)])
         self._length = float(self._cum[-1])
-        from scipy.interpolate import CubicHermiteSpline  # lazy: keeps `import adeptsim.spec` light
-
-        self._guess = CubicHermiteSpline(self._cum, edges, 1.0 / self._speed(edges))
+        self._guess = _Hermite(self._cum, edges, 1.0 / self._speed(edges))
 
     # -- quadrant-frame curve, supplied by subclasses ------------------------------------
     @abstractmethod
