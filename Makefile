@@ -2,7 +2,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test demo thesis bench install clean
+.PHONY: test test-slow demo thesis bench install clean
 
 $(PY):
 	python3 -m venv $(VENV)
@@ -17,9 +17,15 @@ $(STAMP): $(PY) pyproject.toml setup.py src/adeptsim/dynamics/_engine.c
 
 install: $(STAMP)
 
-# two workers (pytest-xdist), one module's tests on one worker so its shared fixtures run once
+# two workers (pytest-xdist), one module's tests on one worker so its shared fixtures run once.
+# `make test`: every test but those marked slow (process, cluster and whole-study runs: Ctrl-C
+# of a sweep, dead Dask workers, real optimize studies, FE replays); `make test-slow`: those.
+# CI runs both (.ci/run).
 test: $(STAMP)
-	$(PY) -m pytest -n 2 --dist loadscope
+	$(PY) -m pytest -n 2 --dist loadscope -m "not slow"
+
+test-slow: $(STAMP)
+	$(PY) -m pytest -n 2 --dist loadscope -m slow
 
 demo: $(STAMP)
 	bash cases/demo.sh $(VENV)/bin/adeptsim

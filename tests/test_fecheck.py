@@ -114,7 +114,6 @@ def test_fecheck_bad_options_exit_2():
     assert res.exit_code == 2 and "--dt" in res.output
 
 
-@pytest.mark.slow
 def test_short_cycle_replayed_in_fe_gives_the_amm_torques(tmp_path):
     sets = ["robot.distal.bending_modes=2", "profile.cycle_time=0.12", "simulation.settle_time=0.03",
             "sampling.rate=10000.0"]

@@ -18,7 +18,6 @@ def test_damped_settings_are_a_valid_case():
     assert c.simulation.damping_ratio == 0.01 and c.simulation.settle_band == 2e-5
 
 
-@pytest.mark.slow
 def test_chapter_is_regenerated_and_matches_simulate(tmp_path):
     variants = [v for v in VARIANTS if v[0] in ("none", "zvd")]
     src = compute(tmp_path / "shaping", sets=("set2",), laws=("bangbang",), variants=variants, damped=False,

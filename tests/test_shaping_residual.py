@@ -20,7 +20,6 @@ def _pair(case, law):
     return plain, shaped
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("law", ["bangbang", "trapezoid_1_8"])
 def test_set2_best_shaper_cuts_residual_90_percent_at_equal_cycle_time(law):
     plain, shaped = _pair("set2", law)
@@ -32,14 +31,12 @@ def test_set2_best_shaper_cuts_residual_90_percent_at_equal_cycle_time(law):
     assert shaped["path_deviation_m"] < 2e-3  # task-space shaping cuts the corners by < 2 mm
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("case", ["set1", "set3"])
 def test_sets_1_and_3_same_shaper_cuts_80_percent(case):
     plain, shaped = _pair(case, "bangbang")
     assert 1.0 - shaped["residual_vibration_m"] / plain["residual_vibration_m"] >= 0.80
 
 
-@pytest.mark.slow
 def test_path_space_shaping_stays_on_the_path():
     """Shaping s(t) keeps the end effector on the blended path (deviation at rounding level)."""
     res = evaluate("cases/thesis/set2.yaml", overrides=LAWS["bangbang"] + [

@@ -10,7 +10,6 @@ from adeptsim.spec import load_case
 from adeptsim.stages.shape_stage import sensitivity_curves
 
 
-@pytest.mark.slow
 def test_zv_mode_1_follows_the_undamped_closed_form():
     """ZV on mode 1: shaped / unshaped amplitude of mode 1 = |cos(pi r / 2)| (0.31 at 0.8, 1.2)."""
     case = load_case("cases/thesis/set2.yaml", ["profile.law=bangbang", "sampling.rate=10000"])  # 100 us steps
@@ -20,7 +19,6 @@ def test_zv_mode_1_follows_the_undamped_closed_form():
     np.testing.assert_allclose(mode1, np.abs(np.cos(np.pi * r / 2)), atol=0.1)
 
 
-@pytest.mark.slow
 def test_ei_below_zv_where_zv_exceeds_ten_percent():
     case = load_case("cases/thesis/set2.yaml", ["profile.law=bangbang", "sampling.rate=10000"])  # 100 us steps
     out = sensitivity_curves(case, ["zv", "ei"], [0.8, 1.2], modes=(1, 2), space="task")

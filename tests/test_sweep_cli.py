@@ -156,7 +156,9 @@ def test_ctrl_c_leaves_no_partial_artefact_and_the_next_run_finishes(workdir):
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
-    assert "Traceback" not in err and "run the same command again" in err
+    assert "Traceback" not in err
+    # the sweep's own hint, or the generic interrupt line when the signal lands outside its loop
+    assert "run the same command again" in err or "adeptsim: interrupted; no artefact written" in err, err
     done = read_rows(table)
     assert 2 <= len(done) < 8
     assert not [p for p in Path("outputs").rglob("*") if ".tmp" in p.name]
