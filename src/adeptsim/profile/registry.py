@@ -16,26 +16,25 @@ LAWS: dict[str, type] = {}
 SHAPERS: dict[str, type] = {}
 
 
-def register_law(name: str):
-    """Class decorator: register a motion-law class under ``name``."""
+def _registrar(table: dict[str, type], name: str):
+    """Class decorator: set ``cls.name`` and register the class in ``table`` under ``name``."""
 
     def deco(cls):
         cls.name = name
-        LAWS[name] = cls
+        table[name] = cls
         return cls
 
     return deco
+
+
+def register_law(name: str):
+    """Class decorator: register a motion-law class under ``name``."""
+    return _registrar(LAWS, name)
 
 
 def register_shaper(name: str):
     """Class decorator: register an input-shaper class under ``name``."""
-
-    def deco(cls):
-        cls.name = name
-        SHAPERS[name] = cls
-        return cls
-
-    return deco
+    return _registrar(SHAPERS, name)
 
 
 def _loaded() -> None:
