@@ -143,7 +143,9 @@ def test_ctrl_c_leaves_no_partial_artefact_and_the_next_run_finishes(workdir):
     exe = str(Path(sys.executable).with_name("adeptsim"))
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
     sweep_file({"base": "cases/thesis/set2.yaml", "stage": "modal",
-                "grid": {"payload": [0.0, 2.0, 4.0, 6.0], "robot.proximal.diameter": [0.03, 0.035]}}, "ms.yaml")
+                "grid": {"payload": [0.0, 0.75, 1.5, 2.25, 3.0, 3.75, 4.5, 5.25, 6.0, 6.75],
+                         "robot.proximal.diameter": [0.03, 0.0325, 0.035, 0.0375]}}, "ms.yaml")
+    n = 40  # enough cases that the signal lands while some are still to run, on a fast machine too
     args = [exe, "sweep", "ms.yaml", "--workers", "2"]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True, env=env)
@@ -160,10 +162,10 @@ def test_ctrl_c_leaves_no_partial_artefact_and_the_next_run_finishes(workdir):
     # the sweep's own hint, or the generic interrupt line when the signal lands outside its loop
     assert "run the same command again" in err or "adeptsim: interrupted; no artefact written" in err, err
     done = read_rows(table)
-    assert 2 <= len(done) < 8
+    assert 2 <= len(done) < n
     assert not [p for p in Path("outputs").rglob("*") if ".tmp" in p.name]
     again = subprocess.run(args + ["--json"], capture_output=True, text=True, env=env, timeout=300)
     assert again.returncode == 0, again.stderr
     s = json.loads(again.stdout)
-    assert s["ok"] == 8 and s["reused"] == len(done)
-    assert sorted(r["case"] for r in read_rows(table)) == list(range(8))
+    assert s["ok"] == n and s["reused"] == len(done)
+    assert sorted(r["case"] for r in read_rows(table)) == list(range(n))
