@@ -28,3 +28,27 @@ def runner():
     from typer.testing import CliRunner
 
     return CliRunner()
+
+
+@pytest.fixture
+def counts(monkeypatch):
+    """How many times each stage function runs: the registered functions wrapped (and the
+    in-process API's memory cache emptied before and after, so that every run is counted)."""
+    from collections import Counter
+    from dataclasses import replace
+
+    from adeptsim import pipeline
+    from adeptsim.study import evaluate as ev
+
+    ev.clear_cache()
+    n: Counter = Counter()
+    for name in ("path", "profile", "ik", "modal", "simulate", "workspace"):
+        st = pipeline.STAGES[name]
+
+        def counted(*a, _fn=st.run, _name=name, **k):
+            n[_name] += 1
+            return _fn(*a, **k)
+
+        monkeypatch.setitem(pipeline.STAGES, name, replace(st, run=counted))
+    yield n
+    ev.clear_cache()

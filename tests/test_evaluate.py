@@ -8,13 +8,11 @@ import re
 import subprocess
 import sys
 from collections import Counter
-from dataclasses import replace
 from pathlib import Path
 
 import h5py
 import pytest
 
-from adeptsim import pipeline
 from adeptsim.errors import AdeptError, InputError
 from adeptsim.study import evaluate as ev
 from cli_helpers import run
@@ -22,23 +20,6 @@ from cli_helpers import run
 SET1 = "cases/thesis/set1.yaml"
 FAST = ["sampling.rate=2000", "simulation.settle_time=0.02"]
 README = Path(__file__).resolve().parents[1] / "README.md"
-
-
-@pytest.fixture
-def counts(monkeypatch):
-    """Stage-function runs, counted by wrapping the registered functions (fresh memory cache)."""
-    ev.clear_cache()
-    n: Counter = Counter()
-    for name in ("path", "profile", "ik", "modal", "simulate"):
-        st = pipeline.STAGES[name]
-
-        def counted(*a, _fn=st.run, _name=name, **k):
-            n[_name] += 1
-            return _fn(*a, **k)
-
-        monkeypatch.setitem(pipeline.STAGES, name, replace(st, run=counted))
-    yield n
-    ev.clear_cache()
 
 
 def _sets(overrides):

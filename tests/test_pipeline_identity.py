@@ -7,7 +7,6 @@ from __future__ import annotations
 import json
 import os
 from collections import Counter
-from dataclasses import replace
 from pathlib import Path
 
 import h5py
@@ -20,21 +19,6 @@ from cli_helpers import failed_cleanly, run
 SET1 = "cases/thesis/set1.yaml"
 #: A cheaper set 1 (coarser trajectory samples, a short hold): same code paths, less work.
 FAST = ["--set", "sampling.rate=2000", "--set", "simulation.settle_time=0.02"]
-
-
-@pytest.fixture
-def counts(monkeypatch):
-    """How many times each stage function runs (the registered functions, wrapped)."""
-    n: Counter = Counter()
-    for name in ("path", "profile", "ik", "modal", "simulate", "workspace"):
-        st = pipeline.STAGES[name]
-
-        def counted(*a, _fn=st.run, _name=name, **k):
-            n[_name] += 1
-            return _fn(*a, **k)
-
-        monkeypatch.setitem(pipeline.STAGES, name, replace(st, run=counted))
-    return n
 
 
 def _attrs(path) -> dict:
