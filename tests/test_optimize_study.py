@@ -231,3 +231,104 @@ def test_more_trials_by_set_extend_the_same_study(case_file, runner, fake, workd
         assert json.loads(res.stdout)["n_trials"] == n
     assert len(fake) == 5  # the three of the first run were not repeated
     assert [p.name for p in (workdir / "outputs").iterdir()] == ["adept_6kg"]
+
+
+# ---- trials on a Dask cluster (ask and tell) ---------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def thread_client():
+    """A Dask cluster inside this process (threads): the monkeypatched stand-in applies on it."""
+    from distributed import Client
+
+    with Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None) as client:
+        yield client
+
+
+def test_cluster_trials_record_what_a_sequential_trial_records_and_resume(case_file, fake, tmp_path, thread_client):
+    """The ask-and-tell loop on a Dask cluster: every trial's values and attributes are those
+    of its parameters (closed form ``_fake``), the requested count is reached, and a larger
+    count runs only the missing trials."""
+    from adeptsim.study.optimize_cluster import run_trials_on_cluster
+
+    case = load_case(case_file)
+    url = f"sqlite:///{tmp_path / 'study.db'}"
+    seen = []
+    run_trials_on_cluster(case, opt.open_storage(url), "c", thread_client,
+                          progress=lambda done, total, best: seen.append((done, total)))
+    assert seen[0] == (0, 6) and seen[-1] == (6, 6)
+    st = optuna.load_study(study_name="c", storage=url)
+    trials = [t for t in st.trials if t.state.name == "COMPLETE"]
+    assert len(trials) == 6 and len(fake) == 6
+    for t in trials:
+        m = _fake(_design(case, t.user_attrs["params"]))
+        assert t.user_attrs["metrics"] == m and t.values == [m["total_time"]]
+        assert t.user_attrs["constraints"] == opt.constraint_values(m, case.optimize.constraints)
+    more = load_case(case_file, ["optimize.trials=8"])
+    run_trials_on_cluster(more, opt.open_storage(url), "c", thread_client)
+    assert len(fake) == 8 and opt.finished(optuna.load_study(study_name="c", storage=url)) == 8
+
+
+def test_cluster_prunes_a_design_the_worker_cannot_evaluate(case_file, monkeypatch, tmp_path, thread_client):
+    from adeptsim.errors import AdeptError
+    from adeptsim.study.optimize_cluster import run_trials_on_cluster
+
+    def refuse(data):
+        if data["profile"]["law"] == "bangbang":
+            raise AdeptError("the trajectory leaves the workspace (stand-in)")
+        return _fake(data)
+
+    monkeypatch.setattr(opt, "design_metrics", refuse)
+    case = load_case(case_file)
+    url = f"sqlite:///{tmp_path / 'study.db'}"
+    run_trials_on_cluster(case, opt.open_storage(url), "c", thread_client)
+    st = optuna.load_study(study_name="c", storage=url)
+    assert len(st.trials) == 6
+    for t in st.trials:
+        pruned = t.user_attrs["params"]["profile.law"] == "bangbang"
+        assert t.state.name == ("PRUNED" if pruned else "COMPLETE")
+        if pruned:
+            assert "stand-in" in t.user_attrs["reason"]
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--scheduler", "tcp://127.0.0.1:{port}", "--timeout", "1"], "cannot reach a Dask scheduler"),
+    (["--workers", "2", "--jobs", "2"], "--jobs"),
+    (["--workers", "2", "--scheduler", "tcp://127.0.0.1:{port}"], "--workers"),
+])
+def test_cluster_bad_input_exits_2_without_artefacts(case_file, runner, fake, args, needle, workdir):
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    res = cli(runner, "optimize", case_file, "--no-figures", *[a.format(port=port) for a in args])
+    assert failed_cleanly(res, needle)
+    assert not (workdir / "outputs").exists() and not fake
+
+
+@pytest.mark.slow
+def test_trials_on_a_local_two_worker_cluster_equal_in_process_evaluations(workdir):
+    """Three real trials on ``--workers 2`` (separate processes): each trial's metrics are
+    those of the simulation of its parameters in this process, to the last digit."""
+    data = yaml.safe_load(open("cases/optimize/adept_6kg.yaml"))
+    data["optimize"].update(space={"profile.cycle_time": {"low": 0.42, "high": 0.46},
+                                   "profile.law": ["poly7", "bangbang"]}, trials=3, constraints={})
+    data["simulation"]["settle_time"] = 0.05
+    (workdir / "real.yaml").write_text(yaml.safe_dump(data))
+    case = load_case(workdir / "real.yaml")
+    s = run(case, workdir / "o", figures=False, workers=2)
+    assert s["n_trials"] == 3
+    st = optuna.load_study(study_name="adept_6kg", storage=f"sqlite:///{workdir / 'o' / 'study.db'}")
+    done = [t for t in st.trials if t.state.name == "COMPLETE"]
+    assert len(done) == 3
+    from adeptsim.study.evaluate import clear_cache
+
+    clear_cache()
+    for t in done:
+        m = opt.design_metrics(_design(case, t.user_attrs["params"]))
+        got = t.user_attrs["metrics"]
+        assert set(got) == set(m)
+        for k in m:
+            assert got[k] == pytest.approx(m[k], rel=1e-12, nan_ok=True), k
+        assert t.values == pytest.approx([m["total_time"]], rel=1e-12)

@@ -23,6 +23,9 @@ def optimize_cmd(
     study: Annotated[Optional[str], typer.Option("--study", metavar="NAME", help="study name in the storage [default: the case name]")] = None,
     jobs: Annotated[int, typer.Option("--jobs", min=1, max=64, metavar="N", help="processes sharing the study (Optuna's parallelism)")] = 1,
     figures: Annotated[bool, typer.Option("--figures/--no-figures", help="draw the figures and simulate the thesis's twelve trajectories for them")] = True,
+    workers: Annotated[Optional[int], typer.Option("--workers", metavar="N", min=1, max=512, help="evaluate the trials on a local Dask cluster of N worker processes")] = None,
+    scheduler: Annotated[Optional[str], typer.Option("--scheduler", metavar="ADDRESS", help="evaluate the trials on an existing Dask cluster (tcp://HOST:PORT)")] = None,
+    timeout: Annotated[float, typer.Option("--timeout", metavar="SECONDS", min=0.1, help="with --scheduler: give up connecting after this long")] = 10.0,
 ) -> None:
     """Find the trajectory that minimises the case's optimize.objectives under its constraints
     (a durable Optuna study: Ctrl-C and run again to resume)."""
@@ -52,7 +55,8 @@ def optimize_cmd(
                 bar(done / total)
             try:
                 summary = run(c, out_dir, storage_url=storage, study_name=study, jobs=jobs,
-                              figures=figures, progress=progress, log=log)
+                              figures=figures, progress=progress, log=log, workers=workers,
+                              scheduler=scheduler, connect_timeout=timeout)
             except KeyboardInterrupt:
                 bar.close()
                 typer.echo(f"adeptsim: interrupted; the finished trials are kept in the study "

@@ -135,32 +135,47 @@ class Problem:
 
     def objective(self, trial):
         """Optuna objective: sample, validate, simulate; prune what cannot be evaluated."""
+        data = self.suggest(trial)
+        try:
+            m = design_metrics(data)
+        except AdeptError as exc:
+            self.prune(trial, str(exc))
+        return self.record(trial, m)
+
+    def suggest(self, trial) -> dict:
+        """The case data of ``trial``'s design (sampled, validated); a design that cannot be
+        evaluated is pruned here (:class:`optuna.TrialPruned`, the reason in its attributes)."""
         import optuna
         from pydantic import ValidationError
 
         from ..spec import Case
 
-        names = constraint_names(self.constraints)
         try:
             data, params = sample(trial, self.dims, self.base)
         except optuna.TrialPruned as exc:
-            self._prune(trial, names, str(exc))
+            self.prune(trial, str(exc))
         trial.set_user_attr("params", params)
         try:
             Case.model_validate(data)
-            m = design_metrics(data)
         except ValidationError as exc:
             err = exc.errors()[0]
             loc = ".".join(str(p) for p in err["loc"] if not str(p).startswith(("function-", "literal")))
-            self._prune(trial, names, f"{loc}: {err['msg'].removeprefix('Value error, ')}")
-        except AdeptError as exc:
-            self._prune(trial, names, str(exc))
+            self.prune(trial, f"{loc}: {err['msg'].removeprefix('Value error, ')}")
+        return data
+
+    def record(self, trial, m: dict) -> tuple:
+        """Store the metrics ``m`` and the constraint violations on ``trial``; its objective values."""
+        names = constraint_names(self.constraints)
         cons = constraint_values(m, self.constraints)
         trial.set_user_attr("metrics", m)
         trial.set_user_attr("constraints", cons)
         for name, value in zip(names, cons):
             trial.set_constraint(name, value)
         return tuple(m[o] for o in self.objectives)
+
+    def prune(self, trial, reason: str):
+        """Prune ``trial`` (raises :class:`optuna.TrialPruned`)."""
+        self._prune(trial, constraint_names(self.constraints), reason)
 
     @staticmethod
     def _prune(trial, names: list[str], reason: str):

@@ -82,27 +82,50 @@ def prepare(case, out_dir: Path, storage_url: str | None, study_name: str | None
 
 def run(case, out_dir: Path, *, storage_url: str | None = None, study_name: str | None = None, jobs: int = 1,
         figures: bool = True, progress: Callable[[int, int, float | None], None] | None = None,
-        log: Callable[[str], None] | None = None) -> dict:
+        log: Callable[[str], None] | None = None, workers: int | None = None, scheduler: str | None = None,
+        connect_timeout: float = 10.0) -> dict:
     """Run (or resume) the study of ``case`` and write its outputs in ``out_dir``; return the
-    JSON summary (``best``, ``n_trials``, ``n_feasible``, ``pareto``, ...)."""
+    JSON summary (``best``, ``n_trials``, ``n_feasible``, ``pareto``, ...).
+
+    ``workers`` (a local Dask cluster of that many processes) or ``scheduler`` (an existing
+    one) evaluate the trials on a cluster (:mod:`.optimize_cluster`); without them the trials
+    run in this process (and ``jobs - 1`` more processes sharing the storage)."""
     import optuna
 
     if case.optimize is None:
         raise InputError("optimize", "this case has no optimize section (space, objectives, constraints, trials)")
     if jobs < 1:
         raise InputError("--jobs", f"must be >= 1, got {jobs}")
+    on_cluster = workers is not None or bool(scheduler)
+    if on_cluster and jobs > 1:
+        raise InputError("--jobs", "runs trials in processes of this machine; with --workers or --scheduler "
+                                   "the cluster's workers evaluate them (leave --jobs at 1)")
+    if workers is not None and scheduler:
+        raise InputError("--workers", "applies to the local cluster; the workers of --scheduler are its own")
     out_dir = Path(out_dir)
-    storage, url, name = prepare(case, out_dir, storage_url, study_name)
-    procs = start_workers(case, url, name, jobs) if jobs > 1 else []
+    client = cluster = None
     try:
-        run_trials(case, storage, name, worker=0, progress=progress)
-        for p in procs:
-            p.join()
+        if on_cluster:  # an unreachable scheduler ends here, before anything is written
+            from .sweep_cluster import connect
+
+            guard_outputs(out_dir)
+            client, cluster = connect(workers, scheduler, connect_timeout)
+            if log:
+                n = len(client.nthreads())
+                where = f"a local cluster of {n} workers" if cluster is not None else f"scheduler {scheduler} ({n} workers)"
+                log(f"optimize: trials evaluated on {where}")
+        storage, url, name = prepare(case, out_dir, storage_url, study_name)
+        if client is not None:
+            from .optimize_cluster import run_trials_on_cluster
+
+            run_trials_on_cluster(case, storage, name, client, progress=progress)
+        else:
+            _run_local(case, storage, url, name, jobs, progress)
     finally:
-        for p in procs:
-            if p.is_alive():
-                p.terminate()
-                p.join(5)
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
     study = optuna.load_study(study_name=name, storage=storage)
     res = collect(study, case)
     refs = []
@@ -117,6 +140,20 @@ def run(case, out_dir: Path, *, storage_url: str | None = None, study_name: str 
 
         summary["figures"] = [str(p) for p in draw_all(case, res, refs, out_dir)]
     return summary
+
+
+def _run_local(case, storage, url: str, name: str, jobs: int, progress) -> None:
+    """The trials in this process and ``jobs - 1`` more on the same storage."""
+    procs = start_workers(case, url, name, jobs) if jobs > 1 else []
+    try:
+        run_trials(case, storage, name, worker=0, progress=progress)
+        for p in procs:
+            p.join()
+    finally:
+        for p in procs:
+            if p.is_alive():
+                p.terminate()
+                p.join(5)
 
 
 def summarise(case, res: Results, refs: list[dict], url: str, name: str) -> dict:
