@@ -51,6 +51,7 @@ __all__ = [
     "dgm",
     "joint_rates",
     "joint_accels",
+    "joint_motion",
     "joint_trajectory",
     "singularity_measures",
     "check_reachable",
@@ -129,9 +130,9 @@ def _leg_igm(robot: Robot, X: np.ndarray, b: float, eps: int) -> tuple[np.ndarra
     # t = tan(q/2) = n1/d1 = n2/d2 (the second is the conjugate form of the same root).
     n1, d1 = -B + eps * s, C - A
     n2, d2 = C + A, -B - eps * s
-    use1 = np.hypot(n1, d1) >= np.hypot(n2, d2)
-    q1 = 2.0 * np.arctan2(np.where(use1, n1, n2), np.where(use1, d1, d2))
-    q1 = np.angle(np.exp(1j * q1))  # wrap into (-pi, pi]
+    use1 = n1 * n1 + d1 * d1 >= n2 * n2 + d2 * d2     # the better-conditioned form
+    q1 = 2.0 * np.arctan2(np.where(use1, n1, n2), np.where(use1, d1, d2))   # in [-2 pi, 2 pi]
+    q1 = np.where(q1 > np.pi, q1 - 2.0 * np.pi, np.where(q1 <= -np.pi, q1 + 2.0 * np.pi, q1))  # (-pi, pi]
     # eq. 2.64 / 2.65 (2.64 prints y - (-l1 sin q11); the minus inside is a typo)
     q2 = np.arctan2(X[:, 1] - l1 * np.sin(q1), X[:, 0] - b - l1 * np.cos(q1))
     return q1, q2, D
@@ -282,12 +283,13 @@ def dgm(robot: Robot, q11: Any, q21: Any, *, assembly: int | None = None) -> np.
 
 
 # ----------------------------------------------------------------------------- kinematics
-def _leg_terms(robot: Robot, q: np.ndarray, leg: int):
+def _leg_terms(robot: Robot, q: np.ndarray) -> tuple[tuple, tuple]:
+    """``(l1, l2, cos q_i1, sin q_i1, cos q_i2, sin q_i2, sin(q_i2 - q_i1))`` of both legs, the
+    trigonometry of ``q (n, 4)`` evaluated once for both legs."""
     l1, l2 = robot.proximal.length, robot.distal.length
-    q1, q2 = q[:, 2 * leg], q[:, 2 * leg + 1]
-    c1, s1, c2, s2 = np.cos(q1), np.sin(q1), np.cos(q2), np.sin(q2)
-    s21 = np.sin(q2 - q1)  # det B_Li = l1 l2 sin(q_i2 - q_i1)
-    return l1, l2, c1, s1, c2, s2, s21
+    c, s = np.cos(q), np.sin(q)
+    s21 = np.sin(q[:, [1, 3]] - q[:, [0, 2]])  # det B_Li = l1 l2 sin(q_i2 - q_i1)
+    return tuple((l1, l2, c[:, 2 * i], s[:, 2 * i], c[:, 2 * i + 1], s[:, 2 * i + 1], s21[:, i]) for i in (0, 1))
 
 
 def _solve_leg(l1, l2, c1, s1, c2, s2, s21, v):
@@ -317,11 +319,40 @@ def joint_rates(robot: Robot, q: Any, Xd: Any) -> np.ndarray:
     Xda, single_x = _as_points(Xd, "Xd")
     if Xda.shape[0] != qa.shape[0]:
         raise InputError("Xd", f"{Xda.shape[0]} samples for {qa.shape[0]} joint samples")
-    qd = np.empty_like(qa)
+    return _out(_rates(_leg_terms(robot, qa), Xda), single and single_x)
+
+
+def _rates(terms, Xd: np.ndarray) -> np.ndarray:
+    qd = np.empty((Xd.shape[0], 4))
     for leg in (0, 1):
-        terms = _leg_terms(robot, qa, leg)
-        qd[:, 2 * leg], qd[:, 2 * leg + 1] = _solve_leg(*terms, Xda)
-    return _out(qd, single and single_x)
+        qd[:, 2 * leg], qd[:, 2 * leg + 1] = _solve_leg(*terms[leg], Xd)
+    return qd
+
+
+def _accels(terms, qd: np.ndarray, Xdd: np.ndarray) -> np.ndarray:
+    qdd = np.empty((Xdd.shape[0], 4))
+    for leg in (0, 1):
+        l1, l2, c1, s1, c2, s2, s21 = terms[leg]
+        w1, w2 = qd[:, 2 * leg], qd[:, 2 * leg + 1]
+        rhs = np.empty_like(Xdd)
+        rhs[:, 0] = Xdd[:, 0] + l1 * w1**2 * c1 + l2 * w2**2 * c2
+        rhs[:, 1] = Xdd[:, 1] + l1 * w1**2 * s1 + l2 * w2**2 * s2
+        qdd[:, 2 * leg], qdd[:, 2 * leg + 1] = _solve_leg(l1, l2, c1, s1, c2, s2, s21, rhs)
+    return qdd
+
+
+def joint_motion(robot: Robot, q: Any, Xd: Any, Xdd: Any) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`joint_rates` and :func:`joint_accels` in one call (eqs. 2.80-2.85), the leg
+    trigonometry evaluated once.  ``q`` ``(n, 4)``, ``Xd``, ``Xdd`` ``(n, 2)``; returns
+    ``(qd, qdd)``, each ``(n, 4)``."""
+    qa, _ = _as_joints(q)
+    Xda, _ = _as_points(Xd, "Xd")
+    Xdda, _ = _as_points(Xdd, "Xdd")
+    if not (qa.shape[0] == Xda.shape[0] == Xdda.shape[0]):
+        raise InputError("Xdd", "q, Xd and Xdd must have the same number of samples")
+    terms = _leg_terms(robot, qa)
+    qd = _rates(terms, Xda)
+    return qd, _accels(terms, qd, Xdda)
 
 
 def joint_accels(robot: Robot, q: Any, qd: Any, Xdd: Any) -> np.ndarray:
@@ -342,15 +373,7 @@ def joint_accels(robot: Robot, q: Any, qd: Any, Xdd: Any) -> np.ndarray:
     Xdda, single_x = _as_points(Xdd, "Xdd")
     if not (qa.shape[0] == qda.shape[0] == Xdda.shape[0]):
         raise InputError("Xdd", "q, qd and Xdd must have the same number of samples")
-    qdd = np.empty_like(qa)
-    for leg in (0, 1):
-        l1, l2, c1, s1, c2, s2, s21 = _leg_terms(robot, qa, leg)
-        w1, w2 = qda[:, 2 * leg], qda[:, 2 * leg + 1]
-        rhs = Xdda + l1 * (w1**2)[:, None] * np.stack([c1, s1], -1) + l2 * (w2**2)[:, None] * np.stack(
-            [c2, s2], -1
-        )
-        qdd[:, 2 * leg], qdd[:, 2 * leg + 1] = _solve_leg(l1, l2, c1, s1, c2, s2, s21, rhs)
-    return _out(qdd, single and single_x)
+    return _out(_accels(_leg_terms(robot, qa), qda, Xdda), single and single_x)
 
 
 def joint_trajectory(robot: Robot, traj: Any) -> dict[str, np.ndarray]:
@@ -362,8 +385,7 @@ def joint_trajectory(robot: Robot, traj: Any) -> dict[str, np.ndarray]:
     unwrapped along time.  Raises :class:`ReachError` if a sample is out of reach.
     """
     q = igm(robot, np.asarray(traj.position, dtype=float), unwrap=True)
-    qd = joint_rates(robot, q, traj.velocity)
-    qdd = joint_accels(robot, q, qd, traj.acceleration)
+    qd, qdd = joint_motion(robot, q, traj.velocity, traj.acceleration)
     return {"q": q, "qd": qd, "qdd": qdd}
 
 
@@ -392,7 +414,7 @@ def _parallel_jacobian_cond(robot: Robot, q: np.ndarray) -> np.ndarray:
     return np.clip(ratio, 0.0, 1.0)
 
 
-def singularity_measures(robot: Robot, q: Any) -> dict[str, np.ndarray]:
+def singularity_measures(robot: Robot, q: Any, *, transmission: bool = True) -> dict[str, np.ndarray]:
     """Distance-to-singularity figures of a configuration (section 2.3.2 discusses both types).
 
     Returns a dict of arrays (leading axis dropped for a single ``(4,)`` input):
@@ -408,12 +430,14 @@ def singularity_measures(robot: Robot, q: Any) -> dict[str, np.ndarray]:
         Inverse condition number ``sigma_min / sigma_max`` in [0, 1] of the rigid Jacobian
         ``J = dX/dq_a`` (see :func:`_parallel_jacobian_cond`); 1 is isotropic velocity
         transmission, 0 either singularity.  Dimensionally sound: both columns are [m/rad].
+        Left out with ``transmission=False``.
     """
     qa, single = _as_joints(q)
     serial = np.abs(np.sin(qa[:, [1, 3]] - qa[:, [0, 2]]))
     parallel = np.abs(np.sin(qa[:, 1] - qa[:, 3]))
-    trans = _parallel_jacobian_cond(robot, qa)
-    out = {"serial": serial, "parallel": parallel, "transmission": trans}
+    out = {"serial": serial, "parallel": parallel}
+    if transmission:
+        out["transmission"] = _parallel_jacobian_cond(robot, qa)
     if single:
         out = {k: v[0] for k, v in out.items()}
     return out
@@ -426,6 +450,7 @@ def check_reachable(
     margin: float = DEFAULT_MARGIN,
     *,
     parallel_margin: float | None = None,
+    transmission: bool = True,
 ) -> dict[str, np.ndarray]:
     """Check that a sampled trajectory stays in the workspace and away from singularities.
 
@@ -439,6 +464,7 @@ def check_reachable(
     Parameters
     ----------
     t : ``(n,)`` [s];  X : ``(n, 2)`` [m];  margin : [-] (|sin| of the link angle).
+    transmission : also return the transmission figure (``False``: only what is checked).
 
     Returns
     -------
@@ -460,7 +486,7 @@ def check_reachable(
         raise InputError("margin", f"must be >= 0, got {margin}")
     pm = margin if parallel_margin is None else float(parallel_margin)
     q, D = _igm_unchecked(robot, Xa)
-    m = singularity_measures(robot, q)  # nan where unreachable
+    m = singularity_measures(robot, q, transmission=transmission)  # nan where unreachable
     n = Xa.shape[0]
     unreach = ~(D >= 0.0)  # (n, 2)
     ser = m["serial"] < margin  # nan compares False

@@ -5,6 +5,7 @@
  *    qd_e = 0), the coefficients of the linearised inverse dynamic model.
  * 3. elastic_motion: the end-effector motion of the deformed mechanism (loop closure by Newton,
  *    velocity and acceleration by eqs. 2.96-2.97).
+ * 4. node_mv: per-node products M[idx[k]] x[k] + H[idx[k]] (forcing and torques of eqs. 2.49-2.50).
  * 2 and 3 are a second implementation of adeptsim.dynamics.closed_loop (numpy), which stays
  * the reference: tests/test_dynamics.py compares the two.  Plain C with the buffer protocol.
  *
@@ -57,35 +58,38 @@ static int lu(double *A, int *piv, int m)
     return 0;
 }
 
-/* Cholesky factor (lower, in place) of the symmetric matrix A; 0 or -1 if not positive definite. */
-static int chol(double *A, int m)
+/* Cholesky factor (lower, in place) of the symmetric matrix A, with the reciprocals of its
+ * diagonal in dinv (m); 0 or -1 if not positive definite. */
+static int chol(double *A, double *dinv, int m)
 {
     for (int j = 0; j < m; j++) {
         double d = A[j * m + j];
         for (int k = 0; k < j; k++) d -= A[j * m + k] * A[j * m + k];
         if (!(d > 0.0) || !isfinite(d)) return -1;
         d = sqrt(d);
+        const double di = 1.0 / d;
         A[j * m + j] = d;
+        dinv[j] = di;
         for (int i = j + 1; i < m; i++) {
             double v = A[i * m + j];
             for (int k = 0; k < j; k++) v -= A[i * m + k] * A[j * m + k];
-            A[i * m + j] = v / d;
+            A[i * m + j] = v * di;
         }
     }
     return 0;
 }
 
-static void chol_solve(const double *L, double *b, int m)
+static void chol_solve(const double *L, const double *dinv, double *b, int m)
 {
     for (int i = 0; i < m; i++) {
         double v = b[i];
         for (int k = 0; k < i; k++) v -= L[i * m + k] * b[k];
-        b[i] = v / L[i * m + i];
+        b[i] = v * dinv[i];
     }
     for (int i = m - 1; i >= 0; i--) {
         double v = b[i];
         for (int k = i + 1; k < m; k++) v -= L[k * m + i] * b[k];
-        b[i] = v / L[i * m + i];
+        b[i] = v * dinv[i];
     }
 }
 
@@ -141,9 +145,10 @@ static PyObject *newmark(PyObject *self, PyObject *args)
     }
     double *S = malloc(sizeof(double) * mm);
     double *xp = malloc(sizeof(double) * m), *vp = malloc(sizeof(double) * m), *r = malloc(sizeof(double) * m);
+    double *dinv = malloc(sizeof(double) * m);
     int *piv = malloc(sizeof(int) * m);
-    if (!S || !xp || !vp || !r || !piv) {
-        free(S); free(xp); free(vp); free(r); free(piv);
+    if (!S || !xp || !vp || !r || !piv || !dinv) {
+        free(S); free(xp); free(vp); free(r); free(piv); free(dinv);
         PyBuffer_Release(&hb); PyBuffer_Release(&ib); PyBuffer_Release(&Mb); PyBuffer_Release(&Kb);
         PyBuffer_Release(&Cb); PyBuffer_Release(&fb); PyBuffer_Release(&zb);
         return PyErr_NoMemory();
@@ -178,9 +183,13 @@ static PyObject *newmark(PyObject *self, PyObject *args)
             r[i] = s;
         }
         if (!reuse) {
-            for (int i = 0; i < m; i++)
-                for (int j = 0; j < m; j++) S[i * m + j] = Mk[i * ld + j] + cvv * Ck[i * m + j] + cx * Kk[i * m + j];
-            use_chol = sym && chol(S, m) == 0;
+            if (czero)
+                for (int i = 0; i < m; i++)
+                    for (int j = 0; j < m; j++) S[i * m + j] = Mk[i * ld + j] + cx * Kk[i * m + j];
+            else
+                for (int i = 0; i < m; i++)
+                    for (int j = 0; j < m; j++) S[i * m + j] = Mk[i * ld + j] + cvv * Ck[i * m + j] + cx * Kk[i * m + j];
+            use_chol = sym && chol(S, dinv, m) == 0;
             if (!use_chol) {
                 for (int i = 0; i < m; i++)
                     for (int j = 0; j < m; j++) S[i * m + j] = Mk[i * ld + j] + cvv * Ck[i * m + j] + cx * Kk[i * m + j];
@@ -189,7 +198,7 @@ static PyObject *newmark(PyObject *self, PyObject *args)
             last_row = row;
             last_h = hk;
         }
-        if (use_chol) chol_solve(S, r, m); else lu_solve(S, piv, r, m);
+        if (use_chol) chol_solve(S, dinv, r, m); else lu_solve(S, piv, r, m);
         for (int i = 0; i < m; i++) {
             a1[i] = r[i];
             x1[i] = xp[i] + cx * r[i];
@@ -197,7 +206,7 @@ static PyObject *newmark(PyObject *self, PyObject *args)
         }
     }
     Py_END_ALLOW_THREADS
-    free(S); free(xp); free(vp); free(r); free(piv);
+    free(S); free(xp); free(vp); free(r); free(piv); free(dinv);
     PyBuffer_Release(&hb); PyBuffer_Release(&ib); PyBuffer_Release(&Mb); PyBuffer_Release(&Kb);
     PyBuffer_Release(&Cb); PyBuffer_Release(&fb); PyBuffer_Release(&zb);
     return PyLong_FromLong(bad);
@@ -347,7 +356,8 @@ static void convective(const Link *L, const Leg *G, const double *qda, const dou
 
 /* rigid_terms(q_a, qd_a, q_p, li, ld, params, ne, M, H, J, gamma, qd_p) -> -1 or first singular index
  * q_a, qd_a (n, 2), q_p (n, 8); params = (a, tool_mass, g0, g1, singular_tol, has_gravity);
- * outputs M (n, ni, ni), H (n, ni), J (n, 8, ni), gamma (n, 8), qd_p (n, 8), ni = 2 + ne. */
+ * outputs M (n, ni, ni), H (n, ni), J (n, 8, ni), gamma (n, 8), qd_p (n, 8), ni = 2 + ne; J, gamma and
+ * qd_p may all be empty buffers (not wanted: the linearised model needs M and H only). */
 static PyObject *rigid_terms(PyObject *self, PyObject *args)
 {
     Py_buffer qab, qdab, qpb, lib, ldb, pb, Mb, Hb, Jb, gb, qdpb;
@@ -360,12 +370,13 @@ static PyObject *rigid_terms(PyObject *self, PyObject *args)
     Py_ssize_t n = qab.len / (Py_ssize_t)(2 * sizeof(double));
     int ni = 2 + ne;
     const double *par = pb.buf;
+    const int aux_none = Jb.len == 0 && gb.len == 0 && qdpb.len == 0;   /* J, gamma, qd_p not wanted */
     int ok = ne >= 0 && ne <= 4 * MAXK && lib.len >= 8 * (Py_ssize_t)sizeof(long long) && pb.len >= 6 * (Py_ssize_t)sizeof(double)
              && parse_links(lib.buf, ldb.buf, ldb.len / (Py_ssize_t)sizeof(double), L, ne) == 0
              && qdab.len >= qab.len && qpb.len >= 4 * qab.len
              && Mb.len >= (Py_ssize_t)sizeof(double) * n * ni * ni && Hb.len >= (Py_ssize_t)sizeof(double) * n * ni
-             && Jb.len >= (Py_ssize_t)sizeof(double) * n * 8 * ni && gb.len >= (Py_ssize_t)sizeof(double) * n * 8
-             && qdpb.len >= (Py_ssize_t)sizeof(double) * n * 8;
+             && (aux_none || (Jb.len >= (Py_ssize_t)sizeof(double) * n * 8 * ni && gb.len >= (Py_ssize_t)sizeof(double) * n * 8
+                              && qdpb.len >= (Py_ssize_t)sizeof(double) * n * 8));
     if (!ok) {
         for (int i = 0; i < 11; i++) PyBuffer_Release(all[i]);
         PyErr_SetString(PyExc_ValueError, "rigid_terms: bad arguments");
@@ -373,114 +384,135 @@ static PyObject *rigid_terms(PyObject *self, PyObject *args)
     }
     const double mt = par[1], g0 = par[2], g1 = par[3], tol = par[4];
     const int has_g = par[5] != 0.0;
+    /* Mc: the configuration-independent part of M (upper triangle): the proximal links' blocks
+     * (their floating frame turns with q_a about a fixed pin) and every link's elastic block.
+     * A, B (ni x 8): the rank-8 update M += A B^T (upper triangle) of the distal links' rigid blocks
+     * PR M0_rr PR^T and of the payload mt (J6^T J6 + J7^T J7), rebuilt at each configuration. */
+    double *Mc = calloc((size_t)ni * ni, sizeof(double));
+    double *A = malloc(sizeof(double) * (size_t)ni * 8), *B = malloc(sizeof(double) * (size_t)ni * 8);
+    if (!Mc || !A || !B) {
+        free(Mc); free(A); free(B);
+        for (int i = 0; i < 11; i++) PyBuffer_Release(all[i]);
+        return PyErr_NoMemory();
+    }
+    for (int j = 0; j < 4; j++) {
+        const Link *K = &L[j];
+        const int s = K->s, k = K->k, e = 2 + K->e0;
+        const double *M0 = K->M0;
+        if ((j % 2) == 0) {
+            const int a = j / 2;
+            Mc[a * ni + a] += M0[2 * s + 2];
+            for (int q = 0; q < k; q++) Mc[a * ni + e + q] += 0.5 * (M0[2 * s + 3 + q] + M0[(3 + q) * s + 2]);
+        }
+        for (int q = 0; q < k; q++)
+            for (int q2 = q; q2 < k; q2++)
+                Mc[(e + q) * ni + e + q2] += q2 == q ? M0[(3 + q) * s + 3 + q]
+                                                     : 0.5 * (M0[(3 + q) * s + 3 + q2] + M0[(3 + q2) * s + 3 + q]);
+    }
     long bad = -1;
     Py_BEGIN_ALLOW_THREADS
-    double PR[MAXNI][3], Q[MAXNI + 8], Hv[MAXNI], wl[3 + MAXK], wa[3 + MAXK], Mw[3 + MAXK], MSt[3 + MAXK],
-        g[3 + MAXK], fl[3 + MAXK], StW[3 + MAXK], ShMw[3 + MAXK], dMw[3 + MAXK];
+    double PR[2][MAXNI][3], Q[MAXNI + 8], Hv[MAXNI], Mw[3 + MAXK], fl[3 + MAXK], Jl[8 * MAXNI], gl[8], ql[8];
     for (Py_ssize_t t = 0; t < n; t++) {
         const double *qa = (const double *)qab.buf + 2 * t, *qda = (const double *)qdab.buf + 2 * t;
         const double *qp = (const double *)qpb.buf + 8 * t;
         double *M = (double *)Mb.buf + t * ni * ni, *H = (double *)Hb.buf + t * ni;
-        double *J = (double *)Jb.buf + t * 8 * ni, *gam = (double *)gb.buf + 8 * t, *qdp = (double *)qdpb.buf + 8 * t;
+        double *J = aux_none ? Jl : (double *)Jb.buf + t * 8 * ni;
+        double *gam = aux_none ? gl : (double *)gb.buf + 8 * t, *qdp = aux_none ? ql : (double *)qdpb.buf + 8 * t;
         Leg G[2];
         legs_of(L, qa, NULL, qp, G);
         if (singular(G, tol)) { bad = (long)t; break; }
         jacobian(L, G, ni, J);
         for (int r = 0; r < 8; r++) qdp[r] = J[r * ni] * qda[0] + J[r * ni + 1] * qda[1];
         convective(L, G, qda, NULL, qdp, gam);
-        for (int i = 0; i < ni * ni; i++) M[i] = 0.0;
+        memcpy(M, Mc, sizeof(double) * (size_t)ni * ni);
         for (int i = 0; i < ni; i++) Hv[i] = 0.0;
+        /* distal links: the rotated Jacobian rows PR = R^T J_(x, y, theta) (ni x 3), T = PR M0_rr */
+        for (int leg = 0; leg < 2; leg++) {
+            const Link *K = &L[2 * leg + 1];
+            const int s = K->s, p0 = 3 * leg;
+            const double *M0 = K->M0;
+            const double c = G[leg].c2, sn = G[leg].s2;
+            for (int i = 0; i < ni; i++) {
+                double jx = J[p0 * ni + i], jy = J[(p0 + 1) * ni + i];
+                double pr0 = c * jx + sn * jy, pr1 = -sn * jx + c * jy, pr2 = J[(p0 + 2) * ni + i];
+                PR[leg][i][0] = pr0; PR[leg][i][1] = pr1; PR[leg][i][2] = pr2;
+                for (int b = 0; b < 3; b++) {
+                    A[i * 8 + 3 * leg + b] = pr0 * M0[b] + pr1 * M0[s + b] + pr2 * M0[2 * s + b];
+                    B[i * 8 + 3 * leg + b] = PR[leg][i][b];
+                }
+            }
+        }
+        for (int i = 0; i < ni; i++) {   /* the payload (zero columns without one) */
+            A[i * 8 + 6] = mt * J[6 * ni + i]; A[i * 8 + 7] = mt * J[7 * ni + i];
+            B[i * 8 + 6] = J[6 * ni + i]; B[i * 8 + 7] = J[7 * ni + i];
+        }
+        for (int i = 0; i < ni; i++) {
+            const double *ai = A + i * 8;
+            double *Mi = M + i * ni;
+            for (int jj = i; jj < ni; jj++) {
+                const double *bj = B + jj * 8;
+                Mi[jj] += ((ai[0] * bj[0] + ai[1] * bj[1]) + (ai[2] * bj[2] + ai[3] * bj[3]))
+                          + ((ai[4] * bj[4] + ai[5] * bj[5]) + (ai[6] * bj[6] + ai[7] * bj[7]));
+            }
+        }
+        /* distal links: rigid-elastic coupling PR M0_re (upper triangle) */
+        for (int leg = 0; leg < 2; leg++) {
+            const Link *K = &L[2 * leg + 1];
+            const int s = K->s, k = K->k, e = 2 + K->e0;
+            const double *M0 = K->M0;
+            for (int i = 0; i < ni; i++) {
+                const double *pr = PR[leg][i];
+                for (int q = 0; q < k; q++) {
+                    double cr = pr[0] * M0[3 + q] + pr[1] * M0[s + 3 + q] + pr[2] * M0[2 * s + 3 + q];
+                    int cc = e + q;
+                    if (i < cc) M[i * ni + cc] += cr;
+                    else if (i > cc) M[cc * ni + i] += cr;
+                    else M[i * ni + i] += 2.0 * cr;
+                }
+            }
+        }
+        /* velocity-quadratic link forces in the floating frame (closed_loop._velocity_forces) with
+         * the rigid motion's link rates wl = (vx, vy, omega, 0, ...) and convective accelerations wa */
         for (int j = 0; j < 4; j++) {
             const Link *K = &L[j];
             const int leg = j / 2, prox = (j % 2) == 0, s = K->s, k = K->k, e = 2 + K->e0;
             const double *M0 = K->M0;
-            const double c = prox ? G[leg].c1 : G[leg].c2, sn = prox ? G[leg].s1 : G[leg].s2;
-            for (int i = 0; i < s; i++) { wl[i] = 0.0; wa[i] = 0.0; }
+            double w0 = 0.0, w1 = 0.0, w2, a0 = 0.0, a1 = 0.0, a2 = 0.0;
             if (prox) {
-                const int a = leg;
-                /* upper triangle only (mirrored below); a < e */
-                M[a * ni + a] += M0[2 * s + 2];
-                for (int q = 0; q < k; q++) {
-                    M[a * ni + e + q] += 0.5 * (M0[2 * s + 3 + q] + M0[(3 + q) * s + 2]);
-                    for (int q2 = q; q2 < k; q2++)
-                        M[(e + q) * ni + e + q2] += q2 == q ? M0[(3 + q) * s + 3 + q]
-                                                            : 0.5 * (M0[(3 + q) * s + 3 + q2] + M0[(3 + q2) * s + 3 + q]);
-                }
-                wl[2] = qda[leg];
+                w2 = qda[leg];
             } else {
                 const int p0 = 3 * leg;
-                for (int i = 0; i < ni; i++) {
-                    double jx = J[p0 * ni + i], jy = J[(p0 + 1) * ni + i];
-                    PR[i][0] = c * jx + sn * jy;
-                    PR[i][1] = -sn * jx + c * jy;
-                    PR[i][2] = J[(p0 + 2) * ni + i];
-                }
-                for (int i = 0; i < ni; i++) {
-                    double T[3];
-                    for (int b = 0; b < 3; b++)
-                        T[b] = PR[i][0] * M0[b] + PR[i][1] * M0[s + b] + PR[i][2] * M0[2 * s + b];
-                    for (int jj = i; jj < ni; jj++)
-                        M[i * ni + jj] += T[0] * PR[jj][0] + T[1] * PR[jj][1] + T[2] * PR[jj][2];
-                    for (int q = 0; q < k; q++) {
-                        double cr = PR[i][0] * M0[3 + q] + PR[i][1] * M0[s + 3 + q] + PR[i][2] * M0[2 * s + 3 + q];
-                        int c = e + q;
-                        if (i < c) M[i * ni + c] += cr;
-                        else if (i > c) M[c * ni + i] += cr;
-                        else M[i * ni + i] += 2.0 * cr;
-                    }
-                }
-                for (int q = 0; q < k; q++)
-                    for (int q2 = q; q2 < k; q2++)
-                        M[(e + q) * ni + e + q2] += q2 == q ? M0[(3 + q) * s + 3 + q]
-                                                            : 0.5 * (M0[(3 + q) * s + 3 + q2] + M0[(3 + q2) * s + 3 + q]);
+                const double c = G[leg].c2, sn = G[leg].s2;
                 double vx = qdp[p0], vy = qdp[p0 + 1], gx = gam[p0], gy = gam[p0 + 1];
-                wl[0] = c * vx + sn * vy; wl[1] = -sn * vx + c * vy; wl[2] = qdp[p0 + 2];
-                wa[0] = c * gx + sn * gy; wa[1] = -sn * gx + c * gy; wa[2] = gam[p0 + 2];
+                w0 = c * vx + sn * vy; w1 = -sn * vx + c * vy; w2 = qdp[p0 + 2];
+                a0 = c * gx + sn * gy; a1 = -sn * gx + c * gy; a2 = gam[p0 + 2];
             }
-            /* link force in the floating frame (closed_loop._velocity_forces) */
-            for (int i = 0; i < s; i++) { StW[i] = 0.0; ShMw[i] = 0.0; }
-            StW[0] = wl[1]; StW[1] = -wl[0];
             for (int i = 0; i < s; i++) {
-                double a1 = 0.0, a2 = 0.0, a3 = 0.0;
-                for (int b = 0; b < s; b++) {
-                    a1 += M0[i * s + b] * wl[b];
-                    a2 += M0[i * s + b] * StW[b];
-                    a3 += M0[i * s + b] * wa[b];
-                }
-                Mw[i] = a1; MSt[i] = a2; fl[i] = a3;
+                const double *Mr = M0 + i * s;
+                Mw[i] = Mr[0] * w0 + Mr[1] * w1 + Mr[2] * w2;
+                fl[i] = Mr[0] * a0 + Mr[1] * a1 + Mr[2] * a2 + w2 * (Mr[0] * w1 - Mr[1] * w0);
             }
-            ShMw[0] = -Mw[1]; ShMw[1] = Mw[0];
-            for (int i = 0; i < s; i++) g[i] = wl[2] * (ShMw[i] + MSt[i]);
-            for (int q = 0; q < k; q++) {
+            fl[0] += -w2 * Mw[1];
+            fl[1] += w2 * Mw[0];
+            for (int q = 0; q < k; q++) {   /* -1/2 w^T dM_q w (only the rigid 3 x 3 block: w_e = 0) */
                 const double *dM = K->dM0 + (Py_ssize_t)q * s * s;
                 double dot = 0.0;
-                for (int i = 0; i < s; i++) {
-                    double acc = 0.0;
-                    for (int b = 0; b < s; b++) acc += dM[i * s + b] * wl[b];
-                    dMw[i] = acc;
-                    dot += acc * wl[i];
+                for (int i = 0; i < 3; i++) {
+                    const double wi = i == 0 ? w0 : (i == 1 ? w1 : w2);
+                    dot += (dM[i * s] * w0 + dM[i * s + 1] * w1 + dM[i * s + 2] * w2) * wi;
                 }
-                for (int i = 0; i < s; i++) g[i] += wl[3 + q] * dMw[i];
-                g[3 + q] -= 0.5 * dot;
+                fl[3 + q] -= 0.5 * dot;
             }
-            double sw = 0.0;
-            for (int i = 0; i < s; i++) sw += wl[i] * ShMw[i];
-            g[2] -= sw;
-            for (int i = 0; i < s; i++) fl[i] += g[i];
+            fl[2] -= -w0 * Mw[1] + w1 * Mw[0];
             if (prox) {
                 Hv[leg] += fl[2];
             } else {
-                for (int i = 0; i < ni; i++) Hv[i] += PR[i][0] * fl[0] + PR[i][1] * fl[1] + PR[i][2] * fl[2];
+                for (int i = 0; i < ni; i++) Hv[i] += PR[leg][i][0] * fl[0] + PR[leg][i][1] * fl[1] + PR[leg][i][2] * fl[2];
             }
             for (int q = 0; q < k; q++) Hv[e + q] += fl[3 + q];
         }
-        if (mt != 0.0) {
-            for (int i = 0; i < ni; i++) {
-                double jx = J[6 * ni + i], jy = J[7 * ni + i];
-                for (int jj = i; jj < ni; jj++) M[i * ni + jj] += mt * (jx * J[6 * ni + jj] + jy * J[7 * ni + jj]);
-                Hv[i] += mt * (jx * gam[6] + jy * gam[7]);
-            }
-        }
+        if (mt != 0.0)
+            for (int i = 0; i < ni; i++) Hv[i] += mt * (J[6 * ni + i] * gam[6] + J[7 * ni + i] * gam[7]);
         for (int i = 0; i < ni; i++)   /* mirror the upper triangle */
             for (int jj = i + 1; jj < ni; jj++) M[jj * ni + i] = M[i * ni + jj];
         /* gravity: H_g = -(Q_i + J^T Q_p) (closed_loop._gravity, q_e = 0) */
@@ -507,6 +539,7 @@ static PyObject *rigid_terms(PyObject *self, PyObject *args)
         }
     }
     Py_END_ALLOW_THREADS
+    free(Mc); free(A); free(B);
     for (int i = 0; i < 11; i++) PyBuffer_Release(all[i]);
     return PyLong_FromLong(bad);
 }
@@ -595,10 +628,52 @@ static PyObject *elastic_motion(PyObject *self, PyObject *args)
     return Py_BuildValue("(ll)", bad, code);
 }
 
+/* node_mv(M, H, idx, x, r0, nr, c0, out): out[k] = M[idx[k], r0:r0+nr, c0:c0+nc] x[k] + H[idx[k], r0:r0+nr]
+ * for the nodes k of a time grid whose matrices are rows idx[k] of the table M (u, ld, ld), H (u, ld);
+ * x (n, nc), out (n, nr); float64 (idx int64), C-contiguous.  The forcing and the torques of the
+ * linearised model (adeptsim.dynamics.idm). */
+static PyObject *node_mv(PyObject *self, PyObject *args)
+{
+    Py_buffer Mb, Hb, ib, xb, ob;
+    int ld, r0, nr, c0, nc;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*iiiiiw*", &Mb, &Hb, &ib, &xb, &ld, &r0, &nr, &c0, &nc, &ob))
+        return NULL;
+    Py_buffer *all[] = {&Mb, &Hb, &ib, &xb, &ob};
+    const Py_ssize_t d = (Py_ssize_t)sizeof(double);
+    Py_ssize_t n = ib.len / (Py_ssize_t)sizeof(long long);
+    Py_ssize_t u = ld > 0 ? Mb.len / (d * ld * ld) : 0;
+    const long long *idx = ib.buf;
+    int ok = ld > 0 && r0 >= 0 && nr >= 0 && r0 + nr <= ld && c0 >= 0 && nc >= 0 && c0 + nc <= ld
+             && Hb.len >= d * u * ld && xb.len >= d * n * nc && ob.len >= d * n * nr;
+    for (Py_ssize_t k = 0; ok && k < n; k++) ok = idx[k] >= 0 && idx[k] < u;
+    if (!ok) {
+        for (int i = 0; i < 5; i++) PyBuffer_Release(all[i]);
+        PyErr_SetString(PyExc_ValueError, "node_mv: bad arguments");
+        return NULL;
+    }
+    const double *M = Mb.buf, *H = Hb.buf, *x = xb.buf;
+    double *out = ob.buf;
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t k = 0; k < n; k++) {
+        const double *Mk = M + idx[k] * ld * ld, *Hk = H + idx[k] * ld, *xk = x + k * nc;
+        double *ok_ = out + k * nr;
+        for (int r = 0; r < nr; r++) {
+            const double *row = Mk + (Py_ssize_t)(r0 + r) * ld + c0;
+            double acc = 0.0;
+            for (int c = 0; c < nc; c++) acc += row[c] * xk[c];
+            ok_[r] = acc + Hk[r0 + r];
+        }
+    }
+    Py_END_ALLOW_THREADS
+    for (int i = 0; i < 5; i++) PyBuffer_Release(all[i]);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"newmark", newmark, METH_VARARGS, "Newmark recurrence of a linear time-varying system (see the C source)."},
     {"rigid_terms", rigid_terms, METH_VARARGS, "M*, H* of the reduced model along a rigid motion (see the C source)."},
     {"elastic_motion", elastic_motion, METH_VARARGS, "End-effector motion of the deformed mechanism (see the C source)."},
+    {"node_mv", node_mv, METH_VARARGS, "Per-node matrix-vector products with tabled matrices (see the C source)."},
     {NULL, NULL, 0, NULL},
 };
 

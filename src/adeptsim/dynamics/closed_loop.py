@@ -106,17 +106,22 @@ def _singular_at(mech, q_a, q_e, q_p, k, singular_tol):
         raise ReachError(str(exc).replace("configuration 0", f"configuration {k}")) from None
 
 
-def _rigid_reduced_c(mech, qa, qp, qda, tool_mass, gravity, singular_tol) -> ReducedTerms:
+def _rigid_reduced_c(mech, qa, qp, qda, tool_mass, gravity, singular_tol, closure_terms=True) -> ReducedTerms:
     n, ni = qa.shape[0], N_A + mech.n_e
     li, ld = _link_table(mech)
     g = (0.0, 0.0) if gravity is None else tuple(float(x) for x in np.asarray(gravity, dtype=float))
     par = np.array([mech.robot.base_offset, tool_mass, g[0], g[1], singular_tol, float(gravity is not None)])
     M, H = np.empty((n, ni, ni)), np.empty((n, ni))
-    J, gamma, qd_p = np.empty((n, 8, ni)), np.empty((n, 8)), np.empty((n, 8))
+    if closure_terms:
+        J, gamma, qd_p = np.empty((n, 8, ni)), np.empty((n, 8)), np.empty((n, 8))
+    else:
+        J = gamma = qd_p = np.empty(0)
     bad = _engine.rigid_terms(np.ascontiguousarray(qa), np.ascontiguousarray(qda), np.ascontiguousarray(qp),
                               li, ld, par, mech.n_e, M, H, J, gamma, qd_p)
     if bad >= 0:
         _singular_at(mech, qa, np.zeros((n, mech.n_e)), qp, bad, singular_tol)
+    if not closure_terms:
+        return ReducedTerms(M, H, None, None, None)
     return ReducedTerms(M, H, J, gamma, qd_p)
 
 _S = np.array([[0.0, -1.0], [1.0, 0.0]])  # R(theta)^T dR/dtheta
@@ -131,6 +136,8 @@ class ReducedTerms:
     J : ``(n, 8, n_i)`` ``[J_a, J_e]`` (``qd_p = J qd_i``).
     gamma : ``(n, 8)`` convective passive accelerations (``qdd_p = J qdd_i + gamma``).
     qd_p : ``(n, 8)`` passive rates.
+    ``J``, ``gamma`` and ``qd_p`` are ``None`` when :func:`reduced_dynamics` was asked for
+    ``M*`` and ``H*`` only (``closure_terms=False``).
     """
 
     M: np.ndarray
@@ -473,7 +480,7 @@ def _prep(mech, q_a, q_e, q_p, qd_a, qd_e, tool_mass):
 
 def reduced_dynamics(
     mech: Mechanism, q_a, q_e, q_p, qd_a, qd_e=None, *, tool_mass: float = 0.0, gravity=None,
-    singular_tol: float = DEFAULT_SINGULAR_TOL, chunk: int = CHUNK,
+    singular_tol: float = DEFAULT_SINGULAR_TOL, chunk: int = CHUNK, closure_terms: bool = True,
 ) -> ReducedTerms:
     """``M*`` and ``H*`` of the closed-loop model, eqs. (2.44)-(2.45) (see the module docstring).
 
@@ -490,12 +497,16 @@ def reduced_dynamics(
         Point mass on the end effector [kg].
     gravity:
         Gravitational acceleration ``(2,)`` [m/s^2] or ``None`` (no gravity).
+    closure_terms:
+        Also return the closure Jacobian ``J``, ``gamma`` and ``qd_p`` (else ``None``: the
+        linearised model needs ``M*`` and ``H*`` only, and the compiled engine then stores
+        neither).
 
     Raises :class:`ReachError` at a type II singularity (``A`` singular).
     """
     qa, qe, qp, qda, qde, m = _prep(mech, q_a, q_e, q_p, qd_a, qd_e, tool_mass)
     if ENGINE == "c" and not np.any(qe) and not np.any(qde):
-        return _rigid_reduced_c(mech, qa, qp, qda, m, gravity, singular_tol)
+        return _rigid_reduced_c(mech, qa, qp, qda, m, gravity, singular_tol, closure_terms)
     parts = []
     for s in range(0, qa.shape[0], chunk):
         sl = slice(s, s + chunk)
@@ -503,7 +514,8 @@ def reduced_dynamics(
         qd_i = np.concatenate([qda[sl], qde[sl]], axis=1)[:, None, :]
         Hv, qd_p, gamma = _velocity_forces(mech, cfg, qd_i)
         parts.append((cfg.M, Hv[:, 0] + cfg.Hg, cfg.J, gamma[:, 0], qd_p[:, 0]))
-    return ReducedTerms(*(np.concatenate(p, axis=0) for p in zip(*parts)))
+    red = ReducedTerms(*(np.concatenate(p, axis=0) for p in zip(*parts)))
+    return red if closure_terms else ReducedTerms(red.M, red.H, None, None, None)
 
 
 def rigid_passive(robot, q_a, q_p_guess=None) -> np.ndarray:

@@ -38,6 +38,7 @@ import numpy as np
 import scipy.linalg
 
 from adeptsim.dynamics.closed_loop import ReducedTerms, _arr, reduced_dynamics
+from adeptsim.dynamics.integrators import _newmark as _engine
 from adeptsim.errors import InputError
 from adeptsim.model import mechanism as mm
 from adeptsim.model.mechanism import N_A, N_P, Mechanism
@@ -115,6 +116,20 @@ def modal_damping(mech: Mechanism, M_ee: np.ndarray, damping_ratio: float) -> np
 
 
 # ----------------------------------------------------------------------------- IDM
+def _node_mv(red: ReducedTerms, idx: np.ndarray, x: np.ndarray, rows: slice, c0: int = 0) -> np.ndarray:
+    """``M*[idx[k], rows, c0:c0 + w] x[k] + H*[idx[k], rows]`` for every node ``k`` (``x (n, w)``):
+    the forcing of eq. 2.49 and the torques of eq. 2.50 from the tabled terms of the distinct
+    configurations, without gathering the tables node by node."""
+    x = np.ascontiguousarray(x, dtype=float)
+    r0, r1 = rows.start or 0, rows.stop
+    if _engine is not None:
+        out = np.empty((x.shape[0], r1 - r0))
+        _engine.node_mv(red.M, red.H, np.ascontiguousarray(idx, dtype=np.int64), x, red.M.shape[-1],
+                        r0, r1 - r0, c0, x.shape[1], out)
+        return out
+    return (np.einsum("nij,nj->ni", red.M[idx, r0:r1, c0:c0 + x.shape[1]], x) + red.H[idx, r0:r1])
+
+
 def _reduced_unique(mech, qa, qp, qda, tool_mass, gravity) -> tuple[ReducedTerms, np.ndarray]:
     """:func:`reduced_dynamics` of the rigid motion, evaluated once per run of identical
     configurations (the hold window repeats one configuration at rest).  Returns the terms of
@@ -123,7 +138,8 @@ def _reduced_unique(mech, qa, qp, qda, tool_mass, gravity) -> tuple[ReducedTerms
     new = np.ones(key.shape[0], dtype=bool)
     new[1:] = np.any(key[1:] != key[:-1], axis=1)
     idx = np.cumsum(new) - 1
-    red = reduced_dynamics(mech, qa[new], None, qp[new], qda[new], tool_mass=tool_mass, gravity=gravity)
+    red = reduced_dynamics(mech, qa[new], None, qp[new], qda[new], tool_mass=tool_mass, gravity=gravity,
+                           closure_terms=False)
     return red, idx
 
 
@@ -195,8 +211,7 @@ def inverse_dynamics(
     share = 0.3 if not nonlinear else 0.1
     red, idx = _reduced_unique(mech, qa, qp, qda, tool_mass, gravity)
     report(share)
-    M_ea, H_e = red.M[idx, N_A:, :N_A], red.H[idx, N_A:]
-    f0 = -(np.einsum("nij,nj->ni", M_ea, qdda) + H_e)
+    f0 = -_node_mv(red, idx, qdda, slice(N_A, N_A + ne))       # -(M*_ea qdd_a + H*_e), eq. 2.49
     Mee_u = red.M[:, N_A:, N_A:]                          # read in place by the recurrence
     sym = C is None or np.array_equal(C, C.T)             # M* is symmetrised, K symmetric
     sol = newmark_ltv(ta, red.M, K, f0, x0, v0, C=C, index=idx, symmetric=sym, offset=N_A,
@@ -205,6 +220,7 @@ def inverse_dynamics(
     it = 0
     qp_out = qp
     if nonlinear:
+        M_ea, H_e = red.M[idx, N_A:, :N_A], red.H[idx, N_A:]
         qp_d = qp
         scale = max(np.max(np.abs(qe)), 1e-300)
         for it in range(1, NONLINEAR_MAX_ITER + 1):
@@ -224,7 +240,6 @@ def inverse_dynamics(
         tau = (np.einsum("nij,nj->ni", rd.M[:, :N_A, :N_A], qdda) + np.einsum("nij,nj->ni", rd.M[:, :N_A, N_A:], qdde)
                + rd.H[:, :N_A])
     else:
-        tau = (np.einsum("nij,nj->ni", red.M[idx, :N_A, :N_A], qdda)
-               + np.einsum("nij,nj->ni", red.M[idx, :N_A, N_A:], qdde) + red.H[idx, :N_A])
+        tau = _node_mv(red, idx, np.concatenate([qdda, qdde], axis=1), slice(0, N_A))   # eq. 2.50
     report(1.0)
     return IdmResult(q_e=qe, qd_e=qde, qdd_e=qdde, tau=tau, q_p=qp_out, iterations=it)

@@ -32,6 +32,7 @@ from adeptsim.dynamics.metrics import PSD_FLOOR_HZ, PSD_MAX_PEAKS, PSD_PROMINENC
 from adeptsim.dynamics.time_grid import DEFAULT_DT, DEFAULT_SETTLE_TIME, JUMP_TOL, desired_motion
 from adeptsim.errors import ClosureError, ReachError
 from adeptsim.model import mechanism as mm
+from adeptsim.model.mechanism import N_A
 from adeptsim.robot import Robot
 
 __all__ = [
@@ -116,10 +117,10 @@ def rigid_motion(robot: Robot, t, X, V, A) -> dict:
     new[1:] = np.any(key[1:] != key[:-1], axis=1)
     idx = np.cumsum(new) - 1
     X, V, A, t = X[new], V[new], A[new], np.asarray(t)[new]
-    chk = kinematics.check_reachable(robot, t, X, margin=SERIAL_MARGIN, parallel_margin=mm.DEFAULT_SINGULAR_TOL)
+    chk = kinematics.check_reachable(robot, t, X, margin=SERIAL_MARGIN, parallel_margin=mm.DEFAULT_SINGULAR_TOL,
+                                     transmission=False)
     q = chk["q"]                                     # the unwrapped IGM of the samples
-    qd = kinematics.joint_rates(robot, q, V)
-    qdd = kinematics.joint_accels(robot, q, qd, A)
+    qd, qdd = kinematics.joint_motion(robot, q, V, A)
     if not (np.all(np.isfinite(qd)) and np.all(np.isfinite(qdd))):
         raise ReachError("the trajectory passes through a serial (type I) singularity: infinite joint rates")
     a, l1 = robot.base_offset, robot.proximal.length
@@ -127,7 +128,9 @@ def rigid_motion(robot: Robot, t, X, V, A) -> dict:
         -a + l1 * np.cos(q[:, 0]), l1 * np.sin(q[:, 0]), q[:, 1],
         a + l1 * np.cos(q[:, 2]), l1 * np.sin(q[:, 2]), q[:, 3], X[:, 0], X[:, 1],
     ])
-    return {"q_a": q[idx][:, [0, 2]], "qd_a": qd[idx][:, [0, 2]], "qdd_a": qdd[idx][:, [0, 2]], "q_p": qp[idx]}
+    act = [0, 2]                                     # the actuated joints q_11, q_21
+    return {"q_a": q[:, act].take(idx, axis=0), "qd_a": qd[:, act].take(idx, axis=0),
+            "qdd_a": qdd[:, act].take(idx, axis=0), "q_p": qp.take(idx, axis=0)}
 
 
 def simulate_cycle(
@@ -221,7 +224,8 @@ def simulate_cycle(
     # static equilibrium at the place point
     i_end = t.size - 1
     qe_f, qp_f = idm.static_equilibrium(mech, qa[i_end:], qp0[i_end:], tool_mass=m, gravity=g, nonlinear=nonlinear)
-    X_static = mm.solve_passive(mech, qa[i_end:], qe_f, qp_f)[0, 6:8]
+    rest_a, rest_e = np.zeros((1, N_A)), np.zeros((1, mech.n_e))
+    X_static = closed_loop.end_effector_motion(mech, qa[i_end:], qe_f, qp_f, rest_a, rest_e, rest_a, rest_e)[0][0]
     report(0.95)
     metrics = compute_metrics(t, sol.tau, sol.q_e, des["X"], des["V"], des["A"], X_act, V_act, A_act,
                               X_static, des["i_f"], band, des["uniform"], des["h"])

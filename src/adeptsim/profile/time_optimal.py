@@ -58,8 +58,7 @@ def path_torque_coefficients(path, robot, s, *, payload: float, gravity):
     a = rigid_inverse_dynamics(robot, X, zero, Xs, **kw) - c
     b = rigid_inverse_dynamics(robot, X, Xs, Xss, **kw) - c
     q = kinematics.igm(robot, X, unwrap=True)
-    qs = kinematics.joint_rates(robot, q, Xs)
-    qss = kinematics.joint_accels(robot, q, qs, Xss)
+    qs, qss = kinematics.joint_motion(robot, q, Xs, Xss)
     return a, b, c, qs[:, [0, 2]], qss[:, [0, 2]]
 
 
