@@ -199,6 +199,7 @@ def modal_cmd(
     grid: Annotated[Optional[int], typer.Option("--grid", min=2, max=1000, metavar="N", help="map the first three frequencies on an N x N workspace grid")] = None,
     along: Annotated[bool, typer.Option("--along", help="map the frequencies along the trajectory of the ik artefact")] = False,
     ik: Annotated[Optional[Path], typer.Option("--ik", metavar="FILE", help="with --along: use this ik artefact (checked against the case)")] = None,
+    frequencies: Annotated[Optional[int], typer.Option("--frequencies", metavar="N", help="number of natural frequencies, lowest first (default 3; up to the model's elastic coordinates)")] = None,
 ) -> None:
     """Natural frequencies (and static deflection) of the elastic robot, eqs. 2.98-2.108."""
     with user_errors(case):
@@ -211,6 +212,8 @@ def modal_cmd(
         points = [_pair(p, "--point") for p in point] if point else None
         F = _pair(load, "--load") if load else None
     options = dict(points=points, tool_mass=tool_mass, load=F, grid=grid, along=along)
+    if frequencies is not None:
+        options["n_modes"] = frequencies
     run_stage_cli("modal", case, set_, output, as_json, {"ik": ik}, **options)
 
 
@@ -320,8 +323,36 @@ def version_cmd() -> None:
     typer.echo(f"adeptsim {__version__}")
 
 
+def command_for(argv: list[str]):
+    """The click command of ``app`` for one command line, built lean.
+
+    Typer builds the click command of every subcommand (evaluating all their option
+    annotations) before it parses anything, about half the cost of ``adeptsim --help``.  Here
+    only the subcommand named on the command line is built; for the top-level help (or an
+    unknown name) the others are listed by name and the first paragraph of their docstring,
+    which is what that help prints of them.  ``app`` itself stays complete (tests invoke it)."""
+    import inspect
+
+    from typer import _click as click
+    from typer.main import get_command
+
+    infos = {info.name: info for info in app.registered_commands}
+    name = next((a for a in argv if not a.startswith("-")), None)
+    full = app.registered_commands
+    try:
+        app.registered_commands = [infos[name]] if name in infos else []
+        group = get_command(app)
+    finally:
+        app.registered_commands = full
+    if name not in infos:
+        for info in full:
+            doc = inspect.getdoc(info.callback) or ""
+            group.add_command(click.Command(info.name, help=doc, short_help=info.short_help, hidden=info.hidden))
+    return group
+
+
 def main() -> None:  # console-script entry point
-    _guards.run_main(app)
+    _guards.run_main(lambda: command_for(sys.argv[1:])())
 from . import optimize_cmd  # noqa: E402,F401
 from . import sweep_cmd  # noqa: E402,F401
 from . import fecheck_cmd  # noqa: E402,F401

@@ -1,5 +1,10 @@
 """Stage ``modal``: natural frequencies of the elastic five-bar at points, on a workspace
-grid, or along the trajectory of the ``ik`` artefact (section 2.3; figures 2.10-2.13, 4.2, 4.9)."""
+grid, or along the trajectory of the ``ik`` artefact (section 2.3; figures 2.10-2.13, 4.2, 4.9).
+
+The lowest ``N_FREQ`` = 3 frequencies by default (the thesis's tables and figures); the option
+``n_modes`` (``modal --frequencies N``, 1 to the model's ``n_e``) reports more, e.g. four to
+compare with ``fecheck --point`` once the distal links bend (issue 14).  Only a non-default
+count enters the artefact's identity, so the default artefacts keep their names."""
 
 from __future__ import annotations
 
@@ -56,7 +61,25 @@ def _numbers(value, shape_text: str, flag: str) -> np.ndarray:
 def modal_key(case: Case, o: dict) -> dict:
     """The resolved options of ``modal`` that change its result (its identity and its JSON):
     the mode (points, grid, along), the tool mass, the points (default: the pick point), the
-    load; each checked here, before anything runs."""
+    load, the number of frequencies (only when not ``N_FREQ``); each checked here, before
+    anything runs."""
+    key = _modal_key(case, o)
+    n = o.get("n_modes")
+    if n is None:
+        return key
+    if not isinstance(n, bool) and isinstance(n, (int, np.integer)) and n == N_FREQ:
+        return key
+    from ..model.mechanism import build_mechanism
+
+    n_e = int(build_mechanism(case.robot.to_core()).n_e)
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= n_e:
+        raise InputError("--frequencies", f"an integer from 1 to {n_e} (the model's elastic coordinates: "
+                         f"robot.proximal.modes, robot.distal.modes, robot.distal.bending_modes), got {n!r}")
+    key["n_modes"] = int(n)
+    return key
+
+
+def _modal_key(case: Case, o: dict) -> dict:
     if sum([o.get("points") is not None, o.get("grid") is not None, bool(o.get("along"))]) > 1:
         raise InputError("--point/--grid/--along", "give at most one of --point, --grid and --along")
     if o.get("load") is not None and (o.get("grid") is not None or o.get("along")):
@@ -89,7 +112,7 @@ def modal_key(case: Case, o: dict) -> dict:
 
 
 def modal_variant(key: dict) -> str:
-    m = f"{key['tool_mass']:g}kg"
+    m = f"{key['tool_mass']:g}kg" + (f"-{key['n_modes']}f" if "n_modes" in key else "")
     if key["mode"] == "grid":
         return f"grid{key['grid']}-{m}"
     if key["mode"] == "along":
@@ -104,10 +127,12 @@ def modal_variant(key: dict) -> str:
 @register("modal", sections=("robot", "payload"), key=modal_key, option_upstream={"along": ("ik",)},
           variant=modal_variant)
 def run_modal(case: Case, upstream: dict, *, points=None, tool_mass=None, load=None,
-              grid: int | None = None, along: bool = False, n_modes: int = N_FREQ) -> StageResult:
+              grid: int | None = None, along: bool = False, n_modes: int | None = None) -> StageResult:
     """``points`` (k, 2) [m], ``tool_mass`` [kg] (default: the case payload), ``load`` (2,) [N],
-    ``grid`` N for an N x N workspace map, ``along``: along the trajectory of the ``ik`` upstream."""
+    ``grid`` N for an N x N workspace map, ``along``: along the trajectory of the ``ik`` upstream;
+    ``n_modes``: number of frequencies, lowest first (default ``N_FREQ``)."""
     robot = case.robot.to_core()
+    n_modes = N_FREQ if n_modes is None else int(n_modes)     # checked by modal_key
     m_tool = case.payload if tool_mass is None else float(tool_mass)
     ds: dict[str, Quantity] = {}
     out: dict = {"mode": modal_key(case, dict(grid=grid, along=along))["mode"], "tool_mass_kg": m_tool}
