@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 
 
-def die_once(case, *, overrides=None, stage="simulate", options=None, write=False, out_root="outputs"):
+def die_once(case, *, overrides=None, stage="simulate", options=None, write=False, out_root="outputs", **kw):
     """Kill this worker process at the first call of the sweep (marker file), then evaluate."""
     from adeptsim.study.evaluate import evaluate
 
@@ -16,4 +16,4 @@ def die_once(case, *, overrides=None, stage="simulate", options=None, write=Fals
         marker.parent.mkdir(parents=True, exist_ok=True)
         marker.write_text(str(os.getpid()))
         os._exit(1)
-    return evaluate(case, overrides=overrides, stage=stage, options=options, write=write, out_root=out_root)
+    return evaluate(case, overrides=overrides, stage=stage, options=options, write=write, out_root=out_root, **kw)

@@ -4,10 +4,16 @@ show it in a case folder (layout in ``docs/artifacts.md``).
 ``<root>/.store/<stage>/<identity>.h5`` holds one artefact per identity
 (:func:`adeptsim.pipeline.identity`); the case folder ``<root>/<case>/`` shows each stage a
 run used under a readable name (:func:`adeptsim.pipeline.view_name`): a hard link to the stored
-file when it was made for this very case, else a copy stamped with this case's YAML.  A view
-is only ever replaced by another view of the same stage after the artefact it showed is in the
-store, so no run loses an artefact of other inputs; ``-o FILE`` writes the requested artefact
-to FILE only and refuses a FILE that holds an artefact of other inputs.
+file when it was made for this very case, else a copy stamped with this case's YAML (or, with
+``link_views``, a hard link in every case: what a sweep's case folders hold, whose table
+records each case; no bytes are copied).  A view is only ever replaced by another view of the
+same stage after the artefact it showed is in the store, so no run loses an artefact of other
+inputs; ``-o FILE`` writes the requested artefact to FILE only and refuses a FILE that holds
+an artefact of other inputs.
+
+A run opens many small files only to read their root attributes (is the stored file there,
+what does a view show); :class:`Context` keeps what it has read for the length of one run and
+forgets a path when the run writes it.
 """
 
 from __future__ import annotations
@@ -38,17 +44,31 @@ class Context:
     explicit: dict[str, Path] = field(default_factory=dict)
     log: Callable[[str], None] | None = None
     cache: Any = None  # mapping identity -> Artifact (e.g. an LRU); None: no memory cache
+    #: views of an artefact made for another case are hard links too (not stamped copies)
+    link_views: bool = False
+    _peeked: dict = field(default_factory=dict, repr=False)
 
     def say(self, msg: str) -> None:
         if self.log:
             self.log(msg)
+
+    def peek(self, path: Path) -> dict[str, str] | None:
+        """:func:`peek_attrs` of ``path``, read once per run (see :meth:`forget`)."""
+        key = str(path)
+        if key not in self._peeked:
+            self._peeked[key] = peek_attrs(path)
+        return self._peeked[key]
+
+    def forget(self, path: Path) -> None:
+        """``path`` was written: read its attributes again when next asked."""
+        self._peeked.pop(str(path), None)
 
     def stored(self, stage: str, ident: str) -> Path | None:
         """The stored file of ``ident``, or None."""
         if not self.write:
             return None
         sp = store_path(self.root, stage, ident)
-        a = peek_attrs(sp)
+        a = self.peek(sp)
         return sp if a is not None and a["stage"] == stage and a["input_hash"] == ident else None
 
 
@@ -104,6 +124,7 @@ def _compute(stage: str, case: Case, options: dict, ctx: Context, dest: Path | N
                 upstream={u: a.input_hash for u, a in upstream.items()})
     if dest is None:
         return memory_artifact(result=result, **prov)
+    ctx.forget(dest)
     return _write(stage, memory_artifact(result=result, **prov), dest)
 
 
@@ -134,7 +155,9 @@ def obtain(stage: str, case: Case, ctx: Context, options: dict | None = None, *,
             art = replace(art, path=sp)
         elif art.result is not None:  # computed in memory before: write it (and its upstream) here
             _upstream(stage, case, options, ctx)
-            art = _write(stage, art, store_path(ctx.root, stage, ident))
+            sp = store_path(ctx.root, stage, ident)
+            ctx.forget(sp)
+            art = _write(stage, art, sp)
         else:
             art = None
     elif art is None and reuse:
@@ -181,33 +204,45 @@ def _link_or_copy(src: Path, dst: Path) -> None:
             tmp.unlink()
 
 
-def _adopt(path: Path, root: Path) -> None:
+def _adopt(path: Path, ctx: Context) -> None:
     """Keep the artefact at ``path`` in the store before its name is reused (nothing is lost)."""
-    a = peek_attrs(path)
+    a = ctx.peek(path)
     if a is not None:
-        sp = store_path(root, a["stage"], a["input_hash"])
+        sp = store_path(ctx.root, a["stage"], a["input_hash"])
         if not sp.exists():
             sp.parent.mkdir(parents=True, exist_ok=True)
+            ctx.forget(sp)
             _link_or_copy(path, sp)
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
 
 
 def link_view(src: Path, target: Path, case: Case, ctx: Context) -> None:
     """Make ``target`` show the artefact at ``src`` for ``case``: a hard link when ``src`` was
-    made for this very case, else a copy stamped with this case's YAML (same identity)."""
+    made for this very case (or ``ctx.link_views``), else a copy stamped with this case's YAML
+    (same identity)."""
     src, target = Path(src), Path(target)
-    a = peek_attrs(src)
+    a = ctx.peek(src)
     if a is None:
         raise ArtifactError(f"{src}: cannot read artefact")
-    t = peek_attrs(target)
-    if t is not None and t["input_hash"] == a["input_hash"] and t["case_hash"] == case.full_hash():
+    link = ctx.link_views or a["case_hash"] == case.full_hash()
+    t = ctx.peek(target)
+    if t is not None and t["input_hash"] == a["input_hash"] and (
+            t["case_hash"] == case.full_hash() or (link and _same_file(src, target))):
         return
     if target.exists():
         guard_target(target)  # a user's file or a folder is never replaced
-        _adopt(target, ctx.root)
+        _adopt(target, ctx)
         if t is not None and t["input_hash"] != a["input_hash"]:
             ctx.say(f"{target} held other inputs (kept in {ctx.root / STORE}); it now shows {a['input_hash']}")
     target.parent.mkdir(parents=True, exist_ok=True)
-    if a["case_hash"] == case.full_hash():
+    ctx.forget(target)
+    if link:
         _link_or_copy(src, target)
     else:
         restamp_case(src, target, case.to_yaml(), case.full_hash())
@@ -234,21 +269,25 @@ def _all_upstream(stage: str, options: dict) -> set[str]:
 def run_stage(stage: str, case: Case, *, root: Path = Path("outputs"), folder: Path | None = None,
               output: Path | None = None, options: dict | None = None, explicit: dict[str, Path] | None = None,
               log: Callable[[str], None] | None = None, cache: Any = None, reuse: bool = True,
-              **run_options: Any) -> Artifact:
+              link_views: bool = False, read_back: bool = True, **run_options: Any) -> Artifact:
     """Run ``stage`` for ``case`` as the CLI does: upstream from the store (computed when
     missing), the stage itself reused when its identity is stored (``reuse``), shown in the case
     folder (``folder``, default ``<root>/<name>``) or written to ``output`` only.  Returns the
-    artefact read at the path shown."""
+    artefact read at the path shown; with ``read_back=False`` (a caller that wants the JSON and
+    the path only) the artefact as obtained, with the path shown, and its datasets are not read
+    again.  ``link_views``: the case folder's views are hard links to the store even where the
+    stored file was made for another case (:class:`Context`)."""
     options = dict(options or {})
     folder = Path(folder) if folder is not None else Path(root) / case.name
     ctx = Context(root=Path(root), folder=folder, explicit={k: Path(v) for k, v in (explicit or {}).items() if v},
-                  log=log, cache=cache)
+                  log=log, cache=cache, link_views=link_views)
     ident = identity(stage, case, options)
     for u in sorted(_all_upstream(stage, options) & set(ctx.explicit)):
         check_artifact(ctx.explicit[u], u, case)  # an explicit upstream is always checked
     target = Path(output) if output is not None else folder / view_name(stage, case, options)
     guard_target(target, ident if output is not None else None)
     stored = ctx.stored(stage, ident) if reuse else None
+    art = None
     if output is None:
         if stored is not None:
             ctx.say(f"up to date: {target} (identity {ident}, same inputs)")
@@ -264,7 +303,11 @@ def run_stage(stage: str, case: Case, *, root: Path = Path("outputs"), folder: P
         else:
             _compute(stage, case, options, ctx, target, run_options)
     _show_upstream(stage, case, options, ctx)
-    return read_artifact(target, stage)
+    if read_back or art is None:
+        return read_artifact(target, stage)
+    shown = ctx.peek(target)
+    return replace(art, path=target, case_hash=shown["case_hash"] if shown else art.case_hash,
+                   case_yaml=case.to_yaml() if shown and shown["case_hash"] != art.case_hash else art.case_yaml)
 
 
 #: Keyword arguments of a stage call that do not change its result (never in the identity).

@@ -185,7 +185,7 @@ def stage_options(stage: str, options: dict | None) -> tuple[str, dict]:
     return stage, {k: v for k, v in opts.items() if v is not None and v is not False}
 
 
-def _evaluate(case: Any, overrides, stage: str, options, write: bool, out_root) -> dict:
+def _evaluate(case: Any, overrides, stage: str, options, write: bool, out_root, link_views: bool = False) -> dict:
     from .. import pipeline
     from ..artifacts import jsonable
 
@@ -199,14 +199,16 @@ def _evaluate(case: Any, overrides, stage: str, options, write: bool, out_root) 
     root = Path(out_root)
     folder = pipeline.case_folder(c, root, base)
     try:
-        art = pipeline.run_stage(st, c, root=root, folder=folder, options=opts, cache=_CACHE)
+        art = pipeline.run_stage(st, c, root=root, folder=folder, options=opts, cache=_CACHE,
+                                 link_views=link_views, read_back=False)
     except OSError as exc:  # a folder that cannot be written: the user's input, a typed error
         raise ArtifactError(f"{exc.filename or root}: cannot write the artefact ({exc.strerror or exc})") from None
     return {**jsonable(art.json), "artifact": str(art.path)}
 
 
 def evaluate(case: Any, *, overrides: list[str] | None = None, stage: str = "simulate",
-             options: dict | None = None, write: bool = False, out_root: str | Path = "outputs") -> dict:
+             options: dict | None = None, write: bool = False, out_root: str | Path = "outputs",
+             link_views: bool = False) -> dict:
     """Run ``stage`` for ``case`` in this process and return its ``--json`` dict.
 
     Parameters
@@ -219,10 +221,13 @@ def evaluate(case: Any, *, overrides: list[str] | None = None, stage: str = "sim
         ik ``{"workspace", "grid"}``.
     write : also write the artefacts (case folder under ``out_root`` and the store); the dict
         then has the key ``"artifact"`` (the path shown in the case folder).
+    link_views : with ``write``, the case folder's files are hard links to the store even
+        where the stored artefact was made for another case with the same inputs (a sweep:
+        no bytes copied per case); by default such a view is a copy stamped with this case.
 
     Raises :class:`adeptsim.errors.AdeptError` (e.g. :class:`~adeptsim.errors.InputError` with
     ``.field``) on bad input; never prints or exits."""
-    return _evaluate(case, overrides, stage, options, write, out_root)
+    return _evaluate(case, overrides, stage, options, write, out_root, link_views)
 
 
 def evaluate_many(cases: Iterable[Any], *, stage: str = "simulate", options: dict | None = None,

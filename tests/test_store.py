@@ -1,0 +1,82 @@
+"""The artefact store's views: hard links where a case shares a stored artefact (``link_views``,
+what a sweep's case folders hold), stamped copies by default; ``read_back=False`` returns what
+reading the view back returns."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from adeptsim import pipeline
+from adeptsim.artifacts import read_artifact
+from adeptsim.spec import load_case
+from adeptsim.study.evaluate import clear_cache, evaluate, resolve_case
+
+SET2 = "cases/thesis/set2.yaml"
+
+
+def _views(root: Path, stage: str) -> list[Path]:
+    return sorted(p for p in root.glob(f"*/{stage}.h5") if not p.parent.name.startswith("."))
+
+
+@pytest.mark.parametrize("link", [True, False])
+def test_cases_that_share_an_artefact_link_or_stamp_it(workdir, link):
+    """Two payloads: ik reads no payload (Table of docs/artifacts.md), so both cases have one
+    ik artefact.  Linked: both case folders show the stored file itself (one inode, no bytes
+    copied) for ik and its upstream.  Stamped: the second case's views are their own files
+    carrying that case's YAML, with the same identity and datasets."""
+    clear_cache()
+    root = workdir / "outputs"
+    a = evaluate(SET2, overrides=["payload=0.5"], stage="ik", write=True, out_root=root, link_views=link)
+    b = evaluate(SET2, overrides=["payload=1.5"], stage="ik", write=True, out_root=root, link_views=link)
+    assert a["artifact"] != b["artifact"]
+    assert {k: v for k, v in a.items() if k != "artifact"} == {k: v for k, v in b.items() if k != "artifact"}
+    case_b, _ = resolve_case(SET2, ["payload=1.5"])
+    ident = pipeline.identity("ik", case_b)
+    stored = root / ".store" / "ik" / f"{ident}.h5"
+    for stage in ("path", "profile", "ik"):
+        views = _views(root, stage)
+        assert len(views) == 2
+        sp = root / ".store" / stage / f"{pipeline.identity(stage, case_b)}.h5"
+        assert os.path.samefile(views[0], sp) or os.path.samefile(views[1], sp)  # the first case's own
+        assert all(os.path.samefile(v, sp) for v in views) == link
+    with h5py.File(b["artifact"]) as f:
+        assert f.attrs["input_hash"] == ident
+        assert (f.attrs["case_hash"] == case_b.full_hash()) != link  # stamped: this case's
+    ra, rb = read_artifact(a["artifact"]), read_artifact(b["artifact"])
+    assert ra.datasets.keys() == rb.datasets.keys()
+    assert all(np.array_equal(ra[k], rb[k]) for k in ra.datasets)
+    n_files = len(list(root.rglob("*.h5")))
+    assert stored.stat().st_nlink == (3 if link else 2)  # the store, case a and (linked) case b
+    assert n_files == 9  # 3 stored, 6 views
+
+
+def test_linked_views_survive_removing_the_store(workdir):
+    """A link is the artefact itself: `rm -rf outputs/.store` (docs/artifacts.md, after an
+    upgrade) leaves every case folder readable."""
+    import shutil
+
+    clear_cache()
+    root = workdir / "outputs"
+    res = [evaluate(SET2, overrides=[f"payload={m}"], stage="ik", write=True, out_root=root, link_views=True)
+           for m in (0.5, 1.5)]
+    shutil.rmtree(root / ".store")
+    for r in res:
+        art = read_artifact(r["artifact"], "ik")
+        assert art.json["min_transmission"] == r["min_transmission"]
+
+
+def test_read_back_false_returns_what_reading_the_view_returns(workdir):
+    case = load_case(SET2, ["payload=0.7"])
+    base = load_case(SET2)
+    for read_back in (True, False, False):  # computed, then up to date
+        art = pipeline.run_stage("ik", case, root=workdir / "outputs",
+                                 folder=pipeline.case_folder(case, workdir / "outputs", base), read_back=read_back)
+        ref = read_artifact(art.path, "ik")
+        assert art.path == ref.path and art.json == ref.json and art.input_hash == ref.input_hash
+        assert art.case_hash == ref.case_hash and art.case_yaml == ref.case_yaml
+        assert all(np.array_equal(art[k], ref[k]) for k in ref.datasets)
