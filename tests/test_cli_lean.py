@@ -80,3 +80,27 @@ def test_the_probe_sees_matplotlib_where_a_figure_is_drawn(tmp_path):
     mods = loaded(["plot", tmp_path / "outputs" / "set1" / "path.h5"], tmp_path)
     assert "matplotlib" in mods
     assert (tmp_path / "outputs" / "set1" / "path.png").is_file()
+
+
+def test_lean_command_prints_the_same_help_as_the_full_app(capsys):
+    """``adeptsim`` builds only the subcommand on its command line (``cli.command_for``); the
+    top-level help (other commands listed from their docstrings) and a subcommand's help must
+    read exactly as Typer's full build of the app prints them."""
+    import typer.main
+
+    from adeptsim.cli import app, command_for
+
+    def run(command, args):
+        try:
+            command.main(args, prog_name="adeptsim", standalone_mode=True)
+            code = 0
+        except SystemExit as exc:
+            code = exc.code
+        out = capsys.readouterr()
+        return code, out.out, out.err
+
+    for args in (["--help"], [], ["simulate", "--help"], ["sweep", "--help"], ["nosuch"]):
+        full = run(typer.main.get_command(app), args)
+        lean = run(command_for(args), args)
+        assert lean == full, args
+    assert "No such command 'nosuch'" in lean[2]

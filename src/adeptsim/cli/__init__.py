@@ -333,7 +333,7 @@ def command_for(argv: list[str]):
     which is what that help prints of them.  ``app`` itself stays complete (tests invoke it)."""
     import inspect
 
-    from typer import _click as click
+    from typer.core import TyperCommand
     from typer.main import get_command
 
     infos = {info.name: info for info in app.registered_commands}
@@ -347,7 +347,7 @@ def command_for(argv: list[str]):
     if name not in infos:
         for info in full:
             doc = inspect.getdoc(info.callback) or ""
-            group.add_command(click.Command(info.name, help=doc, short_help=info.short_help, hidden=info.hidden))
+            group.add_command(TyperCommand(info.name, help=doc, short_help=info.short_help, hidden=info.hidden))
     return group
 
 
