@@ -2,25 +2,31 @@
 
 Speed: a sweep of payload x cycle time x motion law on set 2 (10 x 10 x 2 = 200 simulate
 cases) evaluated three times from an empty output root each time:
-  1. in this process, case after case, through adeptsim.study.evaluate (write=True);
+  1. in this process, case after case, through adeptsim.study.evaluate (write=True and,
+     as a sweep's case, link_views=True);
   2. on a local Dask cluster of 1 worker;
   3. on a local Dask cluster of 2 workers.
 Targets: t(2 workers) <= 0.6 t(1 worker), and the per-case time with 1 worker within 15 % of
-the in-process one (the cluster's start-up included).
+the in-process one (the cluster's start-up included; printed without it too, and the CPU
+times, which a loaded machine does not inflate as it does wall times).  --repeat N runs the
+three N times and prints each round's ratios and their medians.
 
 Memory: a 1000-case sweep of the modal stage (payload x proximal diameter) and of the ik
 stage (cycle time x payload) on 2 workers: one row per case in sweep.csv and sweep.h5, and
-the peak resident memory of the client and of the largest worker.
+the peak resident memory of the client and of the largest worker, and the disk the case
+folders take (their files are hard links to the store).
 
     .venv/bin/python bench/bench_sweep.py            # both (long: the full 200-case sweep)
     .venv/bin/python bench/bench_sweep.py --quick    # 12 simulate cases, 100-case memory sweeps
     .venv/bin/python bench/bench_sweep.py --speed-only / --memory-only
     .venv/bin/python bench/bench_sweep.py --speed-only --grid 5 4      # 40 simulate cases
+    .venv/bin/python bench/bench_sweep.py --speed-only --repeat 3      # three rounds, medians
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import shutil
 import tempfile
@@ -40,7 +46,17 @@ def _sweep_file(folder: Path, name: str, data: dict) -> Path:
     return p
 
 
-def speed(folder: Path, n_payload: int, n_tf: int) -> None:
+def _cpu_children() -> float:
+    t = os.times()
+    return t.children_user + t.children_system
+
+
+def speed(folder: Path, n_payload: int, n_tf: int, repeat: int = 1) -> None:
+    """In-process, 1 worker, 2 workers on the same cases, ``repeat`` times; ratios of each round
+    (measured in one run) and their medians.  CPU times (``time.process_time`` of this process,
+    the reaped workers' CPU from ``os.times``) are printed too: they do not count the time a
+    process waits for a core that other jobs hold, so they show per-case overhead on a loaded
+    machine, which wall times do not."""
     from adeptsim.study.evaluate import clear_cache, evaluate
     from adeptsim.study.sweep import run_sweep
     from adeptsim.study.sweep_spec import load_sweep
@@ -51,31 +67,55 @@ def speed(folder: Path, n_payload: int, n_tf: int) -> None:
             "profile.law": ["poly7", "bangbang"]}
     sweep = load_sweep(_sweep_file(folder, "speed", {"base": str(SET2), "stage": "simulate", "grid": grid}))
     n = len(sweep.cases)
-    print(f"speed: {n} simulate cases (payload x cycle time x law on set 2)")
+    print(f"speed: {n} simulate cases (payload x cycle time x law on set 2), {repeat} round(s); "
+          f"load average at start {os.getloadavg()[0]:.2f}")
+    rounds = []
+    for k in range(repeat):
+        clear_cache()
+        t0, c0 = time.perf_counter(), time.process_time()
+        ref = {}
+        for c in sweep.cases:  # as a sweep's case does it (its views linked, not stamped)
+            r = evaluate(sweep.base_data, overrides=list(c.overrides), stage="simulate", write=True,
+                         out_root=folder / f"root-inproc-{k}", link_views=True)
+            ref[c.index] = r["max_deflection_m"]
+        t_in, cpu_in = time.perf_counter() - t0, time.process_time() - c0
+        print(f"  round {k + 1}: in-process {t_in:7.1f} s ({t_in / n:.3f} s per case, CPU {cpu_in:.1f} s)")
+        r = {"in": t_in, "cpu_in": cpu_in}
+        for w in (1, 2):
+            t0, c0, ch0 = time.perf_counter(), time.process_time(), _cpu_children()
+            s = run_sweep(sweep, folder / f"table-{w}-{k}", workers=w, out_root=folder / f"root-{w}-{k}", resume=False)
+            t_w = time.perf_counter() - t0
+            cpu_client, cpu_workers = time.process_time() - c0, _cpu_children() - ch0
+            rows = read_rows(folder / f"table-{w}-{k}" / "sweep.csv")
+            same = len(rows) == n and all(row["max_deflection_m"] == ref[row["case"]] for row in rows)
+            body = t_w - s.startup_s - s.teardown_s
+            print(f"    {w} worker{'s' if w > 1 else ' '}: {t_w:7.1f} s ({t_w / n:.3f} s per case; start-up "
+                  f"{s.startup_s:.1f} s, stop {s.teardown_s:.1f} s, between {body:.1f} s; CPU workers "
+                  f"{cpu_workers:.1f} s, client {cpu_client:.1f} s; {s.done - s.failed} ok, {s.failed} failed; "
+                  f"metrics equal to in-process: {same})")
+            r[w], r[f"body{w}"], r[f"cpu{w}"] = t_w, body, cpu_workers
+        r["load"] = os.getloadavg()[0]
+        print(f"    ratios: 2/1 workers {r[2] / r[1]:.3f}; 1 worker / in-process {r[1] / r['in']:.3f} "
+              f"(without start-up and stop {r['body1'] / r['in']:.3f}; CPU of the worker / in-process "
+              f"{r['cpu1'] / r['cpu_in']:.3f}); load average {r['load']:.2f}")
+        rounds.append(r)
+    r21 = float(np.median([r[2] / r[1] for r in rounds]))
+    r1in = float(np.median([r[1] / r["in"] for r in rounds]))
+    label = "median of the rounds" if repeat > 1 else "measured in one run"
+    print(f"  ratio t(2 workers) / t(1 worker)      = {r21:.3f}   (target <= 0.60: {'met' if r21 <= 0.6 else 'NOT met'}; {label})")
+    print(f"  ratio per case 1 worker / in-process  = {r1in:.3f}   (target <= 1.15: {'met' if r1in <= 1.15 else 'NOT met'}; "
+          f"start-up included; {label})")
 
-    clear_cache()
-    t0 = time.perf_counter()
-    ref = {}
-    for c in sweep.cases:
-        r = evaluate(sweep.base_data, overrides=list(c.overrides), stage="simulate", write=True,
-                     out_root=folder / "root-inproc")
-        ref[c.index] = r["max_deflection_m"]
-    t_in = time.perf_counter() - t0
-    print(f"  in-process: {t_in:8.1f} s  ({t_in / n:.3f} s per case)")
 
-    times = {}
-    for w in (1, 2):
-        t0 = time.perf_counter()
-        s = run_sweep(sweep, folder / f"table-{w}", workers=w, out_root=folder / f"root-{w}", resume=False)
-        times[w] = time.perf_counter() - t0
-        rows = read_rows(folder / f"table-{w}" / "sweep.csv")
-        same = all(r["max_deflection_m"] == ref[r["case"]] for r in rows)
-        print(f"  {w} worker{'s' if w > 1 else ' '}:  {times[w]:8.1f} s  ({times[w] / n:.3f} s per case; "
-              f"{s.done - s.failed} ok, {s.failed} failed; metrics equal to in-process: {same})")
-    r21 = times[2] / times[1]
-    r1in = times[1] / t_in
-    print(f"  ratio t(2 workers) / t(1 worker)      = {r21:.3f}   (target <= 0.60: {'met' if r21 <= 0.6 else 'NOT met'})")
-    print(f"  ratio per case 1 worker / in-process  = {r1in:.3f}   (target <= 1.15: {'met' if r1in <= 1.15 else 'NOT met'})")
+def _disk_bytes(root: Path) -> int:
+    """Bytes of the distinct files under ``root`` (a hard link counted once, as du does)."""
+    seen, total = set(), 0
+    for p in root.rglob("*"):
+        st = p.lstat()
+        if p.is_file() and (st.st_dev, st.st_ino) not in seen:
+            seen.add((st.st_dev, st.st_ino))
+            total += st.st_blocks * 512
+    return total
 
 
 def memory(folder: Path, n_cases: int, stages: list[str]) -> None:
@@ -101,11 +141,13 @@ def memory(folder: Path, n_cases: int, stages: list[str]) -> None:
         rows = read_rows(folder / f"mem-{stage}" / "sweep.csv")
         cols, h5 = read_h5(folder / f"mem-{stage}" / "sweep.h5")
         one_each = sorted(r["case"] for r in rows) == list(range(len(sweep.cases))) == list(h5["case"])
+        disk_mb = _disk_bytes(folder / f"mem-root-{stage}") / 2**20
         client_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
         worker_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
         print(f"memory: {len(sweep.cases)} {stage} cases on 2 workers in {dt:.1f} s: {len(rows)} rows in "
               f"sweep.csv, {len(h5['case'])} in sweep.h5, one row per case: {one_each}; {s.failed} failed; "
-              f"peak RSS client {client_mb:.0f} MB, largest worker {worker_mb:.0f} MB")
+              f"peak RSS client {client_mb:.0f} MB, largest worker {worker_mb:.0f} MB; artefacts on disk "
+              f"{disk_mb:.0f} MB ({disk_mb / len(sweep.cases) * 1024:.0f} kB per case)")
 
 
 def main() -> None:
@@ -117,12 +159,13 @@ def main() -> None:
                     help="size of the speed sweep (x 2 laws) instead of 10 x 10")
     ap.add_argument("--memory-cases", type=int, default=None, help="cases of each memory sweep (default 1000)")
     ap.add_argument("--memory-stages", nargs="+", default=["modal", "ik"], choices=["modal", "ik"])
+    ap.add_argument("--repeat", type=int, default=1, help="rounds of the speed comparison (ratios per round and their median)")
     ap.add_argument("--keep", action="store_true", help="keep the scratch folder")
     args = ap.parse_args()
     folder = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
     try:
         if not args.memory_only:
-            speed(folder, *(args.grid or ((3, 2) if args.quick else (10, 10))))
+            speed(folder, *(args.grid or ((3, 2) if args.quick else (10, 10))), repeat=args.repeat)
         if not args.speed_only:
             memory(folder, args.memory_cases or (100 if args.quick else 1000), args.memory_stages)
     finally:

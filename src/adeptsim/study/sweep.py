@@ -44,6 +44,10 @@ class SweepSummary:
     skipped: int = 0
     interrupted: bool = False
     wall_time_s: float = 0.0
+    #: of ``wall_time_s``: until the first case was submitted (cluster start, workers ready) and
+    #: after the last result (table finished, cluster stopped)
+    startup_s: float = 0.0
+    teardown_s: float = 0.0
     table: Path | None = None
     h5: Path | None = None
     dashboard: str | None = None
@@ -197,28 +201,29 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, schedu
         if client is not None:
             if cluster is not None:
                 summary.dashboard = cluster.dashboard_link
-                local_pids = list(client.run(os.getpid).values())
             _run(sweep, todo, ids, client, cluster, scheduler, table, summary, futures, out_root,
-                 evaluator, in_flight_per_thread, progress, log)
+                 evaluator, in_flight_per_thread, progress, log, t0, local_pids)
     except KeyboardInterrupt:
         summary.interrupted = True
         for fut, _ in futures.values():
             fut.cancel()
     finally:
+        t_end = time.monotonic()
         try:
             table.close()
         finally:
-            summary.wall_time_s = time.monotonic() - t0
             if client is not None:
                 client.close()
             if cluster is not None:
                 cluster.close()
             remove_worker_tmp(out_root, local_pids)
+            summary.wall_time_s = time.monotonic() - t0
+            summary.teardown_s = summary.wall_time_s - (t_end - t0)
     return summary
 
 
 def _run(sweep, todo, ids, client, cluster, scheduler, table, summary, futures, out_root, evaluator,
-         in_flight_per_thread, progress, log) -> None:
+         in_flight_per_thread, progress, log, t0, local_pids) -> None:
     """Submit the cases (a bounded window in flight) and record each result as it arrives."""
     from distributed import as_completed
 
@@ -231,7 +236,10 @@ def _run(sweep, todo, ids, client, cluster, scheduler, table, summary, futures, 
         log(f"sweep {sweep.name}: {len(todo)} cases of stage '{sweep.stage}' on {where}")
         if summary.dashboard:
             log(f"Dask dashboard: {summary.dashboard}" + dashboard_note())
-    client.run(preload, sweep.stage)
+    ready = client.run(preload, sweep.stage)  # the workers' imports, before the first case
+    if cluster is not None:
+        local_pids.extend(ready.values())  # their temporary files are removed after a Ctrl-C
+    summary.startup_s = time.monotonic() - t0
     pending = iter(todo)
     ac = as_completed()
 

@@ -70,14 +70,15 @@ def remove_worker_tmp(out_root: Path, pids: list[int]) -> None:
                 pass
 
 
-def preload(stage: str) -> None:
+def preload(stage: str) -> int:
     """Import the API and the stage's modules on a worker before the first case arrives, so
-    that no case pays the start-up (its wall time is its own)."""
+    that no case pays the start-up (its wall time is its own); returns the worker's pid."""
     from .. import pipeline
     from . import evaluate  # noqa: F401
 
     for name in (stage, *pipeline.upstream_of(stage)):
         pipeline.STAGES[name]
+    return os.getpid()
 
 
 def dashboard_note() -> str:
