@@ -44,6 +44,7 @@ def fecheck_cmd(
     dt: Annotated[Optional[float], typer.Option("--dt", metavar="S", help="FE time step [s] for the replay (default: the simulate artefact's)")] = None,
     tool_mass: Annotated[Optional[float], typer.Option("--tool-mass", metavar="KG", help="with --point: lumped tool mass [kg] (default: the case payload)")] = None,
     simulate: Annotated[Optional[Path], typer.Option("--simulate", metavar="FILE", help="replay this simulate artefact (checked against the case)")] = None,
+    nonlinear: Annotated[bool, typer.Option("--nonlinear", help="replay: compare with the nonlinear AMM (simulate --nonlinear) instead of the default linearised one")] = False,
 ) -> None:
     """Cross-check against finite elements: frequencies at points, or the cycle replayed (torques, vibration)."""
     from ..cli import _pair
@@ -57,6 +58,8 @@ def fecheck_cmd(
     with user_errors(case):
         if point and dt is not None:
             raise InputError("--dt", "applies to the replay (without --point)")
+        if point and nonlinear:
+            raise InputError("--nonlinear", "applies to the replay (without --point)")
         if tool_mass is not None and not point:
             raise InputError("--tool-mass", "applies with --point only (the replay uses the case payload)")
         if dt is not None and not dt > 0:
@@ -78,5 +81,6 @@ def fecheck_cmd(
     from .progress import ProgressBar
 
     with ProgressBar("fecheck") as bar:
+        opts = {"nonlinear": True} if nonlinear else {}
         run_stage_cli("fecheck", case, set_, output, as_json, {"simulate": simulate}, n_elements=elements,
-                      dt=dt, replay=True, progress=bar)
+                      dt=dt, replay=True, progress=bar, **opts)

@@ -27,6 +27,13 @@ link, the axial compliance is 5.9 %, 2.9 % and 1.5 % low with 2, 4 and 8 element
 replay's peak torques move by < 0.15 % and its residual vibration by 0.6 % from 2 to 8
 elements (README), so this does not show in the comparison.
 
+The AMM's proximal links are axially rigid (eq. 2.4: bending modes only), the FE model's are
+not.  ``proximal_axial_factor`` (a diagnostic, default 1: the physical link) multiplies their
+``EA`` so that the FE model can also be run on the AMM's problem in that respect: with a factor
+of 100 the set-2 / 1/8-trapezoid replay is within 0.01 % of the rigid limit (factor 10 gives
+90 % of the change, as ``1 - 1/factor``); ``bench/bench_fecheck.py --diagnose`` uses it to
+split the AMM-FE difference (``docs/convergence.md``).
+
 Exudyn is imported inside the functions (optional extra ``adeptsim[fe]``).
 """
 
@@ -84,13 +91,18 @@ class FiveBarFE:
         return self.payload_node if self.payload_node is not None else self.link_nodes["12"][-1]
 
 
-def build_fe(robot: Robot, X0, *, n_elements: int = 8, payload: float = 0.0, gravity=(0.0, 0.0)) -> FiveBarFE:
+def build_fe(robot: Robot, X0, *, n_elements: int = 8, payload: float = 0.0, gravity=(0.0, 0.0),
+             proximal_axial_factor: float = 1.0) -> FiveBarFE:
     """Build the FE five-bar in the rigid pose of end-effector point ``X0`` (2,) [m].
 
     ``n_elements`` ANCF elements per link; ``payload`` [kg] point mass at the end effector;
-    ``gravity`` (2,) [m/s^2] (zero for the modal analysis, as the AMM's).  The motors hold
-    ``q_a0`` until :attr:`FiveBarFE.drive` is given a law.
+    ``gravity`` (2,) [m/s^2] (zero for the modal analysis, as the AMM's);
+    ``proximal_axial_factor``: multiplier of the proximal links' ``EA`` (diagnostic, module
+    docstring; 1 = the physical links).  The motors hold ``q_a0`` until
+    :attr:`FiveBarFE.drive` is given a law.
     """
+    if not (np.isfinite(proximal_axial_factor) and proximal_axial_factor >= 1.0):
+        raise ValueError(f"proximal_axial_factor must be a finite number >= 1, got {proximal_axial_factor!r}")
     import exudyn as exu
     from exudyn import itemInterface as ii
 
@@ -124,7 +136,8 @@ def build_fe(robot: Robot, X0, *, n_elements: int = 8, payload: float = 0.0, gra
             elem = mbs.AddObject(ii.ObjectANCFCable2D(
                 nodeNumbers=[nodes[k], nodes[k + 1]], length=L / n_elements,
                 massPerLength=rho * link.area, bendingStiffness=E * link.second_moment,
-                axialStiffness=E * link.area, useReducedOrderIntegration=0,
+                axialStiffness=E * link.area * (proximal_axial_factor if name[1] == "1" else 1.0),
+                useReducedOrderIntegration=0,
             ))
             if any(g3):
                 mb = mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=elem))

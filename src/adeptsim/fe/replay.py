@@ -53,7 +53,7 @@ class FEReplay:
     dt: float
 
 
-def _settings(exu, *, end_time: float = 1.0, n_steps: int = 1):
+def _settings(exu, *, end_time: float = 1.0, n_steps: int = 1, relative_tolerance: float = 1e-7):
     s = exu.SimulationSettings()
     s.solution.file.write = False
     s.solution.sensors.writePeriod = 0.0
@@ -67,7 +67,7 @@ def _settings(exu, *, end_time: float = 1.0, n_steps: int = 1):
     s.timeIntegration.endTime = float(end_time)
     s.timeIntegration.numberOfSteps = int(n_steps)
     s.timeIntegration.generalizedAlpha.spectralRadius = SPECTRAL_RADIUS
-    s.timeIntegration.newton.relativeTolerance = 1e-7
+    s.timeIntegration.newton.relativeTolerance = float(relative_tolerance)
     s.timeIntegration.newton.absoluteTolerance = 1e-8
     s.timeIntegration.newton.useModifiedNewton = False
     s.timeIntegration.adaptiveStep = False
@@ -120,8 +120,15 @@ def motor_torques(q: np.ndarray, lam_x: np.ndarray, lam_y: np.ndarray) -> np.nda
 
 
 def replay(robot: Robot, t: np.ndarray, q_a: np.ndarray, qd_a: np.ndarray, *, X_pick, X_place,
-           payload: float, gravity, n_elements: int = 8, dt: float | None = None, progress=None) -> FEReplay:
-    """Impose ``q_a(t)`` on the FE model and return its histories on the grid ``t`` (module docstring)."""
+           payload: float, gravity, n_elements: int = 8, dt: float | None = None, progress=None,
+           proximal_axial_factor: float = 1.0) -> FEReplay:
+    """Impose ``q_a(t)`` on the FE model and return its histories on the grid ``t`` (module docstring).
+
+    ``proximal_axial_factor`` > 1 stiffens the proximal links axially (a diagnostic,
+    :func:`~adeptsim.fe.model.build_fe`); the Newton tolerance of the time steps is then
+    1e-6 instead of 1e-7, above the round-off floor of the stiffer residual (1.6e-7 measured
+    with a factor of 100; the physical model gives the same torques to 1e-12 with either).
+    """
     import exudyn as exu
     from exudyn import itemInterface as ii
     from scipy.interpolate import CubicHermiteSpline
@@ -131,13 +138,14 @@ def replay(robot: Robot, t: np.ndarray, q_a: np.ndarray, qd_a: np.ndarray, *, X_
     keep = np.concatenate([[True], np.diff(t) > 0])
     spline = CubicHermiteSpline(t[keep], np.asarray(q_a)[keep], np.asarray(qd_a)[keep], axis=0)
     # static equilibrium at the place pose: a second model built there
-    place = build_fe(robot, X_place, n_elements=n_elements, payload=payload, gravity=gravity)
+    stiff = dict(proximal_axial_factor=float(proximal_axial_factor))
+    place = build_fe(robot, X_place, n_elements=n_elements, payload=payload, gravity=gravity, **stiff)
     q_end = np.asarray(q_a[-1], dtype=float)
     place.drive["q_a"] = lambda _t: q_end
     static_state(place)
     X_static = node_position(place, place.end_effector_node())
 
-    fe = build_fe(robot, X_pick, n_elements=n_elements, payload=payload, gravity=gravity)
+    fe = build_fe(robot, X_pick, n_elements=n_elements, payload=payload, gravity=gravity, **stiff)
     q0 = np.asarray(q_a[0], dtype=float)
     fe.drive["q_a"] = lambda _t: q0
     static_state(fe)
@@ -159,7 +167,8 @@ def replay(robot: Robot, t: np.ndarray, q_a: np.ndarray, qd_a: np.ndarray, *, X_
     mbs.Assemble()
     h = float(np.median(np.diff(t[keep]))) if dt is None else float(dt)
     n_steps = int(round(t_end / h))
-    settings = _settings(exu, end_time=t_end, n_steps=n_steps)
+    settings = _settings(exu, end_time=t_end, n_steps=n_steps,
+                         relative_tolerance=1e-7 if proximal_axial_factor == 1.0 else 1e-6)
     if progress is not None:
         def pre(mbs_, tt):
             progress(tt / t_end)

@@ -9,6 +9,9 @@ Two modes, both on the Exudyn model of :mod:`adeptsim.fe` (optional extra ``adep
   the FE model; peak torque per motor, residual vibration about the static equilibrium,
   maximum deviation in the hold and RMS acceleration error side by side (``fe_`` / ``amm_``
   keys) and the relative differences (``rel_``), with the histories stored for the figure.
+  ``nonlinear``: the AMM side is the nonlinear formulation (``simulate --nonlinear``, computed
+  here from the ``profile`` artefact; the imposed ``q_a(t)`` is the same), which keeps the
+  gyroscopic terms that the geometrically exact FE model has (``docs/convergence.md``).
 """
 
 from __future__ import annotations
@@ -32,7 +35,10 @@ def fecheck_key(case: Case, o: dict) -> dict:
         pts = [list(map(float, p)) for p in np.atleast_2d(np.asarray(o["points"], dtype=float))]
         m = case.payload if o.get("tool_mass") is None else float(o["tool_mass"])
         return {"mode": "points", "points": pts, "n_elements": ne, "tool_mass": m}
-    return {"mode": "replay", "n_elements": ne, "dt": None if o.get("dt") is None else float(o["dt"])}
+    key = {"mode": "replay", "n_elements": ne, "dt": None if o.get("dt") is None else float(o["dt"])}
+    if o.get("nonlinear"):
+        key["amm_formulation"] = "nonlinear"     # only when asked: the default replay keeps its identity
+    return key
 
 
 def fecheck_variant(key: dict) -> str:
@@ -129,22 +135,50 @@ def compare(sim, rep, i_f: int) -> dict:
     return out
 
 
-def _replay(case: Case, sim, n_elements: int, dt, progress) -> StageResult:
+def _nonlinear_amm(case: Case, profile, sim) -> dict:
+    """The AMM side in the nonlinear formulation (``simulate --nonlinear``) on the artefact's grid.
+
+    The imposed motion ``q_a(t)`` is the rigid inverse kinematics of the desired trajectory
+    and so the same for both formulations; only the AMM's response changes (checked)."""
+    from ..dynamics.simulate import simulate_cycle
+    from ..errors import AdeptError
+    from .ik_stage import _Traj
+
+    s = case.simulation
+    res = simulate_cycle(case.robot.to_core(), _Traj(profile), payload=case.payload, gravity=case.gravity,
+                         settle_time=s.settle_time, damping_ratio=s.damping_ratio, settle_band=s.settle_band,
+                         nonlinear=True)
+    if not (res.t.shape == sim["sim/t"].shape and np.allclose(res.t, sim["sim/t"], rtol=0, atol=1e-12)
+            and np.allclose(res.q_a, sim["sim/q_a"], rtol=0, atol=1e-12)):
+        raise AdeptError("fecheck --nonlinear: the nonlinear run's time grid or q_a(t) differs from the simulate "
+                         "artefact's; re-run `adeptsim simulate` for this case")
+    out = {f"sim/{k}": getattr(res, k) for k in ("t", "q_a", "qd_a", "tau", "X_actual", "A_actual", "A_desired",
+                                                   "X_desired", "X_static")}
+    return out
+
+
+def _replay(case: Case, sim, n_elements: int, dt, progress, profile=None) -> StageResult:
     from ..fe.replay import replay
 
     robot = case.robot.to_core()
     i_f = int(sim.attrs["i_f"])
     t = sim["sim/t"]
     X_des = sim["sim/X_desired"]
-    rep = replay(robot, t, sim["sim/q_a"], sim["sim/qd_a"], X_pick=X_des[0], X_place=X_des[i_f],
+    formulation = sim.attrs.get("formulation", "linearised")
+    if isinstance(formulation, bytes):
+        formulation = formulation.decode()
+    q_a, qd_a = sim["sim/q_a"], sim["sim/qd_a"]     # the FE replays the artefact's q_a(t) in either case
+    if profile is not None:                          # the AMM side only (before the long FE run)
+        sim, formulation = _nonlinear_amm(case, profile, sim), "nonlinear"
+    rep = replay(robot, t, q_a, qd_a, X_pick=X_des[0], X_place=X_des[i_f],
                  payload=case.payload, gravity=case.gravity, n_elements=n_elements, dt=dt, progress=progress)
     out = {"mode": "replay", "n_elements": n_elements, "dt_s": rep.dt,
-           "distal_bending_modes": robot.distal.bending_modes}
+           "distal_bending_modes": robot.distal.bending_modes, "amm_formulation": str(formulation)}
     out.update(compare(sim, rep, i_f))
     ds = {
         "replay/t": Quantity(t, "s"),
         "replay/fe_tau": Quantity(rep.tau, "N m", "FE motor torques"),
-        "replay/amm_tau": Quantity(sim["sim/tau"], "N m", "AMM motor torques (simulate artefact)"),
+        "replay/amm_tau": Quantity(sim["sim/tau"], "N m", f"AMM motor torques ({formulation})"),
         "replay/fe_X": Quantity(rep.X, "m", "FE end-effector position"),
         "replay/amm_X": Quantity(sim["sim/X_actual"], "m", "AMM end-effector position"),
         "replay/X_desired": Quantity(X_des, "m"),
@@ -155,11 +189,12 @@ def _replay(case: Case, sim, n_elements: int, dt, progress) -> StageResult:
     return StageResult(datasets=ds, json=out, attrs={"i_f": i_f})
 
 
-@register("fecheck", sections=SECTIONS, key=fecheck_key, option_upstream={"replay": ("simulate",)},
-          variant=fecheck_variant)
+@register("fecheck", sections=SECTIONS, key=fecheck_key,
+          option_upstream={"replay": ("simulate",), "nonlinear": ("profile",)}, variant=fecheck_variant)
 def run_fecheck(case: Case, upstream: dict, *, points=None, tool_mass=None, n_elements: int = DEFAULT_ELEMENTS,
-                dt: float | None = None, replay: bool = False, progress=None) -> StageResult:
-    """``points`` (k, 2) [m]: FE and AMM frequencies there; else (``replay``) the time-domain comparison."""
+                dt: float | None = None, replay: bool = False, nonlinear: bool = False, progress=None) -> StageResult:
+    """``points`` (k, 2) [m]: FE and AMM frequencies there; else (``replay``) the time-domain comparison,
+    with ``nonlinear`` against the nonlinear AMM (``simulate --nonlinear``) instead of the artefact's."""
     from ..fe import require_exudyn
 
     require_exudyn()
@@ -170,4 +205,4 @@ def run_fecheck(case: Case, upstream: dict, *, points=None, tool_mass=None, n_el
         return _points(case, points, ne, tool_mass)
     if dt is not None and not dt > 0:
         raise InputError("--dt", f"must be > 0 s, got {dt!r}")
-    return _replay(case, upstream["simulate"], ne, dt, progress)
+    return _replay(case, upstream["simulate"], ne, dt, progress, upstream["profile"] if nonlinear else None)
