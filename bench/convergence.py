@@ -5,8 +5,10 @@ Run: ``.venv/bin/python bench/convergence.py > /tmp/conv.md`` and paste into
 modes on each proximal link, ``n`` axial modes on each distal link, ``n_e = 4 n``).
 
 ``--distal``: instead, the first four frequencies with ``robot.distal.bending_modes`` = 0..6
-(3 proximal bending and 3 distal axial modes), next to the FE model of ``adeptsim fecheck``
-with 8 and 16 ANCF elements per link when Exudyn is installed (issue 14).
+(3 proximal bending and 3 distal axial modes) and with 8 / 8 / 4 modes (the AMM converged),
+next to the FE model of ``adeptsim fecheck`` with 8 and 16 ANCF elements per link, and with 16
+and its proximal links made axially rigid as the AMM's (``proximal_axial_factor`` 100), when
+Exudyn is installed (issue 14).
 """
 
 from __future__ import annotations
@@ -53,6 +55,9 @@ def distal() -> None:
     for nb in range(0, 7):
         r = Robot(distal=Link(base.distal.length, base.distal.diameter, 3, nb))
         f[nb] = modal.frequencies(r, X, n=4)
+    conv = Robot(proximal=Link(base.proximal.length, base.proximal.diameter, 8),
+                 distal=Link(base.distal.length, base.distal.diameter, 8, 4))
+    f["8 / 8 / 4"] = modal.frequencies(conv, X, n=4)
     fe = {}
     try:
         from adeptsim.fe.model import build_fe
@@ -60,6 +65,8 @@ def distal() -> None:
 
         for ne in (8, 16):
             fe[ne] = np.array([fe_modes(build_fe(base, x, n_elements=ne), base, 4)["frequencies_hz"] for x in X])
+        fe["16 elements/link, proximal links axially rigid"] = np.array([fe_modes(build_fe(
+            base, x, n_elements=16, proximal_axial_factor=100.0), base, 4)["frequencies_hz"] for x in X])
     except ImportError:
         pass
     heads = " | ".join(f"[{x:g}, {y:g}]" for x, y in X)
@@ -70,11 +77,16 @@ def distal() -> None:
         for nb in f:
             print(f"| {nb} | " + " | ".join(f"{v:.2f}" for v in f[nb][:, i]) + " |")
         for ne in fe:
-            print(f"| FE, {ne} elements/link | " + " | ".join(f"{v:.2f}" for v in fe[ne][:, i]) + " |")
+            label = f"FE, {ne} elements/link" if isinstance(ne, int) else f"FE, {ne}"
+            print(f"| {label} | " + " | ".join(f"{v:.2f}" for v in fe[ne][:, i]) + " |")
         if 16 in fe:
-            for nb in (0, 2, 3):
+            for nb in (0, 2, 3, "8 / 8 / 4"):
                 d = (f[nb][:, i] / fe[16][:, i] - 1) * 100
                 print(f"| {nb} modes vs FE 16 [%] | " + " | ".join(f"{v:+.2f}" for v in d) + " |")
+            rig = fe["16 elements/link, proximal links axially rigid"]
+            for nb in (2, "8 / 8 / 4"):
+                d = (f[nb][:, i] / rig[:, i] - 1) * 100
+                print(f"| {nb} modes vs FE 16 axially rigid proximal [%] | " + " | ".join(f"{v:+.2f}" for v in d) + " |")
 
 
 if __name__ == "__main__":

@@ -5,8 +5,14 @@
 * the AMM with distal bending modes: first four frequencies within 2 % of the FE model at
   the six points of Table 2.3 (the issue's "Done when"); without them the third is off by
   a factor of about four (the distal bending modes are missing);
+* ``modal --frequencies 4`` against ``fecheck --point`` at the six Table 2.3 points (the
+  issue's second "Done when"), through both commands;
 * a short cycle replayed in the FE model: static torque at the start equals the AMM's, peak
-  torque within 5 % (marked slow, < 30 s);
+  torque within 5 % (< 30 s);
+* the four cycles of the issue (sets 1 and 2, poly7 and 1/8 trapezoid) replayed in full (marked
+  slow, 15-60 s each): the nonlinear AMM with 2 distal bending modes within the issue's 5 % in
+  peak torque and 10 % in residual vibration; the linearised one (the default) within them
+  except the right motor of set 2 / trapezoid (+5.0 %, docs/convergence.md);
 * CLI: JSON keys, labels, and the one-line install hint when Exudyn is missing.
 """
 
@@ -112,6 +118,8 @@ def test_fecheck_bad_options_exit_2():
     assert res.exit_code == 2 and "--point" in res.output
     res = _run(["fecheck", str(CASES / "ch2.yaml"), "--point", "0.4,0.2", "--dt", "1e-5"])
     assert res.exit_code == 2 and "--dt" in res.output
+    res = _run(["fecheck", str(CASES / "ch2.yaml"), "--point", "0.4,0.2", "--nonlinear"])
+    assert res.exit_code == 2 and "--nonlinear" in res.output
 
 
 def test_short_cycle_replayed_in_fe_gives_the_amm_torques(tmp_path):
@@ -129,6 +137,12 @@ def test_short_cycle_replayed_in_fe_gives_the_amm_torques(tmp_path):
     assert all(abs(v) < 0.05 for v in out["rel_peak_torque"]), out["rel_peak_torque"]
     # the static equilibria of the two models at the place pose agree to a few percent of the deflection
     assert abs(out["fe_static_offset_m"] / out["amm_static_offset_m"] - 1) < 0.05
+    assert out["amm_formulation"] == "linearised"
+    # --nonlinear: the same FE replay against the nonlinear AMM (same q_a(t), so the same FE side)
+    nl = _json(_run([str(tmp_path / "fe_nl.h5") if a == str(tmp_path / "fe.h5") else a for a in args] + ["--nonlinear"]))
+    assert nl["amm_formulation"] == "nonlinear" and nl["fe_peak_torque_nm"] == out["fe_peak_torque_nm"]
+    assert nl["amm_peak_torque_nm"] != out["amm_peak_torque_nm"]
+    assert all(abs(v) < 0.05 for v in nl["rel_peak_torque"]), nl["rel_peak_torque"]
 
 
 def test_report_section_renders_the_bench_results_and_judges_the_bounds(tmp_path):
@@ -146,10 +160,96 @@ def test_report_section_renders_the_bench_results_and_judges_the_bounds(tmp_path
     text = "\n".join(fe_check_section([tmp_path], tmp_path / "rep", figures=False))
     assert "## The model against finite elements" in text
     assert "+12.0 %" in text and "+1.0 %" in text and ": met)" in text
+    assert "nonlinear AMM" not in text                   # older outputs: no nonlinear rows
     data["runs"]["set1-poly7"]["bending_2"] = run(0.06, 0.04)
+    data["runs"]["set1-poly7"]["bending_2_nonlinear"] = run(0.03, 0.05)
     (tmp_path / "fe_check.json").write_text(json.dumps(data))
-    assert "NOT met" in "\n".join(fe_check_section([tmp_path], tmp_path / "rep", figures=False))
+    text = "\n".join(fe_check_section([tmp_path], tmp_path / "rep", figures=False))
+    assert "linearised) AMM: peak torques within 6.0 %" in text and "NOT met by set 1, poly7" in text
+    assert "`simulate --nonlinear`): peak torques within 3.0 %" in text and "5.0 % (issue bounds 5 % and 10 %: met)" in text
     assert fe_check_section([tmp_path / "none"], tmp_path / "rep") == []
+
+
+def _json(res):
+    assert res.exit_code == 0, res.output
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def test_modal_four_frequencies_against_fecheck_point_at_the_table_2_3_points(tmp_path):
+    """The issue's "Done when": ``modal`` (now with ``--frequencies 4``) with 2 distal bending modes
+    against ``fecheck --point`` at the six Table 2.3 points, first four frequencies within 2 %."""
+    pts = load_reference()["table_2_3"]["points"]
+    pargs = [a for X, Y in pts for a in ("--point", f"{X},{Y}")]
+    common = [str(CASES / "ch2.yaml"), "--set", "robot.distal.bending_modes=2", "--json", *pargs]
+    amm = np.array(_json(_run(["modal", *common, "--frequencies", "4", "-o", str(tmp_path / "m.h5")]))["frequencies_hz"])
+    fe_out = _json(_run(["fecheck", *common, "--elements", "8", "-o", str(tmp_path / "fe.h5")]))
+    fe = np.array([row["fe_frequencies_hz"][:4] for row in fe_out["points"]])
+    rel = amm / fe - 1
+    print("\nmodal --frequencies 4 / fecheck --point - 1 [%] at the Table 2.3 points:")
+    for X, r, fa in zip(pts, rel, amm):
+        print(f"  {X}: " + ", ".join(f"{a:7.1f} Hz {100 * v:+.2f} %" for a, v in zip(fa, r)))
+    assert amm.shape == (6, 4)
+    assert np.all(np.abs(rel) < 0.02), rel
+    assert all(row["fe_modes"][:4] == ["proximal bending"] * 2 + ["distal bending"] * 2 for row in fe_out["points"])
+
+
+def test_modal_frequencies_option(tmp_path):
+    """Default three columns, unchanged; ``--frequencies 4`` adds the fourth; out of 1..n_e: exit 2, nothing written."""
+    base = ["modal", str(CASES / "ch2.yaml"), "--point", "0.4,0.2", "--json"]
+    f3 = _json(_run(base + ["-o", str(tmp_path / "m3.h5")]))["frequencies_hz"][0]
+    f4 = _json(_run(base + ["--frequencies", "4", "-o", str(tmp_path / "m4.h5")]))["frequencies_hz"][0]
+    assert len(f3) == 3 and len(f4) == 4 and f4[:3] == f3 and f4[3] > f3[2]
+    for bad in ("0", "13"):                        # ch2.yaml: 3 + 3 modes per leg, n_e = 12
+        res = _run(base + ["--frequencies", bad, "-o", str(tmp_path / "bad.h5")])
+        assert res.exit_code == 2 and "--frequencies" in res.output and "1 to 12" in res.output
+        assert "Traceback" not in res.output and not (tmp_path / "bad.h5").exists()
+
+
+ISSUE_RUNS = {
+    "set1-poly7": ("set1", []),
+    "set1-trap8": ("set1", ["profile.law=trapezoid", "profile.accel_fraction=0.125"]),
+    "set2-poly7": ("set2", []),
+    "set2-trap8": ("set2", ["profile.law=trapezoid", "profile.accel_fraction=0.125"]),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("run", list(ISSUE_RUNS))
+def test_issue_cycles_replayed_in_fe_within_the_bounds(run):
+    """The issue's first "Done when" on its four cycles, FE with 4 elements per link at the case's step."""
+    from adeptsim.dynamics.simulate import simulate_cycle
+    from adeptsim.fe.replay import replay
+    from adeptsim.stages.common import build_law, build_path
+    from adeptsim.stages.fecheck_stage import compare
+    from adeptsim.trajectory import sample_trajectory
+
+    name, extra = ISSUE_RUNS[run]
+    case = load_case(CASES / f"{name}.yaml", extra + ["robot.distal.bending_modes=2"])
+    traj = sample_trajectory(build_path(case.path), build_law(case), case.profile.cycle_time, case.sampling.rate)
+    sims = {nl: simulate_cycle(case.robot.to_core(), traj, payload=case.payload, gravity=case.gravity,
+                               settle_time=case.simulation.settle_time, nonlinear=nl) for nl in (False, True)}
+    lin = sims[False]
+    rep = replay(case.robot.to_core(), lin.t, lin.q_a, lin.qd_a, X_pick=lin.X_desired[0],
+                 X_place=lin.X_desired[lin.i_f], payload=case.payload, gravity=case.gravity, n_elements=4)
+    out = {}
+    for nl, res in sims.items():
+        sim = {f"sim/{k}": getattr(res, k) for k in ("tau", "X_actual", "A_actual", "A_desired", "X_desired", "X_static")}
+        out[nl] = compare(sim, rep, res.i_f)
+    print(f"\n{run}: " + "; ".join(f"{'nonlinear' if nl else 'linearised'}: peak torque "
+                                   f"{np.round(100 * np.array(c['rel_peak_torque']), 2)} %, residual "
+                                   f"{100 * c['rel_residual_vibration']:+.2f} %" for nl, c in out.items()))
+    nl = out[True]
+    assert max(abs(v) for v in nl["rel_peak_torque"]) < 0.05 and abs(nl["rel_residual_vibration"]) < 0.10
+    li = out[False]
+    assert abs(li["rel_residual_vibration"]) < 0.10
+    if run == "set2-trap8":
+        # regression value: the linearised model's known excess at the right motor (docs/convergence.md: the gyroscopic
+        # terms it drops, its 3 proximal modes, the FE's axially flexible proximal links); the
+        # nonlinear model roughly halves it
+        assert abs(li["rel_peak_torque"][0]) < 0.05 and 0.03 < li["rel_peak_torque"][1] < 0.06
+        assert abs(nl["rel_peak_torque"][1]) < 0.7 * abs(li["rel_peak_torque"][1])
+    else:
+        assert max(abs(v) for v in li["rel_peak_torque"]) < 0.05
 
 
 def test_compare_uses_the_simulate_metric_definitions():
