@@ -12,7 +12,7 @@
 * the four cycles of the issue (sets 1 and 2, poly7 and 1/8 trapezoid) replayed in full (marked
   slow, 15-60 s each): the nonlinear AMM with 2 distal bending modes within the issue's 5 % in
   peak torque and 10 % in residual vibration; the linearised one (the default) within them
-  except the right motor of set 2 / trapezoid (+5.0 %, docs/convergence.md);
+  except the right motor of set 2 / trapezoid (+5.1 %, docs/convergence.md);
 * CLI: JSON keys, labels, and the one-line install hint when Exudyn is missing.
 """
 
