@@ -21,10 +21,14 @@ install: $(STAMP)
 # `make test`: every test but those marked slow (process, cluster and whole-study runs: Ctrl-C
 # of a sweep, dead Dask workers, real optimize studies, FE replays); `make test-slow`: those.
 # CI runs both (.ci/run).
+# compileall first: a source edited since the install would otherwise be compiled again by every
+# test subprocess (nothing is cached where PYTHONDONTWRITEBYTECODE is set); a no-op when fresh.
 test: $(STAMP)
+	$(PY) -m compileall -q src
 	$(PY) -m pytest -n 2 --dist loadscope -m "not slow"
 
 test-slow: $(STAMP)
+	$(PY) -m compileall -q src
 	$(PY) -m pytest -n 2 --dist loadscope -m slow
 
 demo: $(STAMP)

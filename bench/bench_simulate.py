@@ -132,9 +132,22 @@ def all_runs() -> None:
           f"({wall / steps * 1e6:.2f} us per step = {wall / steps / solve:.3f} solve calls)")
 
 
+def _fresh_bytecode() -> int:
+    """Compile adeptsim's stale byte code first, as an install does: a source file edited since
+    the install would otherwise be compiled again by every command (and never cached where
+    PYTHONDONTWRITEBYTECODE is set), which is not what a user's installed copy does."""
+    import compileall
+
+    import adeptsim
+
+    return int(not compileall.compile_dir(Path(adeptsim.__file__).parent, quiet=1))
+
+
 def commands(repeat: int) -> None:
     exe = Path(sys.executable).with_name("adeptsim")
     py = sys.executable
+    if _fresh_bytecode():
+        print("warning: adeptsim's byte code could not be compiled; the command times include compiling")
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         t_typer = min(_command([py, "-c", "import typer"], tmp) for _ in range(repeat))

@@ -138,7 +138,18 @@ def test_short_cycle_replayed_in_fe_gives_the_amm_torques(tmp_path):
     # the static equilibria of the two models at the place pose agree to a few percent of the deflection
     assert abs(out["fe_static_offset_m"] / out["amm_static_offset_m"] - 1) < 0.05
     assert out["amm_formulation"] == "linearised"
-    # --nonlinear: the same FE replay against the nonlinear AMM (same q_a(t), so the same FE side)
+
+
+@pytest.mark.slow
+def test_short_cycle_replayed_against_the_nonlinear_amm(tmp_path):
+    """--nonlinear: the same FE replay against the nonlinear AMM (same q_a(t), so the same FE
+    side); slow tier, since it replays the FE model a second time."""
+    sets = ["robot.distal.bending_modes=2", "profile.cycle_time=0.12", "simulation.settle_time=0.03",
+            "sampling.rate=10000.0"]
+    args = ["fecheck", str(CASES / "set1.yaml"), "--elements", "3", "--json", "-o", str(tmp_path / "fe.h5")]
+    for s in sets:
+        args += ["--set", s]
+    out = _json(_run(args))
     nl = _json(_run([str(tmp_path / "fe_nl.h5") if a == str(tmp_path / "fe.h5") else a for a in args] + ["--nonlinear"]))
     assert nl["amm_formulation"] == "nonlinear" and nl["fe_peak_torque_nm"] == out["fe_peak_torque_nm"]
     assert nl["amm_peak_torque_nm"] != out["amm_peak_torque_nm"]
