@@ -109,3 +109,19 @@ def test_bracketed_root_agrees_with_scipy_brentq():
         a, b = (k - 1) * np.pi, k * np.pi
         assert abs(bracketed_root(g, a, b) - brentq(g, a, b, xtol=1e-15, rtol=4 * np.finfo(float).eps)) <= 4e-15 * b
     assert bracketed_root(lambda x: x ** 3 - 2.0, 0.0, 2.0) == pytest.approx(2.0 ** (1 / 3), rel=1e-15)
+
+
+def test_vectorised_bisection_finds_the_scalar_roots_exactly():
+    """roots.bracketed_roots runs bracketed_root's bisection on many brackets at once: each
+    root must be bit for bit the scalar one (and a root of the function, against brentq)."""
+    from scipy.optimize import brentq
+
+    from adeptsim.roots import bracketed_root, bracketed_roots
+
+    c = np.array([0.1, 0.5, 2.0, 3.0, 1e-6])             # roots of x^3 + x - c on [0, 2]
+    many = bracketed_roots(lambda x, i: x**3 + x - c[i], np.zeros(c.size), np.full(c.size, 2.0))
+    for ck, r in zip(c, many):
+        assert r == bracketed_root(lambda x: x**3 + x - ck, 0.0, 2.0)
+        assert abs(r - brentq(lambda x: x**3 + x - ck, 0.0, 2.0, xtol=1e-15)) < 1e-14
+    # a root at a bracket's end is returned as that end
+    assert list(bracketed_roots(lambda x, i: x - np.array([0.0, 1.0])[i], [0.0, 0.0], [1.0, 1.0])) == [0.0, 1.0]

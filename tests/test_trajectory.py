@@ -180,7 +180,7 @@ def test_finite_differences_match_analytic(case):
     # times of every discontinuity of s'' or of the curvature's derivative
     from adeptsim.trajectory import _eta_of_sigma
 
-    cuts = [0.0, 1.0, *law.breakpoints, *(_eta_of_sigma(law, path.length, s) for s in path.breakpoints[1:-1])]
+    cuts = [0.0, 1.0, *law.breakpoints, *_eta_of_sigma(law, path.length, path.breakpoints[1:-1])]
     cuts = np.array(cuts) * t_f
     i = np.arange(1, tr.t.size - 1)
     far = np.min(np.abs(tr.t[i, None] - cuts[None, :]), axis=1) > 2.5 * dt

@@ -14,7 +14,7 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["bracketed_root"]
+__all__ = ["bracketed_root", "bracketed_roots"]
 
 
 def bracketed_root(f: Callable[[float], float], a: float, b: float, *, xtol: float = 1e-15,
@@ -42,3 +42,47 @@ def bracketed_root(f: Callable[[float], float], a: float, b: float, *, xtol: flo
         else:
             hi = mid
     return 0.5 * (lo + hi)
+
+
+def bracketed_roots(f: Callable[[np.ndarray, np.ndarray], np.ndarray], a, b, *, xtol: float = 1e-15,
+                    rtol: float = 4 * np.finfo(float).eps, maxiter: int = 1100) -> np.ndarray:
+    """:func:`bracketed_root` of many brackets ``[a_i, b_i]`` at once: ``f(x, i)`` returns the
+    values of the functions of brackets ``i`` (an index array) at ``x`` (same shape).  The same
+    bisection, element by element, with one call of ``f`` per step for all the brackets still
+    open, so each root is the one :func:`bracketed_root` finds."""
+    lo = np.array(a, dtype=float, ndmin=1)
+    hi = np.array(b, dtype=float, ndmin=1)
+    lo, hi = np.broadcast_arrays(lo, hi)
+    lo, hi = lo.copy(), hi.copy()
+    every = np.arange(lo.size)
+    fa, fb = np.asarray(f(lo, every), dtype=float), np.asarray(f(hi, every), dtype=float)
+    out = np.full(lo.shape, np.nan)
+    out[fa == 0.0] = lo[fa == 0.0]
+    at_b = (fb == 0.0) & ~(fa == 0.0)
+    out[at_b] = hi[at_b]
+    active = ~((fa == 0.0) | (fb == 0.0))
+    if np.any(active & ~(np.copysign(1.0, fa) != np.copysign(1.0, fb))):
+        k = int(np.flatnonzero(active & ~(np.copysign(1.0, fa) != np.copysign(1.0, fb)))[0])
+        raise ValueError(f"f({lo[k]}) and f({hi[k]}) have the same sign")
+    for _ in range(maxiter):
+        if not active.any():
+            break
+        idx = np.flatnonzero(active)
+        mid = 0.5 * (lo[idx] + hi[idx])
+        stop = (mid == lo[idx]) | (mid == hi[idx]) | (hi[idx] - lo[idx] <= 1e-3 * (xtol + rtol * np.abs(mid)))
+        out[idx[stop]] = mid[stop]
+        active[idx[stop]] = False
+        idx, mid = idx[~stop], mid[~stop]
+        if not idx.size:
+            break
+        fm = np.asarray(f(mid, idx), dtype=float)
+        zero = fm == 0.0
+        out[idx[zero]] = mid[zero]
+        active[idx[zero]] = False
+        same = ~zero & (np.copysign(1.0, fm) == np.copysign(1.0, fa[idx]))
+        lo[idx[same]], fa[idx[same]] = mid[same], fm[same]
+        other = ~zero & ~same
+        hi[idx[other]] = mid[other]
+    rest = active
+    out[rest] = 0.5 * (lo[rest] + hi[rest])
+    return out

@@ -21,7 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from adeptsim.roots import bracketed_root
+from adeptsim.roots import bracketed_roots
 
 from adeptsim.errors import InputError
 
@@ -154,27 +154,32 @@ def jump_grid(t: np.ndarray, jumps: np.ndarray, t_f: float, rate: float) -> np.n
     return np.unique(np.concatenate([t[keep], extra]))
 
 
-def _eta_of_sigma(law, path_length: float, sigma: float) -> float:
-    """Invert ``L s(eta) = sigma`` (s is continuous and non-decreasing) by bisection."""
-    target = sigma / path_length
-    return bracketed_root(lambda x: float(law.evaluate(x)[0][0]) - target, 0.0, 1.0, xtol=1e-15,
-                          rtol=4 * np.finfo(float).eps)
+def _eta_of_sigma(law, path_length: float, sigma) -> np.ndarray:
+    """Invert ``L s(eta) = sigma`` (s is continuous and non-decreasing) by bisection, for all
+    the ``sigma`` at once (:func:`adeptsim.roots.bracketed_roots`)."""
+    target = np.atleast_1d(np.asarray(sigma, dtype=float)) / path_length
+    if not target.size:
+        return np.empty(0)
+    return bracketed_roots(lambda x, i: law.evaluate(x)[0] - target[i], np.zeros(target.size),
+                           np.ones(target.size), xtol=1e-15, rtol=4 * np.finfo(float).eps)
 
 
-def _refine_max(f, lo: float, hi: float, points: int = 65, rounds: int = 6) -> tuple[float, float]:
-    """``(max, argmax)`` of a smooth ``f`` on ``[lo, hi]`` holding one local maximum: the bracket
-    around the best of ``points`` samples is zoomed ``rounds`` times (each by ``(points - 1) / 2``,
-    so from a bracket of 1/64 to about 1e-11; the value is then exact to rounding, its error
-    being quadratic in the location's).  Each round is one vectorised evaluation of ``f``."""
+def _refine_max(f, lo, hi, points: int = 65, rounds: int = 6) -> tuple[np.ndarray, np.ndarray]:
+    """``(max, argmax)`` of a smooth ``f`` on each bracket ``[lo_i, hi_i]`` holding one local
+    maximum: the bracket around the best of ``points`` samples is zoomed ``rounds`` times (each
+    by ``(points - 1) / 2``, so from a bracket of 1/64 to about 1e-11; the value is then exact to
+    rounding, its error being quadratic in the location's).  Each round is one vectorised
+    evaluation of ``f`` on all the brackets (``f`` elementwise)."""
+    lo, hi = np.atleast_1d(np.asarray(lo, dtype=float)), np.atleast_1d(np.asarray(hi, dtype=float))
+    rows = np.arange(lo.size)
     for _ in range(rounds):
-        x = np.linspace(lo, hi, points)
-        v = f(x)
-        i = int(np.argmax(v))
-        lo, hi = x[max(i - 1, 0)], x[min(i + 1, points - 1)]
-    x = np.linspace(lo, hi, points)
-    v = f(x)
-    i = int(np.argmax(v))
-    return float(v[i]), float(x[i])
+        x = np.linspace(lo, hi, points, axis=1)
+        i = np.argmax(f(x.ravel()).reshape(x.shape), axis=1)
+        lo, hi = x[rows, np.maximum(i - 1, 0)], x[rows, np.minimum(i + 1, points - 1)]
+    x = np.linspace(lo, hi, points, axis=1)
+    v = f(x.ravel()).reshape(x.shape)
+    i = np.argmax(v, axis=1)
+    return v[rows, i], x[rows, i]
 
 
 def trajectory_peaks(path, law, cycle_time: float) -> Peaks:
@@ -192,8 +197,7 @@ def trajectory_peaks(path, law, cycle_time: float) -> Peaks:
     L = path.length
     eta_v, s1_max = law.peak_rate()
 
-    cuts = [0.0, 1.0, *law.breakpoints]
-    cuts += [_eta_of_sigma(law, L, sb) for sb in path.breakpoints[1:-1]]
+    cuts = [0.0, 1.0, *law.breakpoints, *_eta_of_sigma(law, L, path.breakpoints[1:-1])]
     cuts = np.unique(np.clip(cuts, 0.0, 1.0))
 
     found: list[tuple[float, float]] = []  # (acceleration norm * t_f^2, eta)
@@ -214,9 +218,11 @@ def trajectory_peaks(path, law, cycle_time: float) -> Peaks:
         val = norm(grid)
         cand = [(float(val[i]), float(grid[i])) for i in (0, len(grid) - 1)]
         inner = np.flatnonzero((val[1:-1] >= val[:-2]) & (val[1:-1] >= val[2:])) + 1
-        for i in inner[np.argsort(val[inner])[::-1][:3]]:
-            cand.append((float(val[i]), float(grid[i])))
-            cand.append(_refine_max(norm, grid[i - 1], grid[i + 1]))
+        best = inner[np.argsort(val[inner])[::-1][:3]]
+        cand += [(float(val[i]), float(grid[i])) for i in best]
+        if best.size:
+            vmax, xmax = _refine_max(norm, grid[best - 1], grid[best + 1])
+            cand += [(float(v), float(x)) for v, x in zip(vmax, xmax)]
         found.extend(cand)
 
     values = np.array([v for v, _ in found])

@@ -121,14 +121,27 @@ class MotionLaw(Law):
     def n_pieces(self) -> int:
         return len(self._pieces)
 
-    def _piece_eval(self, k: int, eta: np.ndarray) -> tuple[np.ndarray, ...]:
+    def _piece_coefficients(self, k: int) -> tuple[float, tuple[np.ndarray, ...]]:
+        """The anchor and the coefficients of ``s`` and its first three derivatives on piece
+        ``k``, differentiated once per piece (a law evaluated point by point, as a root search
+        does, would otherwise differentiate at every call)."""
         anchor, c = self._pieces[k]
-        x = eta - anchor
-        out = []
+        cache = self.__dict__.setdefault("_derivative_cache", {})
+        hit = cache.get(k)
+        if hit is not None and hit[0] is c:
+            return anchor, hit[1]
+        coeffs = []
+        d = c
         for _ in range(4):
-            out.append(P.polyval(x, c) if c.size else np.zeros_like(x))
-            c = P.polyder(c) if c.size > 1 else np.zeros(0)
-        return tuple(out)
+            coeffs.append(d)
+            d = P.polyder(d) if d.size > 1 else np.zeros(0)
+        cache[k] = (c, tuple(coeffs))
+        return anchor, cache[k][1]
+
+    def _piece_eval(self, k: int, eta: np.ndarray) -> tuple[np.ndarray, ...]:
+        anchor, coeffs = self._piece_coefficients(k)
+        x = eta - anchor
+        return tuple(P.polyval(x, c) if c.size else np.zeros_like(x) for c in coeffs)
 
     def evaluate(self, eta, piece: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(s, s', s'', s''')`` at normalised times ``eta`` (array), derivatives w.r.t. eta
