@@ -80,3 +80,27 @@ def test_read_back_false_returns_what_reading_the_view_returns(workdir):
         assert art.path == ref.path and art.json == ref.json and art.input_hash == ref.input_hash
         assert art.case_hash == ref.case_hash and art.case_yaml == ref.case_yaml
         assert all(np.array_equal(art[k], ref[k]) for k in ref.datasets)
+
+
+def test_a_store_file_is_created_only_if_absent(workdir):
+    """First writer wins (two sweep workers computing one upstream at once): writing an
+    identity that is already stored keeps the stored file (the views linked to it stay one
+    file with those linked next); a stale file of other inputs under that name is replaced."""
+    from adeptsim import store
+
+    case = load_case(SET2)
+    mem = store.obtain("path", case, store.Context(write=False))
+    dest = workdir / "outputs" / ".store" / "path" / f"{mem.input_hash}.h5"
+    first = store._write("path", mem, dest)
+    ino = dest.stat().st_ino
+    again = store._write("path", mem, dest)  # the other worker, a moment later
+    assert again.path == first.path == dest and dest.stat().st_ino == ino
+    assert not [p for p in dest.parent.iterdir() if p != dest]  # no temporary left
+    forced = store._write("path", mem, dest, keep_existing=False)  # a recompute asked for
+    assert forced.path == dest and dest.stat().st_ino != ino
+    other = store.obtain("path", load_case(SET2, ["path.lift=0.03"]), store.Context(write=False))
+    stale = dest.with_name("stale.h5")
+    store._write("path", other, stale)
+    os.replace(stale, dest)  # a file of other inputs under this identity's name
+    store._write("path", mem, dest)
+    assert read_artifact(dest, "path").input_hash == mem.input_hash

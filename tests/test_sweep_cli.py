@@ -5,9 +5,11 @@ a failed case is recorded and the sweep goes on; resume; a dead worker's case is
 from __future__ import annotations
 
 import json
+import os
 import socket
 from pathlib import Path
 
+import h5py
 import pytest
 import yaml
 
@@ -89,6 +91,15 @@ def test_sweep_equals_one_by_one_records_failures_and_resumes(workdir, runner):
     assert "accel_fraction" in rows[2]["error"] and "trapezoid" in rows[2]["error"]
     cols, h5 = read_h5(Path("outputs/s/sweep.h5"))
     assert list(h5["status"]) == ["ok", "ok", "failed"]
+    # the two payloads share path, profile and ik (no law here reads the payload): each case
+    # folder shows the stored file itself, a hard link, not a stamped copy (when both workers
+    # computed it at once, the first file stored is the one both link)
+    for stage in ("path", "profile", "ik"):
+        views = [Path(r["artifact"]).parent / f"{stage}.h5" for r in rows[:2]]
+        with h5py.File(views[0]) as f0:
+            stored = Path("outputs/.store") / stage / f"{f0.attrs['input_hash']}.h5"
+        assert all(os.path.samefile(v, stored) for v in views), stage
+        assert stored.stat().st_nlink == 3, stage  # the store and two views
     for r in rows[:2]:
         assert Path(r["artifact"]).is_file()
         one = run(runner, "simulate", "base.yaml", "--set", f"payload={r['payload']}", "--json")

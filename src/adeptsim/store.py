@@ -112,8 +112,9 @@ def _upstream(stage: str, case: Case, options: dict, ctx: Context) -> dict[str, 
 
 
 def _compute(stage: str, case: Case, options: dict, ctx: Context, dest: Path | None,
-             run_options: dict) -> Artifact:
-    """Run ``stage`` (after its upstream) and write it to ``dest`` (None: in memory only)."""
+             run_options: dict, keep_existing: bool = True) -> Artifact:
+    """Run ``stage`` (after its upstream) and write it to ``dest`` (None: in memory only);
+    ``keep_existing``: see :func:`_write`."""
     upstream = _upstream(stage, case, options, ctx)
     fn = STAGES[stage].run
     if ctx.log is not None and "log" not in run_options and "log" in inspect.signature(fn).parameters:
@@ -122,20 +123,42 @@ def _compute(stage: str, case: Case, options: dict, ctx: Context, dest: Path | N
     prov = dict(stage=stage, case_yaml=case.to_yaml(), case_hash=case.full_hash(),
                 input_hash=identity(stage, case, options), options=option_key(stage, case, options),
                 upstream={u: a.input_hash for u, a in upstream.items()})
+    art = memory_artifact(result=result, **prov)
     if dest is None:
-        return memory_artifact(result=result, **prov)
+        return art
+    art = _write(stage, art, dest, keep_existing)
     ctx.forget(dest)
-    return _write(stage, memory_artifact(result=result, **prov), dest)
+    return art
 
 
-def _write(stage: str, art: Artifact, dest: Path) -> Artifact:
+def _write(stage: str, art: Artifact, dest: Path, keep_existing: bool = True) -> Artifact:
     """Write the in-memory artefact ``art`` to ``dest`` (atomically); returns it with its path
-    (the same arrays and JSON as reading the file back, without the read)."""
-    path = write_artifact(dest, stage=stage, case_yaml=art.case_yaml, case_hash=art.case_hash,
-                          input_hash=art.input_hash, upstream=art.upstream, result=art.result, options=art.options)
-    if in_store(path):
-        path.chmod(0o444)  # a stored artefact (and its hard-linked views) is not written in place
-    return replace(art, path=path)
+    (the same arrays and JSON as reading the file back, without the read).
+
+    A store file is created only if absent (first writer wins): when another process (a
+    sweep's other worker) has stored the same identity meanwhile and ``keep_existing``, its
+    file stays, so that the views linked to it and those linked now are one file; a file of
+    other inputs under that name (a stale store) is replaced."""
+    if not in_store(dest):
+        path = write_artifact(dest, stage=stage, case_yaml=art.case_yaml, case_hash=art.case_hash,
+                              input_hash=art.input_hash, upstream=art.upstream, result=art.result,
+                              options=art.options)
+        return replace(art, path=path)
+    new = dest.with_name(f".{dest.name}.new.tmp-{os.getpid()}")  # removed with the worker's temporaries
+    try:
+        write_artifact(new, stage=stage, case_yaml=art.case_yaml, case_hash=art.case_hash,
+                       input_hash=art.input_hash, upstream=art.upstream, result=art.result, options=art.options)
+        new.chmod(0o444)  # a stored artefact (and its hard-linked views) is not written in place
+        try:
+            os.link(new, dest)
+        except FileExistsError:
+            found = peek_attrs(dest)
+            if not keep_existing or found is None or found["stage"] != stage or found["input_hash"] != art.input_hash:
+                os.replace(new, dest)
+    finally:
+        if new.exists():
+            new.unlink()
+    return replace(art, path=dest)
 
 
 def obtain(stage: str, case: Case, ctx: Context, options: dict | None = None, *,
@@ -156,15 +179,15 @@ def obtain(stage: str, case: Case, ctx: Context, options: dict | None = None, *,
         elif art.result is not None:  # computed in memory before: write it (and its upstream) here
             _upstream(stage, case, options, ctx)
             sp = store_path(ctx.root, stage, ident)
-            ctx.forget(sp)
             art = _write(stage, art, sp)
+            ctx.forget(sp)
         else:
             art = None
     elif art is None and reuse:
         art = _read_stored(stage, ident, ctx)
     if art is None:
         dest = store_path(ctx.root, stage, ident) if ctx.write else None
-        art = _compute(stage, case, options, ctx, dest, run_options)
+        art = _compute(stage, case, options, ctx, dest, run_options, keep_existing=reuse)
     if ctx.cache is not None and stage in cached_stages():
         ctx.cache[ident] = art
     return art
@@ -213,6 +236,14 @@ def _adopt(path: Path, ctx: Context) -> None:
             sp.parent.mkdir(parents=True, exist_ok=True)
             ctx.forget(sp)
             _link_or_copy(path, sp)
+
+
+def _case_yaml_of(path: Path) -> str:
+    """The ``case_yaml`` attribute of an artefact, without reading its datasets."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        return str(f.attrs["case_yaml"])
 
 
 def _same_file(a: Path, b: Path) -> bool:
@@ -306,8 +337,11 @@ def run_stage(stage: str, case: Case, *, root: Path = Path("outputs"), folder: P
     if read_back or art is None:
         return read_artifact(target, stage)
     shown = ctx.peek(target)
-    return replace(art, path=target, case_hash=shown["case_hash"] if shown else art.case_hash,
-                   case_yaml=case.to_yaml() if shown and shown["case_hash"] != art.case_hash else art.case_yaml)
+    if shown is None or shown["case_hash"] == art.case_hash:
+        return replace(art, path=target)
+    if shown["case_hash"] == case.full_hash():
+        return replace(art, path=target, case_hash=shown["case_hash"], case_yaml=case.to_yaml())
+    return replace(art, path=target, case_hash=shown["case_hash"], case_yaml=_case_yaml_of(target))
 
 
 #: Keyword arguments of a stage call that do not change its result (never in the identity).

@@ -41,9 +41,16 @@ def connect(workers: int | None, scheduler: str | None, timeout: float = 10.0):
         # (it samples the task's stack every 10 ms), and glibc's malloc left as it is: Dask sets
         # MALLOC_TRIM_THRESHOLD_ for its workers, which switches off glibc's dynamic mmap
         # threshold, so every numpy temporary is mapped and unmapped again (1.6 x the CPU time
-        # of a simulate case here).
+        # of a simulate case here).  The worker's event loop wakes less often: its health tick
+        # (every 20 ms), system monitor (500 ms, with host disk counters) and memory monitor
+        # (100 ms) each take the GIL from the running case; together they held it about 4 %
+        # of a case's time (py-spy --gil).
         no_overhead = {"distributed.worker.profile.enabled": False,
-                       "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+                       "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                       "distributed.admin.tick.interval": "1s",
+                       "distributed.admin.system-monitor.interval": "2s",
+                       "distributed.admin.system-monitor.disk": False,
+                       "distributed.worker.memory.monitor-interval": "1s"}
         with warnings.catch_warnings(), dask.config.set(no_overhead):
             # "Port 8787 is already in use ... on port N instead": the link printed says where
             warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
