@@ -267,9 +267,14 @@ def test_an_interrupt_that_lands_in_a_finalizer_is_raised_again_not_lost():
 
     from adeptsim.cli import guards
 
+    import signal
+
     seen = []
     previous = sys.unraisablehook
     sys.unraisablehook = guards._redeliver_interrupts(seen.append)
+    # the console script's own SIGINT handler (an earlier test in this worker process, e.g. a
+    # Dask cluster, may have installed another one, which interrupt_main would call instead)
+    handler = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         class Obj:
             pass
@@ -286,4 +291,5 @@ def test_an_interrupt_that_lands_in_a_finalizer_is_raised_again_not_lost():
                 time.sleep(0.001)
     finally:
         sys.unraisablehook = previous
+        signal.signal(signal.SIGINT, handler)
     assert seen == []  # not reported as an ignored exception
