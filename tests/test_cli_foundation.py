@@ -52,10 +52,17 @@ def test_path_json_and_artifact(workdir, runner):
         assert int(h.attrs["schema_version"]) == SCHEMA_VERSION
         for key in ("adeptsim_version", "case_yaml", "case_hash", "input_hash", "upstream_hashes"):
             assert key in h.attrs
+        per_dataset = {}
+
         def check_units(name, obj):
             if isinstance(obj, h5py.Dataset):
                 assert "units" in obj.attrs, name
+                per_dataset[name] = str(obj.attrs["units"])
         h.visititems(check_units)
+        assert json.loads(h.attrs["units_json"]) == per_dataset   # the root copy a reader uses
+    from adeptsim.artifacts import read_artifact
+
+    assert read_artifact(f).units == per_dataset
 
 
 def test_profile_runs_missing_upstream_and_reuses_fresh(workdir, runner):

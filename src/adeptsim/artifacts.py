@@ -127,6 +127,11 @@ def write_artifact(
                 ds.attrs["units"] = q.units
                 if q.description:
                     ds.attrs["description"] = q.description
+            # every dataset's units once more in one root attribute: a reader then needs no
+            # attribute read per dataset (the per-dataset ones stay for HDF5 browsers)
+            units = {name: q.units for name, q in result.datasets.items()}
+            units.update({f"summary/{name}": q.units for name, q in result.summary.items()})
+            f.attrs["units_json"] = json.dumps(units, sort_keys=True)
         os.replace(tmp, target)
     finally:
         if tmp.exists():
@@ -157,8 +162,9 @@ def read_artifact(path: Path, stage: str | None = None) -> Artifact:
                     f"this adeptsim reads version {SCHEMA_VERSION}; re-run the stage"
                 )
             datasets: dict[str, np.ndarray] = {}
-            units: dict[str, str] = {}
             summary: dict[str, Any] = {}
+            stored_units = json.loads(attrs["units_json"]) if "units_json" in attrs else None
+            units: dict[str, str] = {}
 
             def visit(name: str, obj) -> None:
                 if isinstance(obj, h5py.Dataset):
@@ -167,7 +173,8 @@ def read_artifact(path: Path, stage: str | None = None) -> Artifact:
                         summary[name[len("summary/"):]] = val
                     else:
                         datasets[name] = val
-                    units[name] = str(obj.attrs.get("units", ""))
+                    units[name] = (str(stored_units.get(name, "")) if stored_units is not None
+                                   else str(obj.attrs.get("units", "")))
 
             f.visititems(visit)
     except ArtifactError:
@@ -175,7 +182,7 @@ def read_artifact(path: Path, stage: str | None = None) -> Artifact:
     except (OSError, KeyError, ValueError) as exc:
         raise ArtifactError(f"{path}: cannot read artefact ({exc})") from None
     known = {"adeptsim_version", "stage", "schema_version", "case_yaml", "case_hash",
-             "input_hash", "upstream_hashes", "json", "options"}
+             "input_hash", "upstream_hashes", "json", "options", "units_json"}
     return Artifact(
         path=path,
         stage=str(attrs["stage"]),
