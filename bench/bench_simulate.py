@@ -176,6 +176,18 @@ def commands(repeat: int) -> None:
         print(f"adeptsim simulate set2 (fresh upstream) {t_cmd:.3f} s; import floor {t_floor:.3f} s, in-process "
               f"compute {t_in:.3f} s: floor + 1.5 x compute = {allowed:.3f} s: RATIO command / allowance "
               f"{t_cmd / allowed:.2f}   (target <= 1)")
+        # where the rest goes: the imports the command needs beyond the floor.  `import pydantic`
+        # and `import typer` are lazy (the floor loads neither pydantic's model machinery nor
+        # typer's pydantic-based parameter conversion, which every command uses)
+        libs = "import numpy, scipy.linalg, h5py, typer, typer._adapters, yaml; from pydantic import BaseModel"
+        t_libs = min(_command([py, "-c", libs], tmp) for _ in range(repeat))
+        t_mods = min(_command([py, "-c", libs + "; import adeptsim.cli, adeptsim.pipeline, adeptsim.spec, "
+                               "adeptsim.stages.simulate_stage, adeptsim.stages.profile_stage, "
+                               "adeptsim.stages.path_stage, adeptsim.stages.ik_stage"], tmp) for _ in range(repeat))
+        print(f"  of the command: the libraries as the command uses them (pydantic models, typer's conversion, yaml) "
+              f"{t_libs:.3f} s (floor + {t_libs - t_floor:.3f} s); with adeptsim's modules {t_mods:.3f} s "
+              f"(+ {t_mods - t_libs:.3f} s); the rest {t_cmd - t_mods:.3f} s = compute {t_in:.3f} s + "
+              f"{t_cmd - t_mods - t_in:.3f} s (first calls, validation, files)")
 
 
 def main() -> None:
