@@ -74,6 +74,7 @@ def test_simulate_loads_no_plotting_or_study_module(tmp_path):
     assert not mods & set(HEAVY), mods & set(HEAVY)
 
 
+@pytest.mark.slow  # a whole report with figures in a subprocess (make test-slow)
 def test_the_probe_sees_matplotlib_where_a_figure_is_drawn(tmp_path):
     # positive control: `plot` must load matplotlib, so the probe would catch a leak elsewhere
     loaded(["path", SET1], tmp_path)

@@ -67,6 +67,14 @@ def _small(sims) -> list:
 
 
 # ----------------------------------------------------------------------------- checks
+def _save(fig, out: Path) -> Path:
+    """Save a figure drawn by a figure function's ``.draw`` as the function itself would (the
+    tests inspect that same figure instead of drawing it a second time)."""
+    from adeptsim.plot.figures import _save as save
+
+    return save(fig, out)
+
+
 def _check_png(path: Path) -> None:
     data = path.read_bytes()
     assert data[:8] == PNG_MAGIC and data[12:16] == b"IHDR", f"{path} is not a PNG"
@@ -118,8 +126,8 @@ def test_task_space_and_position(sims, tmp_path):
     _check_keys(fig, laws=4, paths=3)
     assert "[m/s]" in fig.axes[0].get_ylabel() and "[m/s²]" in fig.axes[1].get_ylabel()
     assert "(4 runs)" in fig._suptitle.get_text().replace("\n", " ")
-    _check_png(fig_sim_position(arts, tmp_path / "pos.png", figure="4.16"))
     fig = fig_sim_position.draw(arts, figure="4.16")
+    _check_png(_save(fig, tmp_path / "pos.png"))
     _check_figure(fig, "4.16")
     assert fig.axes[0].get_aspect() == 1.0  # the path near the place point is drawn to scale
     assert "[µm]" in fig.axes[1].get_ylabel()  # 100 g: errors below 2 mm are in µm
@@ -129,14 +137,14 @@ def test_torques_and_elastic(sims, tmp_path):
     from adeptsim.plot.sim_figures import fig_sim_elastic, fig_sim_torques
 
     arts = _small(sims)
-    _check_png(fig_sim_torques(arts, tmp_path / "tau.png"))
     fig = fig_sim_torques.draw(arts)
+    _check_png(_save(fig, tmp_path / "tau.png"))
     _check_figure(fig, "4.4")
     assert [ax.get_ylabel() for ax in fig.axes] == [r"$\tau_{11}$ [N m]", r"$\tau_{21}$ [N m]"]
     assert "jump of the desired acceleration (law colour)" in _legend_texts(fig)  # bang-bang, trapezoids
     for kind, fid in (("bending", "4.5"), ("axial", "4.6")):
-        _check_png(fig_sim_elastic(arts, tmp_path / f"{kind}.png", kind=kind))
         fig = fig_sim_elastic.draw(arts, kind=kind)
+        _check_png(_save(fig, tmp_path / f"{kind}.png"))
         _check_figure(fig, fid)
         assert len(fig.axes) == 2 and all(ax.get_ylabel() == "modal amplitude [µm]" for ax in fig.axes)
     fig = fig_sim_elastic.draw(arts, kind="both", modes=(0, 1))
@@ -156,8 +164,8 @@ def test_spectra_and_error_norms(sims, tmp_path):
     texts = _legend_texts(fig)
     assert any(t.startswith("$f_1$ along the cycle: ") for t in texts)  # band shaded from modal --along
     assert "natural frequencies (given)" in texts
-    _check_png(fig_sim_error_norms(arts, tmp_path / "err.png"))
     fig = fig_sim_error_norms.draw(arts)
+    _check_png(_save(fig, tmp_path / "err.png"))
     _check_figure(fig, "4.8")
     assert len(fig.axes) == 4 and all(ax.get_yscale() == "log" for ax in fig.axes)
     assert any(t.startswith("settle band") for t in _legend_texts(fig))
@@ -250,6 +258,7 @@ def test_selection_per_set(sims):
     assert {case_law(a) for a in sel["fig_4_18"][0]} == {"poly7"}
 
 
+@pytest.mark.slow  # the whole report with all of set 1's figures drawn from 12 runs (make test-slow)
 def test_report_embeds_the_set1_figures(sims, tmp_path):
     from adeptsim.report.build import build_tables, write_report
     from adeptsim.report.index import build_index
