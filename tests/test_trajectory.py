@@ -170,7 +170,7 @@ def cases(draw):
     return path, get_law(name, **params), t_f
 
 
-@SEEDED
+@settings(SEEDED, max_examples=8)  # each example samples at 200 kHz; 8 derandomised examples
 @given(cases())
 def test_finite_differences_match_analytic(case):
     path, law, t_f = case
