@@ -6,8 +6,9 @@ with exit code 2.  Results go to stdout (``--json``: one JSON object); logs go t
 
 Start-up is lean: this module imports only typer and the standard library at import time;
 each command imports the stages, numerics and plotting it uses inside its body (the stage
-registry imports a stage's module on first use), so ``adeptsim --help`` costs about what
-``import typer`` costs (``tests/test_cli_lean.py``).
+registry imports a stage's module on first use), and the console script builds only the
+click command of the subcommand it runs (:func:`command_for`), so ``adeptsim --help`` costs
+about what ``import typer`` costs (``tests/test_cli_lean.py``).
 """
 
 from __future__ import annotations
