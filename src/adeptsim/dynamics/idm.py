@@ -26,8 +26,12 @@ elastic rows (eq. 2.49)::
 
 On the thesis sets the two differ by about 0.1 % in peak torque and peak deflection and by
 up to 2 % in the residual vibration amplitude (``tests/test_dynamics.py`` holds them to 0.5 %,
-0.5 % and 5 %), far below the deviations from the thesis, so the linearised model (ten times
-faster) is the default.
+0.5 % and 5 %), far below the deviations from the thesis, so the linearised model (tens of
+times faster) is the default.  With acceleration jumps and the 6 kg payload (set 2, 1/8
+trapezoid, two distal bending modes) they differ by 2.1 % in the right motor's peak torque:
+the dropped gyroscopic terms are about 0.5 % of the elastic forces there, in step with the
+ringing the jumps excite; against the finite-element model the nonlinear one is the faithful
+comparison (README, "Distal links that bend"; ``docs/convergence.md``).
 """
 
 from __future__ import annotations
