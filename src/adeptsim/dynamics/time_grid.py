@@ -128,10 +128,13 @@ def desired_motion(traj, *, settle_time: float = DEFAULT_SETTLE_TIME, dt: float 
     hs = float(np.median(np.diff(ts)))
     if step >= hs * (1 - 1e-9):
         m = max(1, int(math.floor(step / hs * (1 + 1e-9))))
-        keep = np.arange(0, ts.size, m)
-        if keep[-1] != ts.size - 1:
-            keep = np.append(keep, ts.size - 1)
-        t, X, V, Al, Ar = ts[keep], Xs[keep], Vs[keep], Am[keep], Ap[keep]
+        if m == 1:                                     # the samples are the grid (copied: never the caller's)
+            t, X, V, Al, Ar = ts.copy(), Xs.copy(), Vs.copy(), Am, Ap
+        else:
+            keep = np.arange(0, ts.size, m)
+            if keep[-1] != ts.size - 1:
+                keep = np.append(keep, ts.size - 1)
+            t, X, V, Al, Ar = ts[keep], Xs[keep], Vs[keep], Am[keep], Ap[keep]
         h = hs * m
     else:
         p = int(math.ceil(hs / step * (1 - 1e-9)))
@@ -168,6 +171,11 @@ def desired_motion(traj, *, settle_time: float = DEFAULT_SETTLE_TIME, dt: float 
     peak = max(float(np.max(np.linalg.norm(Al, axis=1))), 1e-300)
     dup = np.linalg.norm(Ar - Al, axis=1) > 1e-12 * peak
     dup[0] = False                                     # t = 0 starts with the right limit
+    if not dup.any():                                  # one node per time (a smooth law)
+        A_out = Al.copy()
+        A_out[0] = Ar[0]
+        return {"t": t, "X": X, "V": V, "A": A_out, "i_f": i_f_single, "h": h, "t_f": t_f,
+                "jump_times": [], "uniform": np.ones(t.size, dtype=bool), "n_hold": n_hold}
     rep = np.where(dup, 2, 1)
     pos = np.repeat(np.arange(t.size), rep)
     first = np.concatenate([[True], pos[1:] != pos[:-1]])
