@@ -155,8 +155,9 @@ def test_ctrl_c_leaves_no_partial_artefact_and_the_next_run_finishes(workdir):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
     sweep_file({"base": "cases/thesis/set2.yaml", "stage": "modal",
                 "grid": {"payload": [0.0, 0.75, 1.5, 2.25, 3.0, 3.75, 4.5, 5.25, 6.0, 6.75],
-                         "robot.proximal.diameter": [0.03, 0.0325, 0.035, 0.0375]}}, "ms.yaml")
-    n = 40  # enough cases that the signal lands while some are still to run, on a fast machine too
+                         "robot.proximal.diameter": [round(0.03 + 0.0005 * k, 4) for k in range(20)]}}, "ms.yaml")
+    n = 200  # enough cases that the signal lands while some are still to run, on a fast machine too
+    # (40 modal cases could all be done between two polls once the case folders became links)
     args = [exe, "sweep", "ms.yaml", "--workers", "2"]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True, env=env)
