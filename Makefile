@@ -25,11 +25,11 @@ install: $(STAMP)
 # test subprocess (nothing is cached where PYTHONDONTWRITEBYTECODE is set); a no-op when fresh.
 test: $(STAMP)
 	$(PY) -m compileall -q src
-	$(PY) -m pytest -n 2 --dist loadscope -m "not slow"
+	$(PY) -m pytest -n 2 --dist loadgroup -m "not slow"
 
 test-slow: $(STAMP)
 	$(PY) -m compileall -q src
-	$(PY) -m pytest -n 2 --dist loadscope -m slow
+	$(PY) -m pytest -n 2 --dist loadgroup -m slow
 
 demo: $(STAMP)
 	bash cases/demo.sh $(VENV)/bin/adeptsim

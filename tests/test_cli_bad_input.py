@@ -23,6 +23,9 @@ from pathlib import Path
 
 import pytest
 
+# module-scoped fixtures: the module's tests run on one xdist worker (make test: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("test_cli_bad_input")
+
 REPO = Path(__file__).resolve().parents[1]
 SET1 = "cases/thesis/set1.yaml"
 BAD = "bad.yaml"

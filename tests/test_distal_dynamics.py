@@ -15,7 +15,6 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
-from scipy import signal
 
 from adeptsim.dynamics import idm
 from adeptsim.dynamics.rigid import rigid_inverse_dynamics
@@ -65,6 +64,8 @@ def test_free_vibration_with_distal_bending_conserves_energy_and_rings_at_a_moda
     assert kin.max() > 0.5 * E[0]
     # the first distal bending coordinate rings at one of the modal frequencies
     f_modal = modal.frequencies(robot, X0, tool_mass=m)
+    from scipy import signal  # here, not at the top: its import costs every collecting worker seconds
+
     f, P = signal.periodogram(res.q_e[:, s.stop - nb], fs=rate, nfft=2**18, window="hann")
     band = f > 300.0                           # above the two proximal-dominated modes
     f_peak = float(f[band][np.argmax(P[band])])

@@ -21,7 +21,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.linalg
-from scipy import signal
 
 from adeptsim.dynamics import closed_loop, idm
 from adeptsim.dynamics.ddm import direct_dynamics
@@ -99,6 +98,8 @@ def test_free_vibration_rings_at_the_modal_first_frequency_and_conserves_energy(
     assert np.max(np.abs(res.q_a - res.q_a[0])) == 0.0
     # frequency: periodogram peak of q_e (zero-padded to 0.01 Hz) against modal f1 at that point
     f1 = float(modal.frequencies(robot, X0, tool_mass=m)[0])
+    from scipy import signal  # here, not at the top: its import costs every collecting worker seconds
+
     f, P = signal.periodogram(res.q_e, fs=rate, nfft=2**20, axis=0, window="hann")
     f_peak = float(f[np.argmax(P.sum(axis=1))])
     assert abs(f_peak - f1) < 0.01 * f1, (f_peak, f1)

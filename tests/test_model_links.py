@@ -8,6 +8,9 @@ from adeptsim.model.links import distal_model, link_model, proximal_model
 from adeptsim.model.shapes import TABLE_2_1, AxialModes, BendingModes
 from adeptsim.robot import Robot
 
+# module-scoped fixtures: the module's tests run on one xdist worker (make test: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("test_model_links")
+
 ROBOT = Robot()
 L1, L2 = 0.24, 0.38079
 

@@ -24,6 +24,9 @@ from adeptsim.study.optimize_run import run
 from cli_helpers import failed_cleanly
 from cli_helpers import run as cli
 
+# module-scoped fixtures: the module's tests run on one xdist worker (make test: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("test_optimize_study")
+
 SPACE = {"profile.law": ["poly7", "bangbang"], "profile.cycle_time": {"low": 0.3, "high": 0.45},
          "path.blend.e": {"low": 0.01, "high": 0.17}}
 

@@ -14,6 +14,9 @@ import pytest
 
 from adeptsim.artifacts import read_artifact
 
+# module-scoped fixtures: the module's tests run on one xdist worker (make test: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("test_plot")
+
 CASES = Path(__file__).resolve().parents[1] / "cases"
 CH3 = "cases/thesis/chapter3.yaml"
 SET1 = "cases/thesis/set1.yaml"

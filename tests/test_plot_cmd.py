@@ -18,7 +18,7 @@ from typer.testing import CliRunner
 from adeptsim.artifacts import read_artifact
 from cli_helpers import failed_cleanly, run
 
-pytestmark = pytest.mark.slow  # runs simulate, shape and fecheck once and renders 10 figures
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("test_plot_cmd")]  # runs simulate, shape and fecheck once and renders 10 figures
 
 REPO = Path(__file__).resolve().parents[1]
 SET1 = "cases/thesis/set1.yaml"

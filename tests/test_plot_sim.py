@@ -14,6 +14,9 @@ import pytest
 
 from adeptsim.artifacts import read_artifact
 
+# module-scoped fixtures: the module's tests run on one xdist worker (make test: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("test_plot_sim")
+
 CASES = Path(__file__).resolve().parents[1] / "cases"
 SET1, SET2, SET4 = "cases/thesis/set1.yaml", "cases/thesis/set2.yaml", "cases/thesis/set4.yaml"
 # a shorter hold window keeps each run under half a second; the figures do not depend on it

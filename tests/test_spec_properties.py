@@ -27,6 +27,9 @@ from adeptsim.cli import app
 from adeptsim.errors import InputError
 from adeptsim.spec import Case, load_case
 
+# module-scoped fixtures: the module's tests run on one xdist worker (make test: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("test_spec_properties")
+
 REPO = Path(__file__).resolve().parents[1]
 SET1 = REPO / "cases/thesis/set1.yaml"
 

@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 
 from adeptsim.errors import InputError
-from adeptsim.plot.sweep_figures import draw_sweep_figures, grid_mean, metric_label
 from adeptsim.study.sweep_table import SweepTable
 
 
 def test_grid_mean_averages_each_cell_and_leaves_failures_empty():
+    from adeptsim.plot.sweep_figures import grid_mean  # matplotlib: imported where used, not at collection
+
     x = [1.0, 2.0, 1.0, 2.0, 1.0, 2.0]
     y = ["a", "a", "b", "b", "a", "b"]
     v = [1.0, 2.0, 3.0, 4.0, 5.0, np.nan]
@@ -22,12 +23,16 @@ def test_grid_mean_averages_each_cell_and_leaves_failures_empty():
 
 
 def test_labels_carry_units():
+    from adeptsim.plot.sweep_figures import metric_label
+
     assert metric_label("max_torque_nm_1") == "max torque, right [N m]"
     assert metric_label("frequencies_hz_0_0") == "frequency f1, point 1 [Hz]"
     assert metric_label("residual_vibration_m") == "residual vibration [m]"
 
 
 def test_figures_from_a_table(tmp_path):
+    from adeptsim.plot.sweep_figures import draw_sweep_figures
+
     t = SweepTable(tmp_path, ["payload", "profile.cycle_time", "profile.law"])
     t.start()
     i = 0

@@ -20,11 +20,13 @@ import h5py
 import numpy as np
 import pytest
 import yaml
-from scipy import stats
 
 from adeptsim.cli import app
 from adeptsim.model import modal
 from adeptsim.spec import Case
+
+# module-scoped fixtures: the module's tests run on one xdist worker (make test: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("test_thesis_reproduction")
 
 TABLES = ["2.3", "2.5", "2.6", "3.1", "3.4", "3.5"] + [f"4.{k}" for k in range(2, 14)]
 
@@ -141,6 +143,8 @@ def test_peak_deflection_rises_with_peak_torque(sims):
     for name, runs in sims.items():
         torque = [max(r["m"]["max_torque_nm"]) for r in runs]
         defl = [r["m"]["max_deflection_m"] for r in runs]
+        from scipy import stats  # here: its import costs every collecting worker seconds
+
         rho = stats.spearmanr(torque, defl).statistic
         assert rho > 0.9, (name, rho)
 
