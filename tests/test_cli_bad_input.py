@@ -249,7 +249,8 @@ def test_ctrl_c_during_start_up_ends_like_a_later_interrupt(folder, module, args
 
 def test_a_real_sigint_after_start_up_leaves_no_artefact(folder):
     proc = subprocess.Popen(adeptsim_cmd() + ["simulate", SET1], cwd=folder, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,  # SIGINT at its default, as from a terminal
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
     # wait until the command has started working (the upstream stages log on stderr)
     while time.monotonic() < deadline and proc.poll() is None and not (folder / "outputs").exists():

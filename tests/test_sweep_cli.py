@@ -159,8 +159,11 @@ def test_ctrl_c_leaves_no_partial_artefact_and_the_next_run_finishes(workdir):
     n = 200  # enough cases that the signal lands while some are still to run, on a fast machine too
     # (40 modal cases could all be done between two polls once the case folders became links)
     args = [exe, "sweep", "ms.yaml", "--workers", "2"]
+    # the child starts with SIGINT at its default, as from a terminal: an ignored SIGINT (a
+    # disposition the test runner's process may have been left with) would be inherited
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True, env=env)
+                            start_new_session=True, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     table = Path("outputs/ms/sweep.csv")
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and proc.poll() is None:

@@ -205,6 +205,7 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, schedu
                  evaluator, in_flight_per_thread, progress, log, t0, local_pids)
     except KeyboardInterrupt:
         summary.interrupted = True
+        _quiet_teardown()
         for fut, _ in futures.values():
             fut.cancel()
     finally:
@@ -220,6 +221,16 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, schedu
             summary.wall_time_s = time.monotonic() - t0
             summary.teardown_s = summary.wall_time_s - (t_end - t0)
     return summary
+
+
+def _quiet_teardown() -> None:
+    """After a Ctrl-C the cluster is stopped with cases in flight; callbacks of the event loop
+    that find their worker gone log a traceback (tornado's "Exception in callback ...").  The
+    sweep reports the interrupt in one line of its own, so the loop's loggers are silenced."""
+    import logging
+
+    for name in ("tornado", "tornado.application", "asyncio", "distributed"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
 
 
 def _run(sweep, todo, ids, client, cluster, scheduler, table, summary, futures, out_root, evaluator,
