@@ -188,6 +188,8 @@ def commands(repeat: int) -> None:
               f"{t_libs:.3f} s (floor + {t_libs - t_floor:.3f} s); with adeptsim's modules {t_mods:.3f} s "
               f"(+ {t_mods - t_libs:.3f} s); the rest {t_cmd - t_mods:.3f} s = compute {t_in:.3f} s + "
               f"{t_cmd - t_mods - t_in:.3f} s (first calls, validation, files)")
+        print(f"  against the floor of those libraries as the command loads them: command / (library floor + 1.5 x "
+              f"compute) = {t_cmd / (t_libs + 1.5 * t_in):.2f}")
 
 
 def main() -> None:
