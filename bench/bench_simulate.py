@@ -105,14 +105,21 @@ def per_step(repeat: int) -> None:
     _simulate(*_prepare("set1", []))                       # warm-up
     res = _simulate(case, traj)
     n = res.metrics["n_steps"]
-    t_sim = _best(lambda: _simulate(case, traj), repeat)
-    t_solve = min(_solve_loop(n) for _ in range(repeat))
+    # interleaved, so that both are measured in the same moments of a machine whose speed
+    # drifts (a shared host): each round times one simulation and one solve loop
+    rounds = []
+    for _ in range(repeat):
+        rounds.append((_best(lambda: _simulate(case, traj), 1), _solve_loop(n)))
+    t_sim = min(r[0] for r in rounds)
+    t_solve = min(r[1] for r in rounds)
+    per_round = sorted(r[0] / n / r[1] for r in rounds)
     step = t_sim / n
     print(f"engine: closed loop {closed_loop.ENGINE}, Newmark recurrence {integrators.ENGINE}")
     print(f"set 2: {n} steps of {res.metrics['dt_s'] * 1e6:.0f} us; simulate_cycle {t_sim * 1e3:.1f} ms "
           f"= {step * 1e6:.2f} us per step")
     print(f"one 12 x 12 numpy.linalg.solve in a Python loop: {t_solve * 1e6:.2f} us")
-    print(f"RATIO per-step cost / solve call: {step / t_solve:.3f}   (target <= 0.5)")
+    print(f"RATIO per-step cost / solve call: {step / t_solve:.3f}   (target <= 0.5; best of each; "
+          f"per round {per_round[0]:.3f}-{per_round[-1]:.3f}, median {per_round[len(per_round) // 2]:.3f})")
     t_nl = _best(lambda: _simulate(case, traj, nonlinear=True), max(1, repeat // 2))
     print(f"--nonlinear: {t_nl * 1e3:.0f} ms = {t_nl / t_sim:.1f} x the linearised model")
     from adeptsim.dynamics.ddm import direct_dynamics
