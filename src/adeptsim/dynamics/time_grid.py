@@ -171,16 +171,18 @@ def desired_motion(traj, *, settle_time: float = DEFAULT_SETTLE_TIME, dt: float 
     peak = max(float(np.max(np.linalg.norm(Al, axis=1))), 1e-300)
     dup = np.linalg.norm(Ar - Al, axis=1) > 1e-12 * peak
     dup[0] = False                                     # t = 0 starts with the right limit
-    if not dup.any():                                  # one node per time (a smooth law)
+    jump_times = t[dup].tolist()
+    if dup.any():
+        rep = np.where(dup, 2, 1)
+        pos = np.repeat(np.arange(t.size), rep)
+        first = np.concatenate([[True], pos[1:] != pos[:-1]])
+        A_out = np.where(first[:, None], Al[pos], Ar[pos])
+        i_f = int(np.flatnonzero(pos == i_f_single)[0])
+        t, X, V = t[pos], X[pos], V[pos]
+    else:                                              # one node per time (a smooth law): no gathers
+        first = np.ones(t.size, dtype=bool)
         A_out = Al.copy()
-        A_out[0] = Ar[0]
-        return {"t": t, "X": X, "V": V, "A": A_out, "i_f": i_f_single, "h": h, "t_f": t_f,
-                "jump_times": [], "uniform": np.ones(t.size, dtype=bool), "n_hold": n_hold}
-    rep = np.where(dup, 2, 1)
-    pos = np.repeat(np.arange(t.size), rep)
-    first = np.concatenate([[True], pos[1:] != pos[:-1]])
-    A_out = np.where(first[:, None], Al[pos], Ar[pos])
+        i_f = i_f_single
     A_out[0] = Ar[0]
-    i_f = int(np.flatnonzero(pos == i_f_single)[0])
-    return {"t": t[pos], "X": X[pos], "V": V[pos], "A": A_out, "i_f": i_f, "h": h, "t_f": t_f,
-            "jump_times": t[dup].tolist(), "uniform": first, "n_hold": n_hold}
+    return {"t": t, "X": X, "V": V, "A": A_out, "i_f": i_f, "h": h, "t_f": t_f,
+            "jump_times": jump_times, "uniform": first, "n_hold": n_hold}
