@@ -264,6 +264,12 @@ def peek_attrs(path: Path) -> dict[str, str] | None:
         return None
 
 
+def peek_case_yaml(path: Path) -> str:
+    """The ``case_yaml`` attribute of an artefact, read without loading its datasets."""
+    with h5py.File(path, "r") as f:
+        return str(f.attrs["case_yaml"])
+
+
 def case_data(case_yaml: str) -> dict:
     """The case stored in an artefact (``Artifact.case_yaml``) as a dict, parsed with libyaml
     where PyYAML has it (fourteen times faster than the pure-Python loader; the report reads

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable
 
-from .artifacts import (Artifact, memory_artifact, peek_attrs, read_artifact, restamp_case,
+from .artifacts import (Artifact, memory_artifact, peek_attrs, peek_case_yaml, read_artifact, restamp_case,
                         write_artifact)
 from .errors import ArtifactError
 from .pipeline import (STAGES, STORE, case_folder, cached_stages, identity, in_store, option_key, sections_of,
@@ -238,14 +238,6 @@ def _adopt(path: Path, ctx: Context) -> None:
             _link_or_copy(path, sp)
 
 
-def _case_yaml_of(path: Path) -> str:
-    """The ``case_yaml`` attribute of an artefact, without reading its datasets."""
-    import h5py
-
-    with h5py.File(path, "r") as f:
-        return str(f.attrs["case_yaml"])
-
-
 def _same_file(a: Path, b: Path) -> bool:
     try:
         return os.path.samefile(a, b)
@@ -341,7 +333,7 @@ def run_stage(stage: str, case: Case, *, root: Path = Path("outputs"), folder: P
         return replace(art, path=target)
     if shown["case_hash"] == case.full_hash():
         return replace(art, path=target, case_hash=shown["case_hash"], case_yaml=case.to_yaml())
-    return replace(art, path=target, case_hash=shown["case_hash"], case_yaml=_case_yaml_of(target))
+    return replace(art, path=target, case_hash=shown["case_hash"], case_yaml=peek_case_yaml(target))
 
 
 #: Keyword arguments of a stage call that do not change its result (never in the identity).
