@@ -1,15 +1,21 @@
 """Benchmark of `adeptsim sweep` on Dask (issue 12), measured as ratios in one run.
 
 Speed: a sweep of payload x cycle time x motion law on set 2 (10 x 10 x 2 = 200 simulate
-cases) evaluated three times from an empty output root each time:
-  1. in this process, case after case, through adeptsim.study.evaluate (write=True and,
-     as a sweep's case, link_views=True);
-  2. on a local Dask cluster of 1 worker;
-  3. on a local Dask cluster of 2 workers.
+cases) evaluated from an empty output root each time:
+  1. in-process, case after case, through adeptsim.study.evaluate (write=True and, as a
+     sweep's case, link_views=True), in a new Python process: the reference.  A worker is a
+     new process too, and a new process pays the kernel's first touch of every page its heap
+     grows to (about 1 s of system time over these 200 cases); a process that has run the
+     cases before has that heap already, so the reference is timed in a fresh one, from
+     before its imports of adeptsim's stages to its last case (a worker's start-up, which the
+     1-worker time includes, has the same imports);
+  2. the same in this process (warm after the first round): printed, for comparison;
+  3. on a local Dask cluster of 1 worker;
+  4. on a local Dask cluster of 2 workers.
 Targets: t(2 workers) <= 0.6 t(1 worker), and the per-case time with 1 worker within 15 % of
-the in-process one (the cluster's start-up included; printed without it too, and the CPU
-times, which a loaded machine does not inflate as it does wall times).  --repeat N runs the
-three N times and prints each round's ratios and their medians.
+the in-process reference's (the cluster's start-up and stop included; printed without them
+too, and the CPU times, which a loaded machine does not inflate as it does wall times).
+--repeat N runs them N times and prints each round's ratios and their medians.
 
 Memory: a 1000-case sweep of the modal stage (payload x proximal diameter) and of the ik
 stage (cycle time x payload) on 2 workers: one row per case in sweep.csv and sweep.h5, and
@@ -52,7 +58,7 @@ def _cpu_children() -> float:
 
 
 def speed(folder: Path, n_payload: int, n_tf: int, repeat: int = 1) -> None:
-    """In-process, 1 worker, 2 workers on the same cases, ``repeat`` times; ratios of each round
+    """In-process (a new process, and this one), 1 worker, 2 workers on the same cases, ``repeat`` times; ratios of each round
     (measured in one run) and their medians.  CPU times (``time.process_time`` of this process,
     the reaped workers' CPU from ``os.times``) are printed too: they do not count the time a
     process waits for a core that other jobs hold, so they show per-case overhead on a loaded
@@ -71,15 +77,18 @@ def speed(folder: Path, n_payload: int, n_tf: int, repeat: int = 1) -> None:
           f"load average at start {os.getloadavg()[0]:.2f}")
     rounds = []
     for k in range(repeat):
+        fresh = _reference(sweep.source, folder / f"root-fresh-{k}")
+        t_in, cpu_in, ref = fresh["wall"], fresh["cpu"], {int(i): v for i, v in fresh["max_deflection_m"].items()}
+        print(f"  round {k + 1}: in-process, new process {t_in:7.1f} s ({t_in / n:.3f} s per case, CPU {cpu_in:.1f} s)")
         clear_cache()
         t0, c0 = time.perf_counter(), time.process_time()
-        ref = {}
         for c in sweep.cases:  # as a sweep's case does it (its views linked, not stamped)
             r = evaluate(sweep.base_data, overrides=list(c.overrides), stage="simulate", write=True,
                          out_root=folder / f"root-inproc-{k}", link_views=True)
-            ref[c.index] = r["max_deflection_m"]
-        t_in, cpu_in = time.perf_counter() - t0, time.process_time() - c0
-        print(f"  round {k + 1}: in-process {t_in:7.1f} s ({t_in / n:.3f} s per case, CPU {cpu_in:.1f} s)")
+            assert r["max_deflection_m"] == ref[c.index]
+        t_here, cpu_here = time.perf_counter() - t0, time.process_time() - c0
+        print(f"           in-process, this process {t_here:7.1f} s ({t_here / n:.3f} s per case, CPU {cpu_here:.1f} s; "
+              f"{'its first cases' if k == 0 else 'a heap grown by the earlier rounds'})")
         r = {"in": t_in, "cpu_in": cpu_in}
         for w in (1, 2):
             t0, c0, ch0 = time.perf_counter(), time.process_time(), _cpu_children()
@@ -97,7 +106,8 @@ def speed(folder: Path, n_payload: int, n_tf: int, repeat: int = 1) -> None:
         r["load"] = os.getloadavg()[0]
         print(f"    ratios: 2/1 workers {r[2] / r[1]:.3f}; 1 worker / in-process {r[1] / r['in']:.3f} "
               f"(without start-up and stop {r['body1'] / r['in']:.3f}; CPU of the worker / in-process "
-              f"{r['cpu1'] / r['cpu_in']:.3f}); load average {r['load']:.2f}")
+              f"{r['cpu1'] / r['cpu_in']:.3f}; 1 worker / in this process {r[1] / t_here:.3f}); "
+              f"load average {r['load']:.2f}")
         rounds.append(r)
     r21 = float(np.median([r[2] / r[1] for r in rounds]))
     r1in = float(np.median([r[1] / r["in"] for r in rounds]))
@@ -105,6 +115,38 @@ def speed(folder: Path, n_payload: int, n_tf: int, repeat: int = 1) -> None:
     print(f"  ratio t(2 workers) / t(1 worker)      = {r21:.3f}   (target <= 0.60: {'met' if r21 <= 0.6 else 'NOT met'}; {label})")
     print(f"  ratio per case 1 worker / in-process  = {r1in:.3f}   (target <= 1.15: {'met' if r1in <= 1.15 else 'NOT met'}; "
           f"start-up included; {label})")
+
+
+def _reference(sweep_path: Path, out_root: Path) -> dict:
+    """The in-process reference, in a new Python process (see the module docstring)."""
+    import json
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, __file__, "--reference", str(sweep_path), str(out_root)],
+                         check=True, capture_output=True, text=True).stdout
+    return json.loads(out.splitlines()[-1])
+
+
+def reference_loop(sweep_path: Path, out_root: Path) -> None:
+    """Body of ``--reference``: the stages imported (as a worker's preload does), then every
+    case of the sweep evaluated in this process; prints wall and CPU time (both from before
+    the imports) and the metrics."""
+    import json
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    from adeptsim.study.evaluate import evaluate
+    from adeptsim.study.sweep_cluster import preload
+    from adeptsim.study.sweep_spec import load_sweep
+
+    sweep = load_sweep(sweep_path)
+    preload(sweep.stage)
+    ref = {}
+    for c in sweep.cases:
+        r = evaluate(sweep.base_data, overrides=list(c.overrides), stage=sweep.stage, write=True,
+                     out_root=out_root, link_views=True)
+        ref[c.index] = r["max_deflection_m"]
+    print(json.dumps({"wall": time.perf_counter() - t0, "cpu": time.process_time() - c0, "max_deflection_m": ref}))
 
 
 def _disk_bytes(root: Path) -> int:
@@ -161,7 +203,10 @@ def main() -> None:
     ap.add_argument("--memory-stages", nargs="+", default=["modal", "ik"], choices=["modal", "ik"])
     ap.add_argument("--repeat", type=int, default=1, help="rounds of the speed comparison (ratios per round and their median)")
     ap.add_argument("--keep", action="store_true", help="keep the scratch folder")
+    ap.add_argument("--reference", nargs=2, metavar=("SWEEP", "OUT_ROOT"), help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.reference:
+        return reference_loop(Path(args.reference[0]), Path(args.reference[1]))
     folder = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
     try:
         if not args.memory_only:

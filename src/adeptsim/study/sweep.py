@@ -1,12 +1,17 @@
 """Run a sweep on a Dask cluster: every case through the in-process API, results as they arrive.
 
-Each case is one Dask task, :func:`evaluate_case`, which calls
+Each case is evaluated by :func:`evaluate_case`, which calls
 :func:`adeptsim.study.evaluate.evaluate` with ``write=True`` (so the case's artefacts land in
 their usual folder under ``out_root``) and returns a plain row; a case that fails (bad
 combination of values, a trajectory that leaves the workspace) comes back as a ``failed`` row
-with its one-line message and the sweep goes on.  A worker that dies has its running cases
-re-run by Dask on the other workers (``distributed.scheduler.allowed-failures`` times), after
-which the case is recorded as failed.
+with its one-line message and the sweep goes on.  One Dask task evaluates a batch of
+consecutive cases (:func:`evaluate_cases`), sized as the sweep goes so that a task takes about
+:data:`BATCH_SECONDS` (:class:`Batches`): a task costs its worker a few milliseconds of messages
+and event-loop work (submission, the result's report and transfer, its release), which a
+0.1 s simulate case feels and a 0.5 s task does not.  A worker that dies has its running
+batch re-run by Dask on the other workers (``distributed.scheduler.allowed-failures`` times;
+the cases it had finished are found in the store and not computed again), after which the
+batch's cases are recorded as failed.
 
 The cluster is a :class:`distributed.LocalCluster` of ``workers`` processes with one thread
 each by default, or an existing one at ``scheduler`` (``dask scheduler`` / ``dask worker
@@ -80,6 +85,73 @@ def evaluate_case(case_data: dict, overrides: list[str], stage: str, options: di
             "metrics": {}, "wall_time_s": time.perf_counter() - t0}
 
 
+def evaluate_cases(case_data: dict, overrides: list[list[str]], stage: str, options: dict, out_root: str,
+                   evaluator: Callable | None = None) -> list[dict]:
+    """A batch of cases on a worker (one Dask task): :func:`evaluate_case` for each list of
+    overrides, in order."""
+    return [evaluate_case(case_data, o, stage, options, out_root, evaluator) for o in overrides]
+
+
+#: Wall time [s] a task of the sweep aims at (a batch of cases): long against the few
+#: milliseconds a task costs its worker, short enough for a fine progress bar and little
+#: work redone when a worker dies.
+BATCH_SECONDS = 0.5
+
+
+class Batches:
+    """How many cases the next task gets, from the cases' measured wall times (the automatic
+    batching of joblib's ``batch_size="auto"``): one case a task until a time is known, then
+    about ``seconds`` of work a task, at most ``max_cases``, and never more than a share
+    ``1 / (2 x threads)`` of the cases not yet submitted, so that the last tasks are small and
+    the threads finish together.  A batch ends where a group of cases that share their
+    upstream artefacts ends, if one does between half and twice that size, so that one worker
+    computes a group's upstream once."""
+
+    def __init__(self, seconds: float = BATCH_SECONDS, max_cases: int = 32):
+        self.seconds, self.max_cases = seconds, max_cases
+        self.per_case: float | None = None
+
+    def observe(self, wall_times: list[float | None]) -> None:
+        """Fold a task's per-case wall times into the running estimate (weight 1/2 each task)."""
+        times = [t for t in wall_times if t is not None]
+        if times:
+            mean = sum(times) / len(times)
+            self.per_case = mean if self.per_case is None else 0.5 * (self.per_case + mean)
+
+    def size(self, remaining: int, threads: int) -> int:
+        """Cases for the next task, of ``remaining`` not yet submitted, before group ends."""
+        if remaining <= 0:
+            return 0
+        if self.per_case is None:
+            return 1
+        n = int(self.seconds / max(self.per_case, 1e-6))
+        return max(1, min(n, self.max_cases, remaining // (2 * max(threads, 1))))
+
+    def end(self, start: int, left: list[int], threads: int) -> int:
+        """Index after the next task's last case, for cases ``start:`` of an ordered list in
+        which ``left[k]`` cases from the k-th on share its upstream (:func:`group_runs`)."""
+        n = self.size(len(left) - start, threads)
+        if n <= 1:
+            return start + n
+        ends, k = [], start
+        while k < len(left) and k - start < 2 * n:
+            k += left[k]  # the end of the group at k
+            if n / 2 <= k - start <= 2 * n:
+                ends.append(k)
+        if not ends:
+            return min(start + n, len(left))
+        return min(ends, key=lambda e: (abs(e - start - n), e))
+
+
+def group_runs(groups: list) -> list[int]:
+    """``left[k]``: how many of ``groups[k:]`` from the first on are equal to ``groups[k]``."""
+    left = [1] * len(groups)
+    for k in range(len(groups) - 2, -1, -1):
+        if groups[k] == groups[k + 1]:
+            left[k] = left[k + 1] + 1
+    return left
+
+
 def _row(case: SweepCase, case_id: str, res: dict) -> dict:
     row: dict[str, Any] = {"case": case.index}
     row.update(case.keys)
@@ -113,17 +185,31 @@ def identity_of(sweep: Sweep, case: SweepCase) -> str | None:
         return None
 
 
-def invalid_case(sweep: Sweep, case: SweepCase) -> str | None:
-    """The one-line message if ``case`` does not validate (checked on the client, cheaply), else None."""
-    from .evaluate import resolve_case
+def check_case(sweep: Sweep, case: SweepCase) -> tuple[str | None, tuple]:
+    """``(message, group)`` for ``case``, checked on the client, cheaply: the one-line message
+    if it does not validate (else None), and the identities of the upstream artefacts its
+    stage reads (path, profile, ik for simulate), by which the sweep orders its cases so that
+    a batch shares them and computes them once."""
+    from .. import pipeline
+    from .evaluate import resolve_case, stage_options
 
     try:
-        resolve_case(sweep.base_data, list(case.overrides))
+        c, _ = resolve_case(sweep.base_data, list(case.overrides))
+        st, opts = stage_options(sweep.stage, sweep.options)
+        return None, tuple(pipeline.identity(u, c) for u in pipeline.upstream_of(st, opts))
     except AdeptError as exc:
-        return " ".join(str(exc).split())
+        return " ".join(str(exc).split()), ()
     except Exception as exc:  # noqa: BLE001  a validator's own failure is this case's failure
-        return f"{type(exc).__name__}: {' '.join(str(exc).split())}"
-    return None
+        return f"{type(exc).__name__}: {' '.join(str(exc).split())}", ()
+
+
+def by_upstream(cases: list[SweepCase], groups: dict[int, tuple]) -> list[SweepCase]:
+    """``cases`` with those of equal upstream identities together (groups in the order of their
+    first case, cases in the sweep's order within a group)."""
+    first: dict[tuple, int] = {}
+    for pos, c in enumerate(cases):
+        first.setdefault(groups[c.index], pos)
+    return sorted(cases, key=lambda c: first[groups[c.index]])
 
 
 def fresh_rows(sweep: Sweep, out_dir: Path, ids: dict[int, str]) -> list[dict]:
@@ -168,13 +254,13 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, schedu
     ids = {c.index: c.case_id(sweep.base_data, sweep.stage, sweep.options) for c in sweep.cases}
     kept = fresh_rows(sweep, out_dir, ids) if resume else []
     done_ids = {r["case"] for r in kept}
-    todo, invalid = [], []
+    todo, invalid, groups = [], [], {}
     for c in sweep.cases:
         if c.index in done_ids:
             continue
-        err = invalid_case(sweep, c)
+        err, groups[c.index] = check_case(sweep, c)
         (invalid if err else todo).append((c, err))
-    todo = [c for c, _ in todo]
+    todo = by_upstream([c for c, _ in todo], groups)
     client = cluster = None
     if todo:
         try:
@@ -201,7 +287,7 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, schedu
         if client is not None:
             if cluster is not None:
                 summary.dashboard = cluster.dashboard_link
-            _run(sweep, todo, ids, client, cluster, scheduler, table, summary, futures, out_root,
+            _run(sweep, todo, groups, ids, client, cluster, scheduler, table, summary, futures, out_root,
                  evaluator, in_flight_per_thread, progress, log, t0, local_pids)
     except KeyboardInterrupt:
         summary.interrupted = True
@@ -233,7 +319,7 @@ def _quiet_teardown() -> None:
         logging.getLogger(name).setLevel(logging.CRITICAL + 1)
 
 
-def _run(sweep, todo, ids, client, cluster, scheduler, table, summary, futures, out_root, evaluator,
+def _run(sweep, todo, groups, ids, client, cluster, scheduler, table, summary, futures, out_root, evaluator,
          in_flight_per_thread, progress, log, t0, local_pids) -> None:
     """Submit the cases (a bounded window in flight) and record each result as it arrives."""
     from distributed import as_completed
@@ -251,36 +337,44 @@ def _run(sweep, todo, ids, client, cluster, scheduler, table, summary, futures, 
     if cluster is not None:
         local_pids.extend(ready.values())  # their temporary files are removed after a Ctrl-C
     summary.startup_s = time.monotonic() - t0
-    pending = iter(todo)
+    left = group_runs([groups[c.index] for c in todo])  # todo is ordered by group
+    batches = Batches()
     ac = as_completed()
+    nxt = 0
 
     def submit_next() -> None:
-        case = next(pending, None)
-        if case is not None:
-            fut = client.submit(evaluate_case, sweep.base_data, list(case.overrides), sweep.stage,
-                                sweep.options, str(out_root), evaluator, pure=False,
-                                key=f"adeptsim-case-{case.index}-{ids[case.index][:8]}")
-            futures[fut.key] = (fut, case)
-            ac.add(fut)
+        nonlocal nxt
+        if nxt >= len(todo):
+            return
+        end = batches.end(nxt, left, nthreads)
+        batch, nxt = todo[nxt:end], end
+        first, last = batch[0].index, batch[-1].index
+        fut = client.submit(evaluate_cases, sweep.base_data, [list(c.overrides) for c in batch], sweep.stage,
+                            sweep.options, str(out_root), evaluator, pure=False,
+                            key=f"adeptsim-cases-{first}-{last}-{ids[first][:8]}")
+        futures[fut.key] = (fut, batch)
+        ac.add(fut)
 
     for _ in range(max(2, in_flight_per_thread * nthreads)):
         submit_next()
     t_run, n_run = time.monotonic(), 0
     for fut in ac:
-        _, case = futures.pop(fut.key)
+        _, batch = futures.pop(fut.key)
         try:
-            res = fut.result()
+            results = fut.result()
         except Exception as exc:  # noqa: BLE001  KilledWorker after repeated worker deaths, etc.
-            res = _failed(f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}")
+            results = [_failed(f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}")] * len(batch)
         fut.release()
-        row = _row(case, ids[case.index], res)
-        table.add(row)
-        summary.done += 1
-        n_run += 1
-        if row["status"] != "ok":
-            summary.failed += 1
-            if len(summary.failures) < 20:
-                summary.failures.append(f"case {case.index}: {row['error']}")
+        batches.observe([res["wall_time_s"] for res in results])
+        for case, res in zip(batch, results):
+            row = _row(case, ids[case.index], res)
+            table.add(row)
+            summary.done += 1
+            n_run += 1
+            if row["status"] != "ok":
+                summary.failed += 1
+                if len(summary.failures) < 20:
+                    summary.failures.append(f"case {case.index}: {row['error']}")
         submit_next()
         if progress:
             progress(summary, n_run / max(time.monotonic() - t_run, 1e-9))
