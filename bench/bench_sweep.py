@@ -1,7 +1,7 @@
 """Benchmark of `adeptsim sweep` on Dask (issue 12), measured as ratios in one run.
 
 Speed: a sweep of payload x cycle time x motion law on set 2 (10 x 10 x 2 = 200 simulate
-cases) evaluated from an empty output root each time:
+cases) evaluated from an empty output root each time, in each round in this order:
   1. in-process, case after case, through adeptsim.study.evaluate (write=True and, as a
      sweep's case, link_views=True), in a new Python process: the reference.  A worker is a
      new process too, and a new process pays the kernel's first touch of every page its heap
@@ -9,13 +9,19 @@ cases) evaluated from an empty output root each time:
      cases before has that heap already, so the reference is timed in a fresh one, from
      before its imports of adeptsim's stages to its last case (a worker's start-up, which the
      1-worker time includes, has the same imports);
-  2. the same in this process (warm after the first round): printed, for comparison;
-  3. on a local Dask cluster of 1 worker;
-  4. on a local Dask cluster of 2 workers.
+  2. on a local Dask cluster of 1 worker;
+  3. the reference again: the 1-worker time is compared with the mean of the two, which
+     cancels a steady drift of the machine's speed over the round (this shared host's speed
+     drifts by 10-30 % within minutes; the ratio of the two references is printed);
+  4. on a local Dask cluster of 2 workers;
+  5. the reference in two new processes at once, each over half of the cases (contiguous
+     halves of the cases ordered by their upstream, as a sweep orders them): what this
+     machine's two cores give without Dask, the floor of the 2-worker time (two busy cores
+     here run each process 10-15 % slower than one busy core does).
 Targets: t(2 workers) <= 0.6 t(1 worker), and the per-case time with 1 worker within 15 % of
 the in-process reference's (the cluster's start-up and stop included; printed without them
-too, and the CPU times, which a loaded machine does not inflate as it does wall times).
---repeat N runs them N times and prints each round's ratios and their medians.
+too, and the CPU times).  --repeat N runs the rounds N times and prints each round's ratios
+and their medians.
 
 Memory: a 1000-case sweep of the modal stage (payload x proximal diameter) and of the ik
 stage (cycle time x payload) on 2 workers: one row per case in sweep.csv and sweep.h5, and
@@ -57,13 +63,20 @@ def _cpu_children() -> float:
     return t.children_user + t.children_system
 
 
-def speed(folder: Path, n_payload: int, n_tf: int, repeat: int = 1) -> None:
-    """In-process (a new process, and this one), 1 worker, 2 workers on the same cases, ``repeat`` times; ratios of each round
-    (measured in one run) and their medians.  CPU times (``time.process_time`` of this process,
+def _drop(root: Path, keep: bool) -> None:
+    """Remove a measured run's artefacts (about 4 MB a simulate case: 200 cases x 4 runs a
+    round would fill a small disk over a few rounds), unless ``--keep``."""
+    if not keep:
+        shutil.rmtree(root, ignore_errors=True)
+
+
+def speed(folder: Path, n_payload: int, n_tf: int, repeat: int = 1, keep: bool = False) -> None:
+    """In-process, 1 worker, in-process again, 2 workers, two in-process halves at once on the
+    same cases, ``repeat`` times;
+    ratios of each round (measured in one run) and their medians.  CPU times (``time.process_time`` of this process,
     the reaped workers' CPU from ``os.times``) are printed too: they do not count the time a
     process waits for a core that other jobs hold, so they show per-case overhead on a loaded
     machine, which wall times do not."""
-    from adeptsim.study.evaluate import clear_cache, evaluate
     from adeptsim.study.sweep import run_sweep
     from adeptsim.study.sweep_spec import load_sweep
     from adeptsim.study.sweep_table import read_rows
@@ -77,19 +90,18 @@ def speed(folder: Path, n_payload: int, n_tf: int, repeat: int = 1) -> None:
           f"load average at start {os.getloadavg()[0]:.2f}")
     rounds = []
     for k in range(repeat):
-        fresh = _reference(sweep.source, folder / f"root-fresh-{k}")
-        t_in, cpu_in, ref = fresh["wall"], fresh["cpu"], {int(i): v for i, v in fresh["max_deflection_m"].items()}
-        print(f"  round {k + 1}: in-process, new process {t_in:7.1f} s ({t_in / n:.3f} s per case, CPU {cpu_in:.1f} s)")
-        clear_cache()
-        t0, c0 = time.perf_counter(), time.process_time()
-        for c in sweep.cases:  # as a sweep's case does it (its views linked, not stamped)
-            r = evaluate(sweep.base_data, overrides=list(c.overrides), stage="simulate", write=True,
-                         out_root=folder / f"root-inproc-{k}", link_views=True)
-            assert r["max_deflection_m"] == ref[c.index]
-        t_here, cpu_here = time.perf_counter() - t0, time.process_time() - c0
-        print(f"           in-process, this process {t_here:7.1f} s ({t_here / n:.3f} s per case, CPU {cpu_here:.1f} s; "
-              f"{'its first cases' if k == 0 else 'a heap grown by the earlier rounds'})")
-        r = {"in": t_in, "cpu_in": cpu_in}
+        r, refs = {}, []
+
+        def reference(tag: str) -> None:
+            fresh = _reference(sweep.source, folder / f"root-{tag}-{k}")
+            _drop(folder / f"root-{tag}-{k}", keep)
+            refs.append(fresh)
+            print(f"  round {k + 1}: in-process   {fresh['wall']:7.1f} s ({fresh['wall'] / n:.3f} s per case, "
+                  f"CPU {fresh['cpu']:.1f} s; a new process)" if tag == "ref-a" else
+                  f"    in-process again {fresh['wall']:7.1f} s ({fresh['wall'] / n:.3f} s per case, CPU {fresh['cpu']:.1f} s)")
+
+        reference("ref-a")
+        ref = {int(i): v for i, v in refs[0]["max_deflection_m"].items()}
         for w in (1, 2):
             t0, c0, ch0 = time.perf_counter(), time.process_time(), _cpu_children()
             s = run_sweep(sweep, folder / f"table-{w}-{k}", workers=w, out_root=folder / f"root-{w}-{k}", resume=False)
@@ -98,51 +110,87 @@ def speed(folder: Path, n_payload: int, n_tf: int, repeat: int = 1) -> None:
             rows = read_rows(folder / f"table-{w}-{k}" / "sweep.csv")
             same = len(rows) == n and all(row["max_deflection_m"] == ref[row["case"]] for row in rows)
             body = t_w - s.startup_s - s.teardown_s
-            print(f"    {w} worker{'s' if w > 1 else ' '}: {t_w:7.1f} s ({t_w / n:.3f} s per case; start-up "
+            print(f"    {w} worker{'s' if w > 1 else ' '}:      {t_w:7.1f} s ({t_w / n:.3f} s per case; start-up "
                   f"{s.startup_s:.1f} s, stop {s.teardown_s:.1f} s, between {body:.1f} s; CPU workers "
                   f"{cpu_workers:.1f} s, client {cpu_client:.1f} s; {s.done - s.failed} ok, {s.failed} failed; "
                   f"metrics equal to in-process: {same})")
             r[w], r[f"body{w}"], r[f"cpu{w}"] = t_w, body, cpu_workers
+            _drop(folder / f"root-{w}-{k}", keep)
+            if w == 1:
+                reference("ref-b")
+        assert all(float(v) == ref[int(i)] for i, v in refs[1]["max_deflection_m"].items())
+        pair = _reference(sweep.source, folder / f"root-pair-{k}", parts=2)
+        _drop(folder / f"root-pair-{k}", keep)
+        assert {int(i): v for i, v in pair["max_deflection_m"].items()} == ref
+        print(f"    in-process, two halves at once {pair['wall']:5.1f} s (two new processes, one per core, "
+              f"CPU {pair['cpu']:.1f} s)")
+        r["in"] = 0.5 * (refs[0]["wall"] + refs[1]["wall"])
+        r["cpu_in"] = 0.5 * (refs[0]["cpu"] + refs[1]["cpu"])
         r["load"] = os.getloadavg()[0]
-        print(f"    ratios: 2/1 workers {r[2] / r[1]:.3f}; 1 worker / in-process {r[1] / r['in']:.3f} "
+        r["pair"] = pair["wall"] / r["in"]
+        print(f"    ratios: 2/1 workers {r[2] / r[1]:.3f} (this machine's floor, two halves at once / "
+              f"in-process: {r['pair']:.3f}); 1 worker / in-process (the mean of the two) {r[1] / r['in']:.3f} "
               f"(without start-up and stop {r['body1'] / r['in']:.3f}; CPU of the worker / in-process "
-              f"{r['cpu1'] / r['cpu_in']:.3f}; 1 worker / in this process {r[1] / t_here:.3f}); "
+              f"{r['cpu1'] / r['cpu_in']:.3f}); drift: second reference / first {refs[1]['wall'] / refs[0]['wall']:.3f}; "
               f"load average {r['load']:.2f}")
         rounds.append(r)
     r21 = float(np.median([r[2] / r[1] for r in rounds]))
     r1in = float(np.median([r[1] / r["in"] for r in rounds]))
     label = "median of the rounds" if repeat > 1 else "measured in one run"
-    print(f"  ratio t(2 workers) / t(1 worker)      = {r21:.3f}   (target <= 0.60: {'met' if r21 <= 0.6 else 'NOT met'}; {label})")
+    floor = float(np.median([r["pair"] for r in rounds]))
+    print(f"  ratio t(2 workers) / t(1 worker)      = {r21:.3f}   (target <= 0.60: {'met' if r21 <= 0.6 else 'NOT met'}; {label}; "
+          f"the machine's floor, two in-process halves at once / one process: {floor:.3f})")
     print(f"  ratio per case 1 worker / in-process  = {r1in:.3f}   (target <= 1.15: {'met' if r1in <= 1.15 else 'NOT met'}; "
           f"start-up included; {label})")
 
 
-def _reference(sweep_path: Path, out_root: Path) -> dict:
-    """The in-process reference, in a new Python process (see the module docstring)."""
+def _reference(sweep_path: Path, out_root: Path, parts: int = 1) -> dict:
+    """The in-process reference, in a new Python process (see the module docstring); with
+    ``parts`` > 1, that many processes at once, each over its share of the cases (the time is
+    until the last one ends, as a sweep's is)."""
     import json
     import subprocess
     import sys
 
-    out = subprocess.run([sys.executable, __file__, "--reference", str(sweep_path), str(out_root)],
-                         check=True, capture_output=True, text=True).stdout
-    return json.loads(out.splitlines()[-1])
+    t0 = time.perf_counter()
+    procs = [subprocess.Popen([sys.executable, __file__, "--reference", str(sweep_path), str(out_root),
+                               f"{k}/{parts}"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for k in range(parts)]
+    outs = [p.communicate() for p in procs]
+    wall = time.perf_counter() - t0
+    for p, (_, err) in zip(procs, outs):
+        if p.returncode != 0:
+            raise RuntimeError(f"the in-process reference failed (exit {p.returncode}):\n{err[-3000:]}")
+    res = [json.loads(out.splitlines()[-1]) for out, _ in outs]
+    if parts == 1:
+        return res[0]
+    # each timed from before its imports, as one reference is (the processes start together)
+    return {"wall": max(r["wall"] for r in res), "wall_outside": wall, "cpu": sum(r["cpu"] for r in res),
+            "max_deflection_m": {k: v for r in res for k, v in r["max_deflection_m"].items()}}
 
 
-def reference_loop(sweep_path: Path, out_root: Path) -> None:
-    """Body of ``--reference``: the stages imported (as a worker's preload does), then every
-    case of the sweep evaluated in this process; prints wall and CPU time (both from before
-    the imports) and the metrics."""
+def reference_loop(sweep_path: Path, out_root: Path, part: str = "0/1") -> None:
+    """Body of ``--reference``: the stages imported (as a worker's preload does), then the
+    cases of the sweep evaluated in this process (share ``k/n``: the k-th of n contiguous
+    slices of the cases ordered by their upstream, as a sweep orders them); prints wall and
+    CPU time (both from before the imports) and the metrics."""
     import json
 
     t0, c0 = time.perf_counter(), time.process_time()
     from adeptsim.study.evaluate import evaluate
+    from adeptsim.study.sweep import by_upstream, check_case
     from adeptsim.study.sweep_cluster import preload
     from adeptsim.study.sweep_spec import load_sweep
 
     sweep = load_sweep(sweep_path)
     preload(sweep.stage)
+    k, n = (int(v) for v in part.split("/"))
+    cases = list(sweep.cases)
+    if n > 1:
+        cases = by_upstream(cases, {c.index: check_case(sweep, c)[1] for c in cases})
+        cases = cases[k * len(cases) // n:(k + 1) * len(cases) // n]
     ref = {}
-    for c in sweep.cases:
+    for c in cases:
         r = evaluate(sweep.base_data, overrides=list(c.overrides), stage=sweep.stage, write=True,
                      out_root=out_root, link_views=True)
         ref[c.index] = r["max_deflection_m"]
@@ -203,14 +251,14 @@ def main() -> None:
     ap.add_argument("--memory-stages", nargs="+", default=["modal", "ik"], choices=["modal", "ik"])
     ap.add_argument("--repeat", type=int, default=1, help="rounds of the speed comparison (ratios per round and their median)")
     ap.add_argument("--keep", action="store_true", help="keep the scratch folder")
-    ap.add_argument("--reference", nargs=2, metavar=("SWEEP", "OUT_ROOT"), help=argparse.SUPPRESS)
+    ap.add_argument("--reference", nargs=3, metavar=("SWEEP", "OUT_ROOT", "K/N"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.reference:
-        return reference_loop(Path(args.reference[0]), Path(args.reference[1]))
+        return reference_loop(Path(args.reference[0]), Path(args.reference[1]), args.reference[2])
     folder = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
     try:
         if not args.memory_only:
-            speed(folder, *(args.grid or ((3, 2) if args.quick else (10, 10))), repeat=args.repeat)
+            speed(folder, *(args.grid or ((3, 2) if args.quick else (10, 10))), repeat=args.repeat, keep=args.keep)
         if not args.speed_only:
             memory(folder, args.memory_cases or (100 if args.quick else 1000), args.memory_stages)
     finally:
