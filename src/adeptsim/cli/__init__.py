@@ -94,6 +94,10 @@ def user_errors(source: Path | None = None, sets: list[str] | None = None) -> It
         fail(str(exc))
     except AdeptError as exc:
         fail(str(exc))
+    except OSError as exc:  # the file system refused (a full disk, a read-only folder)
+        from ..errors import os_error_message
+
+        fail(f"cannot write or read a file: {os_error_message(exc)}")
     except KeyboardInterrupt:
         _guards.announce_interrupt()
         raise typer.Exit(_guards.EXIT_INTERRUPTED)

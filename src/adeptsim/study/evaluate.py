@@ -201,8 +201,10 @@ def _evaluate(case: Any, overrides, stage: str, options, write: bool, out_root, 
     try:
         art = pipeline.run_stage(st, c, root=root, folder=folder, options=opts, cache=_CACHE,
                                  link_views=link_views, read_back=False)
-    except OSError as exc:  # a folder that cannot be written: the user's input, a typed error
-        raise ArtifactError(f"{exc.filename or root}: cannot write the artefact ({exc.strerror or exc})") from None
+    except OSError as exc:  # a folder that cannot be written, a full disk: a typed error
+        from ..errors import os_error_message
+
+        raise ArtifactError(f"cannot write the artefact: {os_error_message(exc, root)}") from None
     return {**jsonable(art.json), "artifact": str(art.path)}
 
 
