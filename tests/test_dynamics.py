@@ -281,3 +281,15 @@ def test_compiled_elastic_motion_and_recurrence_equal_the_numpy_ones(monkeypatch
     for key in ("q_e", "tau", "X_actual", "V_actual", "A_actual"):
         x, y = getattr(a, key), getattr(b, key)
         assert np.max(np.abs(x - y)) <= 1e-9 * np.max(np.abs(y)), key
+
+
+def test_distinct_runs_marks_each_run_of_equal_samples_once():
+    """The hold window's repeated sample: one run; values[new][idx] gives every sample back."""
+    from adeptsim.dynamics.time_grid import distinct_runs
+
+    a = np.array([[0.0, 1.0], [0.0, 1.0], [2.0, 1.0], [2.0, 1.0], [2.0, 1.0], [0.0, 1.0]])
+    b = np.array([5.0, 5.0, 5.0, 6.0, 6.0, 6.0])          # compared together with a, row by row
+    new, idx = distinct_runs(a, b)
+    assert new.tolist() == [True, False, True, True, False, True]
+    assert idx.tolist() == [0, 0, 1, 2, 2, 3]
+    assert np.array_equal(a[new][idx], a) and np.array_equal(b[new][idx], b)

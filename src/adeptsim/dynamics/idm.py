@@ -43,6 +43,7 @@ import scipy.linalg
 
 from adeptsim.dynamics.closed_loop import ReducedTerms, _arr, reduced_dynamics
 from adeptsim.dynamics.integrators import _newmark as _engine
+from adeptsim.dynamics.time_grid import distinct_runs
 from adeptsim.errors import InputError
 from adeptsim.model import mechanism as mm
 from adeptsim.model.mechanism import N_A, N_P, Mechanism
@@ -138,10 +139,7 @@ def _reduced_unique(mech, qa, qp, qda, tool_mass, gravity) -> tuple[ReducedTerms
     """:func:`reduced_dynamics` of the rigid motion, evaluated once per run of identical
     configurations (the hold window repeats one configuration at rest).  Returns the terms of
     the distinct configurations and the index ``(n,)`` of each node's configuration."""
-    key = np.concatenate([qa, qp, qda], axis=1)
-    new = np.ones(key.shape[0], dtype=bool)
-    new[1:] = np.any(key[1:] != key[:-1], axis=1)
-    idx = np.cumsum(new) - 1
+    new, idx = distinct_runs(qa, qp, qda)
     red = reduced_dynamics(mech, qa[new], None, qp[new], qda[new], tool_mass=tool_mass, gravity=gravity,
                            closure_terms=False)
     return red, idx

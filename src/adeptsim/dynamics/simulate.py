@@ -29,7 +29,7 @@ from adeptsim import kinematics
 from adeptsim.checks import finite_vector, fraction, number
 from adeptsim.dynamics import closed_loop, idm
 from adeptsim.dynamics.metrics import PSD_FLOOR_HZ, PSD_MAX_PEAKS, PSD_PROMINENCE, compute_metrics, psd_peaks
-from adeptsim.dynamics.time_grid import DEFAULT_DT, DEFAULT_SETTLE_TIME, JUMP_TOL, desired_motion
+from adeptsim.dynamics.time_grid import DEFAULT_DT, DEFAULT_SETTLE_TIME, JUMP_TOL, desired_motion, distinct_runs
 from adeptsim.errors import ClosureError, ReachError
 from adeptsim.model import mechanism as mm
 from adeptsim.model.mechanism import N_A
@@ -112,10 +112,7 @@ def rigid_motion(robot: Robot, t, X, V, A) -> dict:
     workspace or at a serial (type I, ``SERIAL_MARGIN``) or parallel (type II) singularity.
 
     Runs of equal samples (the hold window) are computed once."""
-    key = np.concatenate([X, V, A], axis=1)
-    new = np.ones(key.shape[0], dtype=bool)
-    new[1:] = np.any(key[1:] != key[:-1], axis=1)
-    idx = np.cumsum(new) - 1
+    new, idx = distinct_runs(X, V, A)
     X, V, A, t = X[new], V[new], A[new], np.asarray(t)[new]
     chk = kinematics.check_reachable(robot, t, X, margin=SERIAL_MARGIN, parallel_margin=mm.DEFAULT_SINGULAR_TOL,
                                      transmission=False)

@@ -31,7 +31,7 @@ import numpy as np
 from adeptsim.checks import number
 from adeptsim.errors import InputError
 
-__all__ = ["desired_motion", "DEFAULT_DT", "DEFAULT_SETTLE_TIME", "JUMP_TOL"]
+__all__ = ["desired_motion", "distinct_runs", "DEFAULT_DT", "DEFAULT_SETTLE_TIME", "JUMP_TOL"]
 
 #: Default integration step [s] (converged, see the module docstring).
 DEFAULT_DT = 5e-5
@@ -186,3 +186,14 @@ def desired_motion(traj, *, settle_time: float = DEFAULT_SETTLE_TIME, dt: float 
     A_out[0] = Ar[0]
     return {"t": t, "X": X, "V": V, "A": A_out, "i_f": i_f, "h": h, "t_f": t_f,
             "jump_times": jump_times, "uniform": first, "n_hold": n_hold}
+
+
+def distinct_runs(*columns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Runs of equal consecutive samples (the hold window repeats one sample at rest): the mask
+    ``new (n,)`` of each run's first sample and the index ``idx (n,)`` of each sample's run, so
+    that ``values[new][idx]`` are the values of all samples.  ``columns``: arrays ``(n, ...)``
+    compared together, row by row, exactly."""
+    key = np.concatenate([np.asarray(c).reshape(len(c), -1) for c in columns], axis=1)
+    new = np.ones(key.shape[0], dtype=bool)
+    new[1:] = np.any(key[1:] != key[:-1], axis=1)
+    return new, np.cumsum(new) - 1
