@@ -81,3 +81,46 @@ def test_sweep_through_a_scheduler_and_two_workers(workdir, cluster):
     f1 = [r["frequencies_hz_0_0"] for r in rows]
     assert len(rows) == 4 and all(Path(r["artifact"]).is_file() for r in rows)
     assert all(a > b for a, b in zip(f1, f1[1:]))  # a heavier tool lowers the first frequency
+
+
+def test_a_workers_closed_connection_tracebacks_are_dropped_and_nothing_else():
+    """After a Ctrl-C the scheduler may stop before a worker still in a batch: its heartbeat
+    then logs a CommClosedError traceback, which the sweep's workers drop; other records pass."""
+    import logging
+
+    from adeptsim.study.sweep_cluster import _closed_comm, _quiet_closed_comms
+
+    class CommClosedError(OSError):
+        pass
+
+    class StreamClosedError(OSError):
+        pass
+
+    try:
+        try:
+            raise StreamClosedError("Stream is closed")
+        except StreamClosedError as inner:
+            raise CommClosedError("in <TCP (closed)>") from inner
+    except CommClosedError as exc:
+        closed = exc
+    assert _closed_comm(closed) and _closed_comm(closed.__cause__)
+    assert not _closed_comm(ValueError("no")) and not _closed_comm(None)
+
+    log = logging.getLogger("distributed")
+    records = []
+
+    class Keep(logging.Handler):
+        def emit(self, record):
+            records.append(record.getMessage())
+
+    handler = Keep()
+    log.addHandler(handler)
+    try:
+        _quiet_closed_comms()
+        _quiet_closed_comms()  # once per handler
+        assert sum(type(f).__name__ == "DropClosedComm" for f in handler.filters) == 1
+        for msg, exc in (("heartbeat", closed), ("other", ValueError("a real error")), ("plain", None)):
+            log.error(msg, exc_info=(type(exc), exc, exc.__traceback__) if exc else None)
+    finally:
+        log.removeHandler(handler)
+    assert records == ["other", "plain"]

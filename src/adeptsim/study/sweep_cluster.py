@@ -77,6 +77,32 @@ def remove_worker_tmp(out_root: Path, pids: list[int]) -> None:
                 pass
 
 
+def _closed_comm(exc: BaseException | None) -> bool:
+    """Whether ``exc`` or an exception it came from is a closed connection of Dask or tornado."""
+    seen = 0
+    while exc is not None and seen < 10:
+        if type(exc).__name__ in ("CommClosedError", "StreamClosedError"):
+            return True
+        exc, seen = exc.__cause__ or exc.__context__, seen + 1
+    return False
+
+
+def _quiet_closed_comms() -> None:
+    """On a worker: drop the log records that carry a closed connection's traceback (e.g.
+    "Failed to communicate with scheduler during heartbeat" while a Ctrl-C stops the cluster
+    and the worker is still in a batch).  The sweep reports what it saw in its own lines, and
+    a worker that really lost its scheduler is seen by the client too."""
+    import logging
+
+    class DropClosedComm(logging.Filter):
+        def filter(self, record: logging.LogRecord) -> bool:
+            return not (record.exc_info and _closed_comm(record.exc_info[1]))
+
+    for handler in logging.getLogger("distributed").handlers:
+        if not any(type(f).__name__ == "DropClosedComm" for f in handler.filters):
+            handler.addFilter(DropClosedComm())
+
+
 def preload(stage: str) -> int:
     """Import the API and the stage's modules on a worker before the first case arrives, so
     that no case pays the start-up (its wall time is its own); returns the worker's pid."""
@@ -85,6 +111,7 @@ def preload(stage: str) -> int:
     from . import evaluate  # noqa: F401
 
     quiet_failed_close_noise()  # a full disk: the case's row says so, once
+    _quiet_closed_comms()
     for name in (stage, *pipeline.upstream_of(stage)):
         pipeline.STAGES[name]
     return os.getpid()
