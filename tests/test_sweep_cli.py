@@ -141,6 +141,33 @@ def test_a_dead_workers_case_is_run_again(workdir):
 
 
 @pytest.mark.slow
+def test_a_case_that_always_kills_its_worker_fails_alone_not_its_batch(workdir):
+    """Cheap modal cases in batches of several; the case with payload 3.0 kills its worker
+    every time.  Dask re-runs its batch (allowed-failures 1 here: two deaths), the sweep then
+    runs that batch's cases one a task, and only the case at fault fails (two more deaths)."""
+    import dask
+    import distributed  # noqa: F401  its config defaults loaded before the override (which
+    # would otherwise take the whole 'distributed' section with it when it ends)
+
+    from adeptsim.study.sweep import run_sweep
+    from adeptsim.study.sweep_spec import load_sweep
+
+    import test_sweep_helpers
+
+    payloads = [round(0.5 * k, 1) for k in range(1, 21)]          # 0.5 ... 10.0; 3.0 is case 5
+    p = sweep_file({"base": "cases/thesis/set2.yaml", "stage": "modal", "grid": {"payload": payloads}})
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+        s = run_sweep(load_sweep(p), Path("outputs/s"), workers=2, evaluator=test_sweep_helpers.die_at_payload_3,
+                      out_root=Path("outputs"), in_flight_per_thread=1, batch_seconds=100.0)
+    rows = {r["case"]: r for r in read_rows(Path("outputs/s/sweep.csv"))}
+    assert sorted(rows) == list(range(20)) and s.failed == 1
+    assert rows[5]["status"] == "failed" and "KilledWorker" in rows[5]["error"], rows[5]
+    assert all(r["status"] == "ok" and r["frequencies_hz_0_0"] > 0 for i, r in rows.items() if i != 5)
+    # four deaths: two of the batch that held case 5 (so it was not alone), two of it alone
+    assert len(list(Path("outputs").glob("died-*"))) == 4
+
+
+@pytest.mark.slow
 def test_ctrl_c_leaves_no_partial_artefact_and_the_next_run_finishes(workdir):
     """SIGINT to the whole process group (what a terminal's Ctrl-C does) once a few cases are
     in the table: exit 130, the finished rows kept, no temporary file anywhere under outputs/;

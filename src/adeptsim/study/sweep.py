@@ -10,8 +10,9 @@ consecutive cases (:func:`evaluate_cases`), sized as the sweep goes so that a ta
 and event-loop work (submission, the result's report and transfer, its release), which a
 0.1 s simulate case feels and a 0.5 s task does not.  A worker that dies has its running
 batch re-run by Dask on the other workers (``distributed.scheduler.allowed-failures`` times;
-the cases it had finished are found in the store and not computed again), after which the
-batch's cases are recorded as failed.
+the cases it had finished are found in the store and not computed again); a batch that
+still fails (a case that kills its worker every time) is split into one task per case, so
+that only the case at fault is recorded as failed, with Dask's message.
 
 The cluster is a :class:`distributed.LocalCluster` of ``workers`` processes with one thread
 each by default, or an existing one at ``scheduler`` (``dask scheduler`` / ``dask worker
@@ -238,11 +239,13 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, schedu
               out_root: Path = Path("outputs"), resume: bool = True,
               progress: Callable[[SweepSummary, float], None] | None = None,
               log: Callable[[str], None] | None = None, evaluator: Callable | None = None,
-              in_flight_per_thread: int = 4, connect_timeout: float = 10.0) -> SweepSummary:
+              in_flight_per_thread: int = 4, connect_timeout: float = 10.0,
+              batch_seconds: float = BATCH_SECONDS) -> SweepSummary:
     """Evaluate every case of ``sweep`` on a Dask cluster and write the table to ``out_dir``.
 
-    ``progress(summary, rate)`` is called after each case; ``log`` gets the start-up lines
-    (cluster, dashboard).  Raises :class:`InputError` for an unwritable ``out_dir`` or an
+    ``progress(summary, rate)`` is called after each batch of cases; ``log`` gets the
+    start-up lines (cluster, dashboard); ``batch_seconds``: the work a task aims at
+    (:class:`Batches`).  Raises :class:`InputError` for an unwritable ``out_dir`` or an
     unreachable scheduler before anything is written.  Returns with ``interrupted`` set after
     Ctrl-C (the finished cases are in the table)."""
     t0 = time.monotonic()
@@ -288,7 +291,7 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, schedu
             if cluster is not None:
                 summary.dashboard = cluster.dashboard_link
             _run(sweep, todo, groups, ids, client, cluster, scheduler, table, summary, futures, out_root,
-                 evaluator, in_flight_per_thread, progress, log, t0, local_pids)
+                 evaluator, in_flight_per_thread, progress, log, t0, local_pids, batch_seconds)
     except KeyboardInterrupt:
         summary.interrupted = True
         _quiet_teardown()
@@ -320,7 +323,7 @@ def _quiet_teardown() -> None:
 
 
 def _run(sweep, todo, groups, ids, client, cluster, scheduler, table, summary, futures, out_root, evaluator,
-         in_flight_per_thread, progress, log, t0, local_pids) -> None:
+         in_flight_per_thread, progress, log, t0, local_pids, batch_seconds=BATCH_SECONDS) -> None:
     """Submit the cases (a bounded window in flight) and record each result as it arrives."""
     from distributed import as_completed
 
@@ -338,16 +341,20 @@ def _run(sweep, todo, groups, ids, client, cluster, scheduler, table, summary, f
         local_pids.extend(ready.values())  # their temporary files are removed after a Ctrl-C
     summary.startup_s = time.monotonic() - t0
     left = group_runs([groups[c.index] for c in todo])  # todo is ordered by group
-    batches = Batches()
+    batches = Batches(batch_seconds)
     ac = as_completed()
     nxt = 0
+    alone: list[SweepCase] = []  # the cases of a batch that failed as a task, one a task now
 
     def submit_next() -> None:
         nonlocal nxt
-        if nxt >= len(todo):
+        if alone:
+            batch = [alone.pop(0)]
+        elif nxt < len(todo):
+            end = batches.end(nxt, left, nthreads)
+            batch, nxt = todo[nxt:end], end
+        else:
             return
-        end = batches.end(nxt, left, nthreads)
-        batch, nxt = todo[nxt:end], end
         first, last = batch[0].index, batch[-1].index
         fut = client.submit(evaluate_cases, sweep.base_data, [list(c.overrides) for c in batch], sweep.stage,
                             sweep.options, str(out_root), evaluator, pure=False,
@@ -363,7 +370,13 @@ def _run(sweep, todo, groups, ids, client, cluster, scheduler, table, summary, f
         try:
             results = fut.result()
         except Exception as exc:  # noqa: BLE001  KilledWorker after repeated worker deaths, etc.
-            results = [_failed(f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}")] * len(batch)
+            fut.release()
+            if len(batch) > 1:  # find the case at fault: each case of the batch a task of its own
+                alone.extend(batch)
+                for _ in range(min(len(batch), max(1, in_flight_per_thread * nthreads - len(futures)))):
+                    submit_next()
+                continue
+            results = [_failed(f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}")]
         fut.release()
         batches.observe([res["wall_time_s"] for res in results])
         for case, res in zip(batch, results):
