@@ -92,3 +92,36 @@ def test_cases_that_share_their_upstream_are_ordered_together(tmp_path):
                             "grid": {"payload": [-1.0]}})
     err, group = check_case(bad, bad.cases[0])
     assert err and "payload" in err and group == ()
+
+
+def test_a_case_whose_artefact_is_fresh_is_not_evaluated_again_without_a_row(workdir):
+    """Cases run before (here in-process, as `adeptsim ik BASE --set ...` would; or finished by
+    a batch that a Ctrl-C stopped) but not in the table: the sweep rebuilds their rows from
+    their artefacts, starts no cluster and evaluates nothing."""
+    from adeptsim.study.evaluate import evaluate
+    from adeptsim.study.sweep import found_row, run_sweep
+    from adeptsim.study.sweep_table import read_rows
+
+    sweep = _sweep(workdir, {"base": "cases/thesis/set2.yaml", "stage": "ik",
+                             "grid": {"profile.cycle_time": [0.35, 0.45]}})
+    out_root = (workdir / "outputs").resolve()
+    done = {c.index: evaluate(sweep.base_data, overrides=list(c.overrides), stage="ik", write=True,
+                              out_root=out_root, link_views=True) for c in sweep.cases}
+
+    def never(*a, **k):
+        raise AssertionError("a case with a fresh artefact was evaluated again")
+
+    s = run_sweep(sweep, workdir / "table", out_root=out_root, evaluator=never, workers=1)
+    assert s.done == s.skipped == 2 and s.failed == 0 and s.workers == 0   # no cluster started
+    rows = {r["case"]: r for r in read_rows(workdir / "table" / "sweep.csv")}
+    for i, res in done.items():
+        assert rows[i]["status"] == "ok" and rows[i]["artifact"] == res["artifact"]
+        assert rows[i]["max_joint_rate_rad_s_0"] == res["max_joint_rate_rad_s"][0]   # the stage's metrics
+        assert rows[i]["min_transmission"] == res["min_transmission"]
+    # not found: another case (no artefact), or an artefact made from other inputs
+    other = _sweep(workdir, {"base": "cases/thesis/set2.yaml", "stage": "ik",
+                             "grid": {"profile.cycle_time": [0.4]}})
+    assert found_row(other, other.cases[0], "x", out_root) is None
+    changed = _sweep(workdir, {"base": "cases/thesis/set2.yaml", "stage": "ik", "options": {"workspace": True},
+                               "grid": {"profile.cycle_time": [0.35]}})
+    assert found_row(changed, changed.cases[0], "x", out_root) is None

@@ -206,8 +206,11 @@ def test_ctrl_c_leaves_no_partial_artefact_and_the_next_run_finishes(workdir):
     done = read_rows(table)
     assert 2 <= len(done) < n
     assert not [p for p in Path("outputs").rglob("*") if ".tmp" in p.name]
+    # the cases with an artefact: those in the table, and those a stopped batch had finished
+    finished = len(list(Path("outputs").glob("*/modal.h5")))
+    assert len(done) <= finished < n
     again = subprocess.run(args + ["--json"], capture_output=True, text=True, env=env, timeout=300)
     assert again.returncode == 0, again.stderr
     s = json.loads(again.stdout)
-    assert s["ok"] == n and s["reused"] == len(done)
+    assert s["ok"] == n and s["reused"] == finished   # none of them evaluated again
     assert sorted(r["case"] for r in read_rows(table)) == list(range(n))

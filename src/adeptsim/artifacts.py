@@ -264,6 +264,21 @@ def peek_attrs(path: Path) -> dict[str, str] | None:
         return None
 
 
+def peek_result(path: Path, stage: str) -> tuple[str, dict] | None:
+    """``(input_hash, json)`` of an existing artefact of ``stage`` and this schema (its identity
+    and the metrics its stage printed, read without loading its datasets), or None when
+    ``path`` is missing or not such an artefact."""
+    try:
+        if not Path(path).is_file():
+            return None
+        with h5py.File(path, "r") as f:
+            if f.attrs.get("stage") != stage or int(f.attrs.get("schema_version", -1)) != SCHEMA_VERSION:
+                return None
+            return str(f.attrs["input_hash"]), json.loads(f.attrs["json"])
+    except (OSError, KeyError, ValueError, TypeError):
+        return None
+
+
 def peek_case_yaml(path: Path) -> str:
     """The ``case_yaml`` attribute of an artefact, read without loading its datasets."""
     with h5py.File(path, "r") as f:

@@ -21,7 +21,9 @@ sweep of any size keeps a small footprint on the client.
 
 Resuming: a case whose row in the existing ``sweep.csv`` is ``ok``, with the same
 ``case_id`` (hash of the base case, the overrides, the stage and its options) and whose
-artefact still carries the recorded input hash, is not evaluated again.  On Ctrl-C the cases
+artefact still carries the recorded input hash, is not evaluated again; nor is a case
+without such a row whose artefact in its case folder is fresh (:func:`found_row`: its row is
+rebuilt from the artefact, with no wall time).  On Ctrl-C the cases
 not yet started are cancelled, the finished ones are in the table, and no partial artefact is
 left (artefacts are written under a temporary name and renamed; the temporary files of the
 local workers are removed when they are stopped).  Dask is imported only here, inside the
@@ -230,6 +232,31 @@ def fresh_rows(sweep: Sweep, out_dir: Path, ids: dict[int, str]) -> list[dict]:
     return kept
 
 
+def found_row(sweep: Sweep, case: SweepCase, case_id: str, out_root: Path) -> dict | None:
+    """The row of ``case`` from its artefact in its case folder under ``out_root``, if that
+    artefact is fresh (it holds the identity the case has now): a case finished in an earlier
+    run but not in the table (its batch was interrupted, or the table was removed, or it was
+    run on its own with ``adeptsim STAGE BASE --set ...``) is not evaluated again.  None
+    otherwise (no artefact, another identity, a case that does not validate)."""
+    from .. import pipeline
+    from ..artifacts import peek_result
+    from .evaluate import resolve_case, stage_options
+
+    try:
+        c, base = resolve_case(sweep.base_data, list(case.overrides))
+        st, opts = stage_options(sweep.stage, sweep.options)
+        ident = pipeline.identity(st, c, opts)
+        path = pipeline.case_folder(c, Path(out_root), base) / pipeline.view_name(st, c, opts)
+    except AdeptError:
+        return None
+    found = peek_result(path, st)
+    if found is None or found[0] != ident:
+        return None
+    res = {"status": "ok", "error": "", "artifact": str(path), "input_hash": ident, "metrics": found[1],
+           "wall_time_s": None}
+    return _row(case, case_id, res)
+
+
 def _failed(error: str) -> dict:
     return {"status": "failed", "error": error, "artifact": None, "input_hash": None, "metrics": {},
             "wall_time_s": None}
@@ -257,6 +284,12 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, schedu
     ids = {c.index: c.case_id(sweep.base_data, sweep.stage, sweep.options) for c in sweep.cases}
     kept = fresh_rows(sweep, out_dir, ids) if resume else []
     done_ids = {r["case"] for r in kept}
+    if resume:  # cases not in the table whose artefacts are fresh
+        for c in sweep.cases:
+            row = None if c.index in done_ids else found_row(sweep, c, ids[c.index], out_root)
+            if row is not None:
+                kept.append(row)
+                done_ids.add(c.index)
     todo, invalid, groups = [], [], {}
     for c in sweep.cases:
         if c.index in done_ids:
