@@ -79,8 +79,8 @@ def test_cases_that_share_their_upstream_are_ordered_together(tmp_path):
     sweep = _sweep(tmp_path, {"base": str(REPO / "cases/thesis/set2.yaml"), "stage": "simulate",
                               "grid": {"payload": [0.5, 1.0, 2.0], "profile.cycle_time": [0.3, 0.4]}})
     checked = {c.index: check_case(sweep, c) for c in sweep.cases}
-    assert all(err is None for err, _ in checked.values())
-    groups = {i: g for i, (_, g) in checked.items()}
+    assert all(err is None and resolved is not None for err, _, resolved in checked.values())
+    groups = {i: g for i, (_, g, _) in checked.items()}
     assert all(len(g) == 2 for g in groups.values())   # simulate reads profile and ik
     cycle = {c.index: c.keys["profile.cycle_time"] for c in sweep.cases}
     assert len(set(groups.values())) == 2
@@ -90,8 +90,8 @@ def test_cases_that_share_their_upstream_are_ordered_together(tmp_path):
     assert [c.index for c in ordered] == [0, 2, 4, 1, 3, 5]  # the sweep's order within a group
     bad = _sweep(tmp_path, {"base": str(REPO / "cases/thesis/set2.yaml"), "stage": "simulate",
                             "grid": {"payload": [-1.0]}})
-    err, group = check_case(bad, bad.cases[0])
-    assert err and "payload" in err and group == ()
+    err, group, resolved = check_case(bad, bad.cases[0])
+    assert err and "payload" in err and group == () and resolved is None
 
 
 def test_a_case_whose_artefact_is_fresh_is_not_evaluated_again_without_a_row(workdir):

@@ -188,22 +188,23 @@ def identity_of(sweep: Sweep, case: SweepCase) -> str | None:
         return None
 
 
-def check_case(sweep: Sweep, case: SweepCase) -> tuple[str | None, tuple]:
-    """``(message, group)`` for ``case``, checked on the client, cheaply: the one-line message
-    if it does not validate (else None), and the identities of the upstream artefacts its
-    stage reads (path, profile, ik for simulate), by which the sweep orders its cases so that
-    a batch shares them and computes them once."""
+def check_case(sweep: Sweep, case: SweepCase) -> tuple[str | None, tuple, tuple | None]:
+    """``(message, group, resolved)`` for ``case``, checked on the client, cheaply: the
+    one-line message if it does not validate (else None); the identities of the upstream
+    artefacts its stage reads (path, profile, ik for simulate), by which the sweep orders its
+    cases so that a batch shares them and computes them once; and ``(case, base)`` resolved
+    (None if it does not validate)."""
     from .. import pipeline
     from .evaluate import resolve_case, stage_options
 
     try:
-        c, _ = resolve_case(sweep.base_data, list(case.overrides))
+        c, base = resolve_case(sweep.base_data, list(case.overrides))
         st, opts = stage_options(sweep.stage, sweep.options)
-        return None, tuple(pipeline.identity(u, c) for u in pipeline.upstream_of(st, opts))
+        return None, tuple(pipeline.identity(u, c) for u in pipeline.upstream_of(st, opts)), (c, base)
     except AdeptError as exc:
-        return " ".join(str(exc).split()), ()
+        return " ".join(str(exc).split()), (), None
     except Exception as exc:  # noqa: BLE001  a validator's own failure is this case's failure
-        return f"{type(exc).__name__}: {' '.join(str(exc).split())}", ()
+        return f"{type(exc).__name__}: {' '.join(str(exc).split())}", (), None
 
 
 def by_upstream(cases: list[SweepCase], groups: dict[int, tuple]) -> list[SweepCase]:
@@ -232,21 +233,24 @@ def fresh_rows(sweep: Sweep, out_dir: Path, ids: dict[int, str]) -> list[dict]:
     return kept
 
 
-def found_row(sweep: Sweep, case: SweepCase, case_id: str, out_root: Path) -> dict | None:
+def found_row(sweep: Sweep, case: SweepCase, case_id: str, out_root: Path, resolved=None) -> dict | None:
     """The row of ``case`` from its artefact in its case folder under ``out_root``, if that
     artefact is fresh (it holds the identity the case has now): a case finished in an earlier
     run but not in the table (its batch was interrupted, or the table was removed, or it was
     run on its own with ``adeptsim STAGE BASE --set ...``) is not evaluated again.  None
-    otherwise (no artefact, another identity, a case that does not validate)."""
+    otherwise (no artefact, another identity, a case that does not validate).  ``resolved``:
+    ``(case, base)`` as :func:`~adeptsim.study.evaluate.resolve_case` gives them, if known."""
     from .. import pipeline
     from ..artifacts import peek_result
     from .evaluate import resolve_case, stage_options
 
     try:
-        c, base = resolve_case(sweep.base_data, list(case.overrides))
+        c, base = resolved or resolve_case(sweep.base_data, list(case.overrides))
         st, opts = stage_options(sweep.stage, sweep.options)
-        ident = pipeline.identity(st, c, opts)
         path = pipeline.case_folder(c, Path(out_root), base) / pipeline.view_name(st, c, opts)
+        if not path.is_file():
+            return None
+        ident = pipeline.identity(st, c, opts)
     except AdeptError:
         return None
     found = peek_result(path, st)
@@ -284,17 +288,15 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, schedu
     ids = {c.index: c.case_id(sweep.base_data, sweep.stage, sweep.options) for c in sweep.cases}
     kept = fresh_rows(sweep, out_dir, ids) if resume else []
     done_ids = {r["case"] for r in kept}
-    if resume:  # cases not in the table whose artefacts are fresh
-        for c in sweep.cases:
-            row = None if c.index in done_ids else found_row(sweep, c, ids[c.index], out_root)
-            if row is not None:
-                kept.append(row)
-                done_ids.add(c.index)
     todo, invalid, groups = [], [], {}
     for c in sweep.cases:
         if c.index in done_ids:
             continue
-        err, groups[c.index] = check_case(sweep, c)
+        err, groups[c.index], resolved = check_case(sweep, c)
+        found = found_row(sweep, c, ids[c.index], out_root, resolved) if resume and not err else None
+        if found is not None:  # not in the table, but its artefact is fresh
+            kept.append(found)
+            continue
         (invalid if err else todo).append((c, err))
     todo = by_upstream([c for c, _ in todo], groups)
     client = cluster = None
