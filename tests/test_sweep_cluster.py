@@ -124,3 +124,24 @@ def test_a_workers_closed_connection_tracebacks_are_dropped_and_nothing_else():
     finally:
         log.removeHandler(handler)
     assert records == ["other", "plain"]
+
+
+def _malloc_env():
+    import os
+
+    return {k: os.environ.get(k) for k in ("MALLOC_TRIM_THRESHOLD_", "MALLOC_ARENA_MAX")}
+
+
+@pytest.mark.slow
+def test_the_local_clusters_workers_run_with_glibcs_own_trimming_and_one_arena():
+    """Dask's nanny would set MALLOC_TRIM_THRESHOLD_=65536 (every numpy temporary mapped and
+    unmapped); the sweep's local workers have it unset and one malloc arena for their one thread."""
+    from adeptsim.study.sweep_cluster import connect
+
+    client, cluster = connect(1, None)
+    try:
+        assert list(client.run(_malloc_env).values()) == [{"MALLOC_TRIM_THRESHOLD_": None, "MALLOC_ARENA_MAX": "1"}]
+        assert list(client.nthreads().values()) == [1]
+    finally:
+        client.close()
+        cluster.close()

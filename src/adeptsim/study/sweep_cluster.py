@@ -44,9 +44,14 @@ def connect(workers: int | None, scheduler: str | None, timeout: float = 10.0):
         # of a simulate case here).  The worker's event loop wakes less often: its health tick
         # (every 20 ms), system monitor (500 ms, with host disk counters) and memory monitor
         # (100 ms) each take the GIL from the running case; together they held it about 4 %
-        # of a case's time (py-spy --gil).
+        # of a case's time (py-spy --gil).  One malloc arena: the case runs in the worker's
+        # executor thread, which glibc would give an arena of its own, made of 64 MB heaps
+        # that are unmapped whenever one empties, so the kernel zeroes their pages again and
+        # again (155 k page faults over the bench's 200 cases against 134 k with the main
+        # arena, as the in-process run has it); a worker here has that one thread.
         no_overhead = {"distributed.worker.profile.enabled": False,
                        "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                       "distributed.nanny.pre-spawn-environ.MALLOC_ARENA_MAX": "1",
                        "distributed.admin.tick.interval": "1s",
                        "distributed.admin.system-monitor.interval": "2s",
                        "distributed.admin.system-monitor.disk": False,
