@@ -298,7 +298,7 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, schedu
             kept.append(found)
             continue
         (invalid if err else todo).append((c, err))
-    todo = by_upstream([c for c, _ in todo], groups)
+    todo = [c for c, _ in todo]
     client = cluster = None
     if todo:
         try:
@@ -375,7 +375,14 @@ def _run(sweep, todo, groups, ids, client, cluster, scheduler, table, summary, f
     if cluster is not None:
         local_pids.extend(ready.values())  # their temporary files are removed after a Ctrl-C
     summary.startup_s = time.monotonic() - t0
-    left = group_runs([groups[c.index] for c in todo])  # todo is ordered by group
+    if nthreads > 1:
+        # cases sharing their upstream together, so that a batch computes it once for all of
+        # them.  One thread computes each upstream once anyway, and keeps the sweep's order:
+        # in the order by group a process took 135 k page faults over the bench's 200 cases,
+        # 80-87 k in the sweep's order (likely each group's upstream, kept in the cache,
+        # allocated above the freed temporaries of the cases before it, so the heap grows again)
+        todo[:] = by_upstream(todo, groups)
+    left = group_runs([groups[c.index] for c in todo])  # runs of equal upstream
     batches = Batches(batch_seconds)
     ac = as_completed()
     nxt = 0
