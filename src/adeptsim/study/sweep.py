@@ -278,7 +278,8 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, schedu
     start-up lines (cluster, dashboard); ``batch_seconds``: the work a task aims at
     (:class:`Batches`).  Raises :class:`InputError` for an unwritable ``out_dir`` or an
     unreachable scheduler before anything is written.  Returns with ``interrupted`` set after
-    Ctrl-C (the finished cases are in the table)."""
+    Ctrl-C (the finished batches are in the table; the cases that a stopped batch had
+    finished have their artefacts, from which the next run takes their rows)."""
     t0 = time.monotonic()
     out_dir = Path(out_dir)
     out_root = Path(out_root).resolve()
