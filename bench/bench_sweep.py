@@ -152,12 +152,10 @@ def _reference(sweep_path: Path, out_root: Path, parts: int = 1) -> dict:
     import subprocess
     import sys
 
-    t0 = time.perf_counter()
     procs = [subprocess.Popen([sys.executable, __file__, "--reference", str(sweep_path), str(out_root),
                                f"{k}/{parts}"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
              for k in range(parts)]
     outs = [p.communicate() for p in procs]
-    wall = time.perf_counter() - t0
     for p, (_, err) in zip(procs, outs):
         if p.returncode != 0:
             raise RuntimeError(f"the in-process reference failed (exit {p.returncode}):\n{err[-3000:]}")
@@ -165,7 +163,7 @@ def _reference(sweep_path: Path, out_root: Path, parts: int = 1) -> dict:
     if parts == 1:
         return res[0]
     # each timed from before its imports, as one reference is (the processes start together)
-    return {"wall": max(r["wall"] for r in res), "wall_outside": wall, "cpu": sum(r["cpu"] for r in res),
+    return {"wall": max(r["wall"] for r in res), "cpu": sum(r["cpu"] for r in res),
             "max_deflection_m": {k: v for r in res for k, v in r["max_deflection_m"].items()}}
 
 

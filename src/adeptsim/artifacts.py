@@ -239,15 +239,22 @@ def restamp_case(src: Path, target: Path, case_yaml: str, case_hash: str) -> Pat
     return target
 
 
-def peek_input_hash(path: Path, stage: str) -> str | None:
-    """The input hash of an existing artefact of ``stage``, or None if missing/unreadable."""
+def _peek_stage_attrs(path: Path, stage: str, *names: str) -> tuple[str, ...] | None:
+    """Root attributes ``names`` of an existing artefact of ``stage`` and this schema (read
+    without loading its datasets), or None when ``path`` is missing or not such an artefact."""
     try:
         with h5py.File(path, "r") as f:
             if f.attrs.get("stage") != stage or int(f.attrs.get("schema_version", -1)) != SCHEMA_VERSION:
                 return None
-            return str(f.attrs.get("input_hash"))
+            return tuple(str(f.attrs[n]) for n in names)
     except (OSError, KeyError, ValueError, TypeError):
         return None
+
+
+def peek_input_hash(path: Path, stage: str) -> str | None:
+    """The input hash of an existing artefact of ``stage``, or None if missing/unreadable."""
+    found = _peek_stage_attrs(path, stage, "input_hash")
+    return found[0] if found else None
 
 
 def peek_attrs(path: Path) -> dict[str, str] | None:
@@ -268,14 +275,12 @@ def peek_result(path: Path, stage: str) -> tuple[str, dict] | None:
     """``(input_hash, json)`` of an existing artefact of ``stage`` and this schema (its identity
     and the metrics its stage printed, read without loading its datasets), or None when
     ``path`` is missing or not such an artefact."""
+    found = _peek_stage_attrs(path, stage, "input_hash", "json")
+    if found is None:
+        return None
     try:
-        if not Path(path).is_file():
-            return None
-        with h5py.File(path, "r") as f:
-            if f.attrs.get("stage") != stage or int(f.attrs.get("schema_version", -1)) != SCHEMA_VERSION:
-                return None
-            return str(f.attrs["input_hash"]), json.loads(f.attrs["json"])
-    except (OSError, KeyError, ValueError, TypeError):
+        return found[0], json.loads(found[1])
+    except ValueError:
         return None
 
 

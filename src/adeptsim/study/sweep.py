@@ -382,7 +382,7 @@ def _run(sweep, todo, groups, ids, client, cluster, scheduler, table, summary, f
         # in the order by group a process took 135 k page faults over the bench's 200 cases,
         # 80-87 k in the sweep's order (likely each group's upstream, kept in the cache,
         # allocated above the freed temporaries of the cases before it, so the heap grows again)
-        todo[:] = by_upstream(todo, groups)
+        todo = by_upstream(todo, groups)
     left = group_runs([groups[c.index] for c in todo])  # runs of equal upstream
     batches = Batches(batch_seconds)
     ac = as_completed()
