@@ -6,6 +6,7 @@
  * 3. elastic_motion: the end-effector motion of the deformed mechanism (loop closure by Newton,
  *    velocity and acceleration by eqs. 2.96-2.97).
  * 4. node_mv: per-node products M[idx[k]] x[k] + H[idx[k]] (forcing and torques of eqs. 2.49-2.50).
+ * 5. direct_step: the direct model (eq. 2.46) stepped by implicit Newmark with a sampled joint controller.
  * 2 and 3 are a second implementation of adeptsim.dynamics.closed_loop (numpy), which stays
  * the reference: tests/test_dynamics.py compares the two.  Plain C with the buffer protocol.
  *
@@ -669,11 +670,463 @@ static PyObject *node_mv(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
+/* ------------------------------------------------------------------ the direct model stepped in C
+ * 5. direct_step: the direct dynamic model (eq. 2.46) of the linearised formulation (M*, H* of the
+ *    undeformed mechanism at (q_a, qd_a), the coefficients of adeptsim.dynamics.idm) integrated by
+ *    the implicit Newmark scheme of newmark (average acceleration), with an optional sampled joint
+ *    controller evaluated inside the step at its servo instants (adeptsim.dynamics.stepping, whose
+ *    numpy implementation of the same stepping is the reference; adeptsim.control builds the gains).
+ * rigid_mc and rigid_one are rigid_terms for one configuration: the same operations in the same
+ * order (copied so that rigid_terms stays as it is; tests/test_control_engine.py compares them).
+ */
+static void rigid_mc(const Link *L, int ni, double *Mc)
+{
+    for (int i = 0; i < ni * ni; i++) Mc[i] = 0.0;
+    for (int j = 0; j < 4; j++) {
+        const Link *K = &L[j];
+        const int s = K->s, k = K->k, e = 2 + K->e0;
+        const double *M0 = K->M0;
+        if ((j % 2) == 0) {
+            const int a = j / 2;
+            Mc[a * ni + a] += M0[2 * s + 2];
+            for (int q = 0; q < k; q++) Mc[a * ni + e + q] += 0.5 * (M0[2 * s + 3 + q] + M0[(3 + q) * s + 2]);
+        }
+        for (int q = 0; q < k; q++)
+            for (int q2 = q; q2 < k; q2++)
+                Mc[(e + q) * ni + e + q2] += q2 == q ? M0[(3 + q) * s + 3 + q]
+                                                     : 0.5 * (M0[(3 + q) * s + 3 + q2] + M0[(3 + q2) * s + 3 + q]);
+    }
+}
+
+/* M* (ni x ni) and H* (ni) of the undeformed mechanism at (q_a, qd_a) with the rigid passive
+ * coordinates q_p; J (8 ni), gam (8), qdp (8), A, B (ni x 8) are work space.  1 at a type II
+ * singularity, else 0. */
+static int rigid_one(const Link *L, int ni, double mt, double g0, double g1, int has_g, double tol,
+                     const double *Mc, const double *qa, const double *qda, const double *qp,
+                     double *M, double *H, double *J, double *gam, double *qdp, double *A, double *B)
+{
+    double PR[2][MAXNI][3], Q[MAXNI + 8], Hv[MAXNI], Mw[3 + MAXK], fl[3 + MAXK];
+    Leg G[2];
+    legs_of(L, qa, NULL, qp, G);
+    if (singular(G, tol)) return 1;
+    jacobian(L, G, ni, J);
+    for (int r = 0; r < 8; r++) qdp[r] = J[r * ni] * qda[0] + J[r * ni + 1] * qda[1];
+    convective(L, G, qda, NULL, qdp, gam);
+    memcpy(M, Mc, sizeof(double) * (size_t)ni * ni);
+    for (int i = 0; i < ni; i++) Hv[i] = 0.0;
+    /* distal links: the rotated Jacobian rows PR = R^T J_(x, y, theta) (ni x 3), T = PR M0_rr */
+    for (int leg = 0; leg < 2; leg++) {
+        const Link *K = &L[2 * leg + 1];
+        const int s = K->s, p0 = 3 * leg;
+        const double *M0 = K->M0;
+        const double c = G[leg].c2, sn = G[leg].s2;
+        for (int i = 0; i < ni; i++) {
+            double jx = J[p0 * ni + i], jy = J[(p0 + 1) * ni + i];
+            double pr0 = c * jx + sn * jy, pr1 = -sn * jx + c * jy, pr2 = J[(p0 + 2) * ni + i];
+            PR[leg][i][0] = pr0; PR[leg][i][1] = pr1; PR[leg][i][2] = pr2;
+            for (int b = 0; b < 3; b++) {
+                A[i * 8 + 3 * leg + b] = pr0 * M0[b] + pr1 * M0[s + b] + pr2 * M0[2 * s + b];
+                B[i * 8 + 3 * leg + b] = PR[leg][i][b];
+            }
+        }
+    }
+    for (int i = 0; i < ni; i++) {   /* the payload (zero columns without one) */
+        A[i * 8 + 6] = mt * J[6 * ni + i]; A[i * 8 + 7] = mt * J[7 * ni + i];
+        B[i * 8 + 6] = J[6 * ni + i]; B[i * 8 + 7] = J[7 * ni + i];
+    }
+    for (int i = 0; i < ni; i++) {
+        const double *ai = A + i * 8;
+        double *Mi = M + i * ni;
+        for (int jj = i; jj < ni; jj++) {
+            const double *bj = B + jj * 8;
+            Mi[jj] += ((ai[0] * bj[0] + ai[1] * bj[1]) + (ai[2] * bj[2] + ai[3] * bj[3]))
+                      + ((ai[4] * bj[4] + ai[5] * bj[5]) + (ai[6] * bj[6] + ai[7] * bj[7]));
+        }
+    }
+    /* distal links: rigid-elastic coupling PR M0_re (upper triangle) */
+    for (int leg = 0; leg < 2; leg++) {
+        const Link *K = &L[2 * leg + 1];
+        const int s = K->s, k = K->k, e = 2 + K->e0;
+        const double *M0 = K->M0;
+        for (int i = 0; i < ni; i++) {
+            const double *pr = PR[leg][i];
+            for (int q = 0; q < k; q++) {
+                double cr = pr[0] * M0[3 + q] + pr[1] * M0[s + 3 + q] + pr[2] * M0[2 * s + 3 + q];
+                int cc = e + q;
+                if (i < cc) M[i * ni + cc] += cr;
+                else if (i > cc) M[cc * ni + i] += cr;
+                else M[i * ni + i] += 2.0 * cr;
+            }
+        }
+    }
+    /* velocity-quadratic link forces in the floating frame (closed_loop._velocity_forces) with
+     * the rigid motion's link rates wl = (vx, vy, omega, 0, ...) and convective accelerations wa */
+    for (int j = 0; j < 4; j++) {
+        const Link *K = &L[j];
+        const int leg = j / 2, prox = (j % 2) == 0, s = K->s, k = K->k, e = 2 + K->e0;
+        const double *M0 = K->M0;
+        double w0 = 0.0, w1 = 0.0, w2, a0 = 0.0, a1 = 0.0, a2 = 0.0;
+        if (prox) {
+            w2 = qda[leg];
+        } else {
+            const int p0 = 3 * leg;
+            const double c = G[leg].c2, sn = G[leg].s2;
+            double vx = qdp[p0], vy = qdp[p0 + 1], gx = gam[p0], gy = gam[p0 + 1];
+            w0 = c * vx + sn * vy; w1 = -sn * vx + c * vy; w2 = qdp[p0 + 2];
+            a0 = c * gx + sn * gy; a1 = -sn * gx + c * gy; a2 = gam[p0 + 2];
+        }
+        for (int i = 0; i < s; i++) {
+            const double *Mr = M0 + i * s;
+            Mw[i] = Mr[0] * w0 + Mr[1] * w1 + Mr[2] * w2;
+            fl[i] = Mr[0] * a0 + Mr[1] * a1 + Mr[2] * a2 + w2 * (Mr[0] * w1 - Mr[1] * w0);
+        }
+        fl[0] += -w2 * Mw[1];
+        fl[1] += w2 * Mw[0];
+        for (int q = 0; q < k; q++) {   /* -1/2 w^T dM_q w (only the rigid 3 x 3 block: w_e = 0) */
+            const double *dM = K->dM0 + (Py_ssize_t)q * s * s;
+            double dot = 0.0;
+            for (int i = 0; i < 3; i++) {
+                const double wi = i == 0 ? w0 : (i == 1 ? w1 : w2);
+                dot += (dM[i * s] * w0 + dM[i * s + 1] * w1 + dM[i * s + 2] * w2) * wi;
+            }
+            fl[3 + q] -= 0.5 * dot;
+        }
+        fl[2] -= -w0 * Mw[1] + w1 * Mw[0];
+        if (prox) {
+            Hv[leg] += fl[2];
+        } else {
+            for (int i = 0; i < ni; i++) Hv[i] += PR[leg][i][0] * fl[0] + PR[leg][i][1] * fl[1] + PR[leg][i][2] * fl[2];
+        }
+        for (int q = 0; q < k; q++) Hv[e + q] += fl[3 + q];
+    }
+    if (mt != 0.0)
+        for (int i = 0; i < ni; i++) Hv[i] += mt * (J[6 * ni + i] * gam[6] + J[7 * ni + i] * gam[7]);
+    for (int i = 0; i < ni; i++)   /* mirror the upper triangle */
+        for (int jj = i + 1; jj < ni; jj++) M[jj * ni + i] = M[i * ni + jj];
+    /* gravity: H_g = -(Q_i + J^T Q_p) (closed_loop._gravity, q_e = 0) */
+    for (int i = 0; i < ni + 8; i++) Q[i] = 0.0;
+    if (has_g) {
+        for (int j = 0; j < 4; j++) {
+            const Link *K = &L[j];
+            const int leg = j / 2, prox = (j % 2) == 0;
+            const double c = prox ? G[leg].c1 : G[leg].c2, sn = prox ? G[leg].s1 : G[leg].s2;
+            const double m = K->mass, cmx = 0.5 * K->length, cmy = 0.0;
+            if (!prox) { Q[ni + 3 * leg] += m * g0; Q[ni + 3 * leg + 1] += m * g1; }
+            const int th = prox ? leg : ni + 2 + 3 * leg;
+            Q[th] += m * (g0 * (-c * cmy - sn * cmx) + g1 * (-sn * cmy + c * cmx));
+            const double gl0 = g0 * c + g1 * sn, gl1 = -g0 * sn + g1 * c;
+            for (int q = 0; q < K->k; q++) Q[2 + K->e0 + q] += m * (gl0 * K->phi[q] + gl1 * K->phi[K->k + q]);
+        }
+        Q[ni + 6] += mt * g0;
+        Q[ni + 7] += mt * g1;
+    }
+    for (int i = 0; i < ni; i++) {
+        double acc = Q[i];
+        for (int p = 0; p < 8; p++) acc += J[p * ni + i] * Q[ni + p];
+        H[i] = Hv[i] - acc;
+    }
+    return 0;
+}
+
+/* Rigid loop closure (q_e = 0): Newton on Psi = 0 from the guess q_p (overwritten), the iteration
+ * of elastic_motion and closed_loop.solve_passive.  0, 1 singular, 2 no convergence. */
+static int close_rigid(const Link *L, double a, const double *qa, double *qp, double tol, int max_iter, double stol)
+{
+    Leg G[2];
+    double res[8], dz[8];
+    for (int it = 0; it <= max_iter; it++) {
+        legs_of(L, qa, NULL, qp, G);
+        double err = 0.0;
+        for (int leg = 0; leg < 2; leg++) {
+            const Leg *g = &G[leg];
+            double bx = leg == 0 ? -a : a;
+            res[4 * leg] = qp[3 * leg] - (g->c1 * g->v1[0] - g->s1 * g->v1[1]) - bx;
+            res[4 * leg + 1] = qp[3 * leg + 1] - (g->s1 * g->v1[0] + g->c1 * g->v1[1]);
+            res[4 * leg + 2] = qp[6] - qp[3 * leg] - (g->c2 * g->v2[0] - g->s2 * g->v2[1]);
+            res[4 * leg + 3] = qp[7] - qp[3 * leg + 1] - (g->s2 * g->v2[0] + g->c2 * g->v2[1]);
+        }
+        for (int r = 0; r < 8; r++) if (!(fabs(res[r]) <= err)) err = fabs(res[r]);
+        if (err <= tol) return 0;
+        if (it == max_iter) break;
+        if (singular(G, stol)) return 1;
+        closure_solve(G[0].w, G[1].w, res, dz);
+        for (int r = 0; r < 8; r++) qp[r] -= dz[r];
+    }
+    return 2;
+}
+
+/* Solve S y = r in place (S overwritten): Cholesky if sym and positive definite, else LU (S0 the
+ * matrix again for the LU).  0 or -1 (singular). */
+static int solve_sys(double *S, const double *S0, double *dinv, int *piv, double *r, int m, int sym)
+{
+    if (sym && chol(S, dinv, m) == 0) { chol_solve(S, dinv, r, m); return 0; }
+    memcpy(S, S0, sizeof(double) * (size_t)m * m);
+    if (lu(S, piv, m) != 0) return -1;
+    lu_solve(S, piv, r, m);
+    return 0;
+}
+
+/* The sampled joint controller at a servo instant (adeptsim.dynamics.stepping): encoder
+ * quantisation of the measured angles, backward-difference rate, PID with per-node 2 x 2 gain
+ * matrices (conditional integration while a motor saturates), optionally premultiplied by the
+ * rigid reduced mass M*_aa of the current configuration (computed torque), plus the feedforward
+ * when it is held with the feedback.  Writes the new command u (2). */
+typedef struct {
+    double ts, res, qm_prev[2], integ[2];
+    int first, ct, hold_ff, sat[2];
+} Servo;
+
+static void servo_update(Servo *S, const double *q, const double *qd, const double *ref, const double *gn,
+                         const double *ff, const double *M, int ni, double *u)
+{
+    double qm[2], e[2], ed[2], w[2];
+    for (int i = 0; i < 2; i++) {
+        qm[i] = S->res > 0.0 ? S->res * nearbyint(q[i] / S->res) : q[i];
+        double vh = S->first ? qd[i] : (qm[i] - S->qm_prev[i]) / S->ts;
+        e[i] = ref[i] - qm[i];
+        ed[i] = ref[2 + i] - vh;
+    }
+    const double *kp = gn, *kd = gn + 4, *ki = gn + 8;
+    for (int i = 0; i < 2; i++) {
+        double push = ki[2 * i] * e[0] + ki[2 * i + 1] * e[1];
+        if (!(S->sat[i] && push * (double)S->sat[i] > 0.0)) S->integ[i] += S->ts * e[i];
+    }
+    for (int i = 0; i < 2; i++)
+        w[i] = kp[2 * i] * e[0] + kp[2 * i + 1] * e[1] + kd[2 * i] * ed[0] + kd[2 * i + 1] * ed[1]
+               + ki[2 * i] * S->integ[0] + ki[2 * i + 1] * S->integ[1];
+    for (int i = 0; i < 2; i++) {
+        u[i] = S->ct ? M[i * ni] * w[0] + M[i * ni + 1] * w[1] : w[i];
+        if (S->hold_ff) u[i] += ff[i];
+    }
+    S->qm_prev[0] = qm[0]; S->qm_prev[1] = qm[1];
+    S->first = 0;
+}
+
+/* direct_step(h, ff, ref, gains, servo, K, C, li, ld, dpar, ipar, z, qp, tau, its) -> (k_last, code)
+ * The direct model (eq. 2.46, linearised formulation):
+ *   M*(q_a, qd_a) qdd + H*(q_a, qd_a) + (0, K q_e + C qd_e) = (tau, 0)
+ * on the nodes of h (n-1,) with the implicit Newmark step of newmark, M*, H* at the end-of-step
+ * state: per step a fixed-point iteration on (q_a, qd_a) from the Newmark predictor with the
+ * linearly extrapolated acceleration, accepted when the estimated error of the accelerations,
+ * rho / (1 - rho) |a_j - a_j-1| with the observed contraction rho of the q_a group, is below
+ * tol times the running maximum of |a| per group q_a / q_e (floor 1e-3).
+ * Torque at node k: tau_cmd = u_held + (hold_ff ? 0 : ff[k]), tau = clip(tau_cmd, +-tmax); u_held
+ * changes at the servo nodes (servo[k] != 0), where the controller (servo_update) samples the state of
+ * node k; a command is applied delay servo samples later (zero-order hold); the acceleration of a
+ * servo node is recomputed with the new torque (its right limit), the zero-length step of newmark.
+ * ff (n, 2), ref (n, 4) = (q_ref, qd_ref), gains (n, 12) = (kp, kd, ki) 2 x 2 row-major, servo (n,) int64;
+ * K, C (ne, ne); dpar = (a, tool_mass, g0, g1, singular_tol, has_g, beta, gamma, tol, ts, res, tmax0,
+ * tmax1, emax, qemax, closure_tol, integ0_0, integ0_1); ipar = (ne, max_iter, delay, ct, hold_ff,
+ * closure_max_iter, sym, czero).
+ * z (n, 3 ni): row 0 holds (x0, v0, .) on entry (a0 is computed); qp (n, 8): row 0 a guess of the
+ * rigid passive coordinates of q_a0; tau (n, 4) = (tau_cmd, tau); its (n,) int64 sweeps per step.
+ * code: 0 complete, 1 type II singularity, 2 loop closure failed, 3 no convergence, 4 diverged
+ * (non-finite, |q_a - q_ref| > emax or |q_e| > qemax), 5 singular effective matrix; k_last is
+ * the last node computed. */
+static PyObject *direct_step(PyObject *self, PyObject *args)
+{
+    Py_buffer hb, ffb, refb, gb, sb, Kb, Cb, lib, ldb, dpb, ipb, zb, qpb, tb, itb;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*y*y*y*y*y*w*w*w*w*", &hb, &ffb, &refb, &gb, &sb, &Kb, &Cb, &lib, &ldb,
+                          &dpb, &ipb, &zb, &qpb, &tb, &itb))
+        return NULL;
+    Py_buffer *all[] = {&hb, &ffb, &refb, &gb, &sb, &Kb, &Cb, &lib, &ldb, &dpb, &ipb, &zb, &qpb, &tb, &itb};
+    const Py_ssize_t d = (Py_ssize_t)sizeof(double), di = (Py_ssize_t)sizeof(long long);
+    const Py_ssize_t n = hb.len / d + 1;
+    const double *dp = dpb.buf;
+    const long long *ip = ipb.buf;
+    Link L[4];
+    int ok = dpb.len >= 18 * d && ipb.len >= 8 * di;
+    const int ne = ok ? (int)ip[0] : -1, ni = 2 + ne;
+    ok = ok && ne >= 0 && ne <= 4 * MAXK && lib.len >= 8 * di && parse_links(lib.buf, ldb.buf, ldb.len / d, L, ne) == 0
+         && ffb.len >= d * n * 2 && refb.len >= d * n * 4 && gb.len >= d * n * 12 && sb.len >= di * n
+         && Kb.len >= d * ne * ne && Cb.len >= d * ne * ne && zb.len >= d * n * 3 * ni && qpb.len >= d * n * 8
+         && tb.len >= d * n * 4 && itb.len >= di * n && ip[2] >= 0 && ip[1] >= 1;
+    if (!ok) {
+        for (int i = 0; i < 15; i++) PyBuffer_Release(all[i]);
+        PyErr_SetString(PyExc_ValueError, "direct_step: bad arguments");
+        return NULL;
+    }
+    const double *h = hb.buf, *ff = ffb.buf, *ref = refb.buf, *gains = gb.buf, *Kx = Kb.buf, *Cx = Cb.buf;
+    const long long *servo = sb.buf;
+    double *z = zb.buf, *QP = qpb.buf, *TAU = tb.buf;
+    long long *its = itb.buf;
+    const double a_off = dp[0], mt = dp[1], g0 = dp[2], g1 = dp[3], stol = dp[4], beta = dp[6], gamma = dp[7];
+    const double tol = dp[8], tmax[2] = {dp[11], dp[12]}, emax = dp[13], qemax = dp[14], ctol = dp[15];
+    const int has_g = dp[5] != 0.0, max_iter = (int)ip[1], delay = (int)ip[2], cmax = (int)ip[5];
+    const int sym = ip[6] != 0, czero = ip[7] != 0;
+    const size_t nn = (size_t)ni * ni;
+    double *Mc = malloc(sizeof(double) * nn), *M = malloc(sizeof(double) * nn), *S = malloc(sizeof(double) * nn);
+    double *S0 = malloc(sizeof(double) * nn), *W = malloc(sizeof(double) * (size_t)ni * (8 + 8 + 8 + 32));
+    double *Hs = malloc(sizeof(double) * ni), *xp = malloc(sizeof(double) * ni), *vp = malloc(sizeof(double) * ni);
+    double *r = malloc(sizeof(double) * ni), *al = malloc(sizeof(double) * ni), *ap = malloc(sizeof(double) * ni);
+    double *dinv = malloc(sizeof(double) * ni), *queue = malloc(sizeof(double) * 2 * (size_t)(delay + 1));
+    int *piv = malloc(sizeof(int) * ni);
+    if (!Mc || !M || !S || !S0 || !W || !Hs || !xp || !vp || !r || !al || !ap || !dinv || !queue || !piv) {
+        free(Mc); free(M); free(S); free(S0); free(W); free(Hs); free(xp); free(vp); free(r); free(al); free(ap);
+        free(dinv); free(queue); free(piv);
+        for (int i = 0; i < 15; i++) PyBuffer_Release(all[i]);
+        return PyErr_NoMemory();
+    }
+    double *J = W, *gam = J + 8 * ni, *qdp = gam + 8, *A = qdp + 8, *B = A + 8 * ni;
+    long k_last = 0, code = 0;
+    Py_BEGIN_ALLOW_THREADS
+    rigid_mc(L, ni, Mc);
+    Servo sv = {dp[9], dp[10], {0.0, 0.0}, {dp[16], dp[17]}, 1, (int)ip[3], (int)ip[4], {0, 0}};
+    double held[2] = {0.0, 0.0}, qpw[8], scale_a = 1e-3, scale_e = 1e-3;
+    long long jsamp = 0;
+    /* the torque at node k from the held command */
+#define TORQUE_AT(k) do { \
+        for (int i_ = 0; i_ < 2; i_++) { \
+            double c_ = held[i_] + (sv.hold_ff ? 0.0 : ff[2 * (k) + i_]); \
+            double t_ = c_ > tmax[i_] ? tmax[i_] : (c_ < -tmax[i_] ? -tmax[i_] : c_); \
+            TAU[4 * (k) + i_] = c_; TAU[4 * (k) + 2 + i_] = t_; \
+            sv.sat[i_] = c_ > tmax[i_] ? 1 : (c_ < -tmax[i_] ? -1 : 0); \
+        } } while (0)
+    /* node 0: closure, coefficients, controller, acceleration from eq. 2.46 */
+    {
+        double *x = z, *v = z + ni, *a = z + 2 * ni;
+        int c = close_rigid(L, a_off, x, QP, ctol, cmax, stol);
+        if (c) { code = c; goto done; }
+        if (rigid_one(L, ni, mt, g0, g1, has_g, stol, Mc, x, v, QP, M, Hs, J, gam, qdp, A, B)) { code = 1; goto done; }
+        if (servo[0]) {
+            double u[2];
+            servo_update(&sv, x, v, ref, gains, ff, M, ni, u);
+            for (int q = 0; q <= delay; q++) { queue[2 * q] = u[0]; queue[2 * q + 1] = u[1]; }
+            held[0] = u[0]; held[1] = u[1];
+            jsamp = 1;
+        }
+        TORQUE_AT(0);
+        for (int i = 0; i < ni; i++) r[i] = -Hs[i];
+        r[0] += TAU[2]; r[1] += TAU[3];
+        for (int i = 0; i < ne; i++) {
+            double s = 0.0;
+            for (int j = 0; j < ne; j++) s += Kx[i * ne + j] * x[2 + j] + (czero ? 0.0 : Cx[i * ne + j] * v[2 + j]);
+            r[2 + i] -= s;
+        }
+        memcpy(S, M, sizeof(double) * nn);
+        if (solve_sys(S, M, dinv, piv, r, ni, 1)) { code = 5; goto done; }
+        memcpy(a, r, sizeof(double) * ni);
+        its[0] = 0;
+        for (int i = 0; i < ni; i++) {
+            double m_ = fabs(a[i]);
+            if (i < 2) { if (m_ > scale_a) scale_a = m_; } else if (m_ > scale_e) scale_e = m_;
+        }
+    }
+    for (Py_ssize_t k = 0; k + 1 < n; k++) {
+        const double hk = h[k], cx = beta * hk * hk, cv = gamma * hk;
+        const double *x = z + k * 3 * ni, *v = x + ni, *a = v + ni;
+        double *x1 = z + (k + 1) * 3 * ni, *v1 = x1 + ni, *a1 = v1 + ni;
+        TORQUE_AT(k + 1);
+        /* predictor: the acceleration extrapolated linearly from the last two nodes */
+        const double hprev = k > 0 ? h[k - 1] : 0.0;
+        for (int i = 0; i < ni; i++) {
+            xp[i] = x[i] + hk * v[i] + hk * hk * (0.5 - beta) * a[i];
+            vp[i] = v[i] + hk * (1.0 - gamma) * a[i];
+            ap[i] = (hprev > 0.0 && hk > 0.0) ? a[i] + (a[i] - a[i - 3 * ni]) * (hk / hprev) : a[i];
+        }
+        /* the force of the elastic coordinates at the predicted state */
+        double fe[4 * MAXK];
+        for (int i = 0; i < ne; i++) {
+            double s = 0.0;
+            for (int j = 0; j < ne; j++) s += Kx[i * ne + j] * xp[2 + j] + (czero ? 0.0 : Cx[i * ne + j] * vp[2 + j]);
+            fe[i] = s;
+        }
+        memcpy(qpw, QP + 8 * k, sizeof qpw);
+        double dprev_a = 0.0, dprev_e = 0.0;
+        int conv = 0, it;
+        for (it = 1; it <= max_iter; it++) {
+            double qe_[2], qde_[2];
+            for (int i = 0; i < 2; i++) { qe_[i] = xp[i] + cx * ap[i]; qde_[i] = vp[i] + cv * ap[i]; }
+            int c = close_rigid(L, a_off, qe_, qpw, ctol, cmax, stol);
+            if (c) { code = c; break; }
+            if (rigid_one(L, ni, mt, g0, g1, has_g, stol, Mc, qe_, qde_, qpw, M, Hs, J, gam, qdp, A, B)) { code = 1; break; }
+            for (int i = 0; i < ni; i++)
+                for (int j = 0; j < ni; j++) {
+                    double e_ = 0.0;
+                    if (i >= 2 && j >= 2)
+                        e_ = cx * Kx[(i - 2) * ne + j - 2] + (czero ? 0.0 : cv * Cx[(i - 2) * ne + j - 2]);
+                    S0[i * ni + j] = M[i * ni + j] + e_;
+                }
+            memcpy(S, S0, sizeof(double) * nn);
+            for (int i = 0; i < ni; i++) r[i] = -Hs[i];
+            r[0] += TAU[4 * (k + 1) + 2]; r[1] += TAU[4 * (k + 1) + 3];
+            for (int i = 0; i < ne; i++) r[2 + i] -= fe[i];
+            if (solve_sys(S, S0, dinv, piv, r, ni, sym)) { code = 5; break; }
+            double da = 0.0, de = 0.0;
+            for (int i = 0; i < ni; i++) {
+                double dd = fabs(r[i] - ap[i]);
+                if (i < 2) { if (dd > da) da = dd; } else if (dd > de) de = dd;
+            }
+            memcpy(al, r, sizeof(double) * ni);
+            if (hk == 0.0) { conv = 1; break; }      /* the state does not move: the coefficients are exact */
+            if (it > 1) {
+                const double rho = dprev_a > 0.0 ? da / dprev_a : 0.0;
+                const double fac = rho < 0.5 ? rho / (1.0 - rho) : 1e300;
+                const int ok_a = da <= 1e-3 * tol * scale_a || fac * da <= tol * scale_a;
+                const int ok_e = de <= 1e-3 * tol * scale_e || fac * de <= tol * scale_e;
+                if (ok_a && ok_e) { conv = 1; break; }
+            }
+            dprev_a = da; dprev_e = de;
+            memcpy(ap, r, sizeof(double) * ni);
+        }
+        (void)dprev_e;
+        its[k + 1] = it > max_iter ? max_iter : it;
+        if (code) break;
+        if (!conv) { code = 3; break; }
+        for (int i = 0; i < ni; i++) {
+            a1[i] = al[i];
+            x1[i] = xp[i] + cx * al[i];
+            v1[i] = vp[i] + cv * al[i];
+        }
+        memcpy(QP + 8 * (k + 1), qpw, sizeof qpw);
+        k_last = (long)(k + 1);
+        /* divergence */
+        int bad = 0;
+        for (int i = 0; i < 3 * ni; i++) if (!isfinite(x1[i])) bad = 1;
+        for (int i = 0; i < 2; i++) if (!(fabs(x1[i] - ref[4 * (k + 1) + i]) <= emax)) bad = 1;
+        for (int i = 0; i < ne; i++) if (!(fabs(x1[2 + i]) <= qemax)) bad = 1;
+        if (bad) { code = 4; break; }
+        if (servo[k + 1]) {
+            double u[2], t_old[2] = {TAU[4 * (k + 1) + 2], TAU[4 * (k + 1) + 3]};
+            servo_update(&sv, x1, v1, ref + 4 * (k + 1), gains + 12 * (k + 1), ff + 2 * (k + 1), M, ni, u);
+            if (jsamp == 0) for (int q = 0; q <= delay; q++) { queue[2 * q] = u[0]; queue[2 * q + 1] = u[1]; }
+            const long long slot = jsamp % (delay + 1);
+            /* the slot holds the command of sample jsamp - (delay + 1) ... replaced after use */
+            queue[2 * slot] = u[0]; queue[2 * slot + 1] = u[1];
+            const long long use = (jsamp - delay) % (delay + 1);
+            const long long us = jsamp >= delay ? use : 0;
+            held[0] = queue[2 * us]; held[1] = queue[2 * us + 1];
+            jsamp++;
+            TORQUE_AT(k + 1);
+            const double dt0 = TAU[4 * (k + 1) + 2] - t_old[0], dt1 = TAU[4 * (k + 1) + 3] - t_old[1];
+            if (dt0 != 0.0 || dt1 != 0.0) {   /* the jump of the held torque: a_k+1 -> its right limit */
+                for (int i = 0; i < ni; i++) r[i] = 0.0;
+                r[0] = dt0; r[1] = dt1;
+                memcpy(S, M, sizeof(double) * nn);
+                if (solve_sys(S, M, dinv, piv, r, ni, 1)) { code = 5; break; }
+                for (int i = 0; i < ni; i++) a1[i] += r[i];
+            }
+        }
+        for (int i = 0; i < ni; i++) {
+            double m_ = fabs(a1[i]);
+            if (i < 2) { if (m_ > scale_a) scale_a = m_; } else if (m_ > scale_e) scale_e = m_;
+        }
+    }
+done:
+#undef TORQUE_AT
+    Py_END_ALLOW_THREADS
+    free(Mc); free(M); free(S); free(S0); free(W); free(Hs); free(xp); free(vp); free(r); free(al); free(ap);
+    free(dinv); free(queue); free(piv);
+    for (int i = 0; i < 15; i++) PyBuffer_Release(all[i]);
+    return Py_BuildValue("(ll)", k_last, code);
+}
+
 static PyMethodDef methods[] = {
     {"newmark", newmark, METH_VARARGS, "Newmark recurrence of a linear time-varying system (see the C source)."},
     {"rigid_terms", rigid_terms, METH_VARARGS, "M*, H* of the reduced model along a rigid motion (see the C source)."},
     {"elastic_motion", elastic_motion, METH_VARARGS, "End-effector motion of the deformed mechanism (see the C source)."},
     {"node_mv", node_mv, METH_VARARGS, "Per-node matrix-vector products with tabled matrices (see the C source)."},
+    {"direct_step", direct_step, METH_VARARGS, "Direct model (eq. 2.46) stepped with a sampled joint controller (see the C source)."},
     {NULL, NULL, 0, NULL},
 };
 
