@@ -23,6 +23,19 @@ of that node's own state, i.e. it is the implicit Newmark solution.  The contrac
 about ``|dqdd/dqd| T_b + |dqdd/dq| T_b^2 / 2`` (a few percent); a block that does not converge
 in ``max_iter`` iterations is halved.
 
+Solution of the implicit equations: the compiled stepping
+---------------------------------------------------------
+For the linearised formulation (the default) with the compiled engine built, the steps are
+solved one at a time by :func:`~adeptsim.dynamics.stepping.step_direct` (``_engine.c``,
+``direct_step``): the same Newmark equations, ``M*``, ``H*`` at the end-of-step state, solved
+by a per-step fixed point accepted at the same tolerance ``tol`` (two sweeps per step), at about
+the cost of one inverse-model run instead of 25-45 times it.  The two solutions of the implicit
+equations agree within that tolerance: on thesis sets 1 and 2 driven by the inverse model's
+torques, ``q_a`` within 3e-13 rad, ``q_e`` within 1e-17 m, ``X`` within 1e-13 m and the
+accelerations within 1e-8 of their peak (set 2: ``qdd_a`` 3e-7 of 210 rad/s^2, ``qdd_e`` 3e-8
+of 4.3 m/s^2; ``tests/test_control_engine.py``).  ``nonlinear=True`` (and a build without the
+engine) uses the block relaxation below.
+
 The same two formulations as the inverse model:
 
 * linearised (default): ``M*``, ``H*`` of the undeformed mechanism at ``(q_a, qd_a)``
@@ -41,6 +54,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from adeptsim.dynamics import closed_loop, idm
+from adeptsim.dynamics import stepping as _stepping
 from adeptsim.dynamics.integrators import _newmark as _engine
 from adeptsim.dynamics.integrators import BETA, GAMMA
 from adeptsim.errors import ClosureError, InputError, ReachError
@@ -155,6 +169,9 @@ def direct_dynamics(
                                     np.zeros((1, 2)), tool_mass=m, gravity=g)
         Cd = idm.modal_damping(mech, rest.M[0, N_A:, N_A:], damping_ratio)
 
+    if not nonlinear and _stepping.ENGINE == "c":
+        return _compiled(mech, robot, ta, T, (qa0, qda0, qe0, qde0), m, g, Cd, tol, max_iter, progress)
+
     def terms(x, v, qp_guess):
         """M*, H* at the nodes of a block (x, v (b, n_i)); rigid or deformed passive coordinates."""
         qa, qe = x[:, :N_A], x[:, N_A:]
@@ -221,6 +238,33 @@ def direct_dynamics(
                            if tk is not None else str(exc), t=tk) from None
     return DdmResult(t=ta, q_a=qa.copy(), qd_a=qda.copy(), qdd_a=qdda.copy(), q_e=qe.copy(), qd_e=qde.copy(),
                      qdd_e=qdde.copy(), q_p=qp_def, X=X, V=V, A=A, iterations=its)
+
+
+def _compiled(mech, robot, ta, T, state0, m, g, Cd, tol, max_iter, progress) -> DdmResult:
+    """The linearised model by the compiled stepping (module docstring)."""
+    st = _stepping.step_direct(mech, ta, T, state0, tool_mass=m, gravity=g, damping=Cd, tol=tol,
+                               max_iter=max_iter)
+    if not st.complete:
+        k = min(st.k_last + 1, ta.size - 1)
+        tk = float(ta[k])
+        if st.status == "singular":
+            raise ReachError(f"direct dynamics: parallel (type II) singularity near t = {tk:.4g} s "
+                             "(the loop-closure matrix A of eq. 2.93 is singular)")
+        if st.status == "closure":
+            raise ClosureError(f"direct dynamics: the mechanism cannot close its loops near t = {tk:.4g} s", t=tk)
+        raise ClosureError(f"direct dynamics: no convergence at t = {tk:.6g} s (singular or too stiff motion)", t=tk)
+    if progress is not None:
+        progress(1.0)
+    try:
+        X, V, A, qp_def = closed_loop.end_effector_motion(mech, st.q_a, st.q_e, st.q_p, st.qd_a, st.qd_e, st.qdd_a,
+                                                          st.qdd_e)
+    except ClosureError as exc:
+        k = getattr(exc, "index", None)
+        tk = float(ta[k]) if k is not None else None
+        raise ClosureError(f"direct dynamics: the deformed mechanism cannot close its loops at t = {tk:.4g} s"
+                           if tk is not None else str(exc), t=tk) from None
+    return DdmResult(t=ta, q_a=st.q_a, qd_a=st.qd_a, qdd_a=st.qdd_a, q_e=st.q_e, qd_e=st.qd_e, qdd_e=st.qdd_e,
+                     q_p=qp_def, X=X, V=V, A=A, iterations=st.sweeps[1:])
 
 
 def _converged(acc, a_old, ne, tol) -> bool:
