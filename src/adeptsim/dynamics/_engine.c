@@ -867,12 +867,12 @@ static int solve_sys(double *S, const double *S0, double *dinv, int *piv, double
 }
 
 /* The sampled joint controller at a servo instant (adeptsim.dynamics.stepping): encoder
- * quantisation of the measured angles, backward-difference rate, PID with per-node 2 x 2 gain
+ * quantisation of the measured angles, backward difference of the joint error, PID with per-node 2 x 2 gain
  * matrices (conditional integration while a motor saturates), optionally premultiplied by the
  * rigid reduced mass M*_aa of the current configuration (computed torque), plus the feedforward
  * when it is held with the feedback.  Writes the new command u (2). */
 typedef struct {
-    double ts, res, qm_prev[2], integ[2];
+    double ts, res, e_prev[2], integ[2];
     int first, ct, hold_ff, sat[2];
 } Servo;
 
@@ -882,9 +882,10 @@ static void servo_update(Servo *S, const double *q, const double *qd, const doub
     double qm[2], e[2], ed[2], w[2];
     for (int i = 0; i < 2; i++) {
         qm[i] = S->res > 0.0 ? S->res * nearbyint(q[i] / S->res) : q[i];
-        double vh = S->first ? qd[i] : (qm[i] - S->qm_prev[i]) / S->ts;
         e[i] = ref[i] - qm[i];
-        ed[i] = ref[2 + i] - vh;
+        /* the error of the sample before the first one: from the reference and actual rates */
+        const double ep = S->first ? e[i] - S->ts * (ref[2 + i] - qd[i]) : S->e_prev[i];
+        ed[i] = (e[i] - ep) / S->ts;
     }
     const double *kp = gn, *kd = gn + 4, *ki = gn + 8;
     for (int i = 0; i < 2; i++) {
@@ -898,13 +899,13 @@ static void servo_update(Servo *S, const double *q, const double *qd, const doub
         u[i] = S->ct ? M[i * ni] * w[0] + M[i * ni + 1] * w[1] : w[i];
         if (S->hold_ff) u[i] += ff[i];
     }
-    S->qm_prev[0] = qm[0]; S->qm_prev[1] = qm[1];
+    S->e_prev[0] = e[0]; S->e_prev[1] = e[1];
     S->first = 0;
 }
 
 /* direct_step(h, ff, ref, gains, servo, K, C, li, ld, dpar, ipar, z, qp, tau, its) -> (k_last, code)
- * The direct model (eq. 2.46, linearised formulation):
- *   M*(q_a, qd_a) qdd + H*(q_a, qd_a) + (0, K q_e + C qd_e) = (tau, 0)
+ * The direct model (eq. 2.46, linearised formulation), with the rotor inertia J_r of the motors:
+ *   (M*(q_a, qd_a) + blockdiag(J_r, 0)) qdd + H*(q_a, qd_a) + (0, K q_e + C qd_e) = (tau, 0)
  * on the nodes of h (n-1,) with the implicit Newmark step of newmark, M*, H* at the end-of-step
  * state: per step a fixed-point iteration on (q_a, qd_a) from the Newmark predictor with the
  * linearly extrapolated acceleration, accepted when the estimated error of the accelerations,
@@ -916,7 +917,8 @@ static void servo_update(Servo *S, const double *q, const double *qd, const doub
  * servo node is recomputed with the new torque (its right limit), the zero-length step of newmark.
  * ff (n, 2), ref (n, 4) = (q_ref, qd_ref), gains (n, 12) = (kp, kd, ki) 2 x 2 row-major, servo (n,) int64;
  * K, C (ne, ne); dpar = (a, tool_mass, g0, g1, singular_tol, has_g, beta, gamma, tol, ts, res, tmax0,
- * tmax1, emax, qemax, closure_tol, integ0_0, integ0_1); ipar = (ne, max_iter, delay, ct, hold_ff,
+ * tmax1, emax, qemax, closure_tol, integ0_0, integ0_1, J_r0, J_r1) (J_r: rotor inertia of the motors, added to
+ * M*_aa); ipar = (ne, max_iter, delay, ct, hold_ff,
  * closure_max_iter, sym, czero).
  * z (n, 3 ni): row 0 holds (x0, v0, .) on entry (a0 is computed); qp (n, 8): row 0 a guess of the
  * rigid passive coordinates of q_a0; tau (n, 4) = (tau_cmd, tau); its (n,) int64 sweeps per step.
@@ -935,7 +937,7 @@ static PyObject *direct_step(PyObject *self, PyObject *args)
     const double *dp = dpb.buf;
     const long long *ip = ipb.buf;
     Link L[4];
-    int ok = dpb.len >= 18 * d && ipb.len >= 8 * di;
+    int ok = dpb.len >= 20 * d && ipb.len >= 8 * di;
     const int ne = ok ? (int)ip[0] : -1, ni = 2 + ne;
     ok = ok && ne >= 0 && ne <= 4 * MAXK && lib.len >= 8 * di && parse_links(lib.buf, ldb.buf, ldb.len / d, L, ne) == 0
          && ffb.len >= d * n * 2 && refb.len >= d * n * 4 && gb.len >= d * n * 12 && sb.len >= di * n
@@ -952,6 +954,7 @@ static PyObject *direct_step(PyObject *self, PyObject *args)
     long long *its = itb.buf;
     const double a_off = dp[0], mt = dp[1], g0 = dp[2], g1 = dp[3], stol = dp[4], beta = dp[6], gamma = dp[7];
     const double tol = dp[8], tmax[2] = {dp[11], dp[12]}, emax = dp[13], qemax = dp[14], ctol = dp[15];
+    const double jr0 = dp[18], jr1 = dp[19];
     const int has_g = dp[5] != 0.0, max_iter = (int)ip[1], delay = (int)ip[2], cmax = (int)ip[5];
     const int sym = ip[6] != 0, czero = ip[7] != 0;
     const size_t nn = (size_t)ni * ni;
@@ -988,6 +991,7 @@ static PyObject *direct_step(PyObject *self, PyObject *args)
         int c = close_rigid(L, a_off, x, QP, ctol, cmax, stol);
         if (c) { code = c; goto done; }
         if (rigid_one(L, ni, mt, g0, g1, has_g, stol, Mc, x, v, QP, M, Hs, J, gam, qdp, A, B)) { code = 1; goto done; }
+        M[0] += jr0; M[ni + 1] += jr1;
         if (servo[0]) {
             double u[2];
             servo_update(&sv, x, v, ref, gains, ff, M, ni, u);
@@ -1040,6 +1044,7 @@ static PyObject *direct_step(PyObject *self, PyObject *args)
             int c = close_rigid(L, a_off, qe_, qpw, ctol, cmax, stol);
             if (c) { code = c; break; }
             if (rigid_one(L, ni, mt, g0, g1, has_g, stol, Mc, qe_, qde_, qpw, M, Hs, J, gam, qdp, A, B)) { code = 1; break; }
+            M[0] += jr0; M[ni + 1] += jr1;
             for (int i = 0; i < ni; i++)
                 for (int j = 0; j < ni; j++) {
                     double e_ = 0.0;

@@ -4,13 +4,15 @@ sampled joint controller evaluated inside the step.
 The model is the linearised formulation of :mod:`~adeptsim.dynamics.idm` and
 :mod:`~adeptsim.dynamics.ddm`::
 
-    M*(q_a, qd_a) qdd_i + H*(q_a, qd_a) + (0, K q_e + C_d qd_e) = (tau, 0)        (eq. 2.46)
+    (M*(q_a, qd_a) + blockdiag(J_r, 0)) qdd_i + H*(q_a, qd_a) + (0, K q_e + C_d qd_e) = (tau, 0)
+                                                                                 (eq. 2.46)
 
 ``M*``, ``H*`` (eqs. 2.44-2.45) of the undeformed mechanism at ``(q_a, qd_a)`` (passive
 coordinates by the rigid loop closure), integrated with the average-acceleration Newmark scheme
 (:mod:`~adeptsim.dynamics.integrators`): ``K`` and ``C_d`` enter the effective matrix
 ``M* + blockdiag(0, gamma h C_d + beta h^2 K)`` and ``M*``, ``H*`` are evaluated at the
-end-of-step state.  Per step the implicit equations are solved by a fixed-point iteration on the
+end-of-step state; ``J_r`` is the rotor inertia of the motors (``diag``, default 0: the thesis
+model, whose actuated joints have no inertia of their own).  Per step the implicit equations are solved by a fixed-point iteration on the
 coefficients' arguments ``(q_a, qd_a)``: the first sweep at the Newmark predictor with the
 acceleration extrapolated linearly from the last two nodes, each next sweep at the state of the
 previous one.  The contraction ``rho`` of the ``q_a`` accelerations between sweeps (about
@@ -33,7 +35,7 @@ constant.  The controller (:class:`Servo`; gains from :mod:`adeptsim.control`) a
 ``j``::
 
     q_m = res round(q_a / res)                   encoder quantisation (res = 2 pi / counts)
-    e = q_ref - q_m,  ed = qd_ref - (q_m,j - q_m,j-1) / T_s
+    e = q_ref - q_m,  ed = (e_j - e_j-1) / T_s      (e_-1 = e_0 - T_s (qd_ref - qd_a) at t_0)
     I += T_s e                                   (not while the motor saturates in that sense)
     w = K_p e + K_d ed + K_i I                   2 x 2 gain matrices of the node
     u = w  or  M*_aa w (computed torque: the rigid reduced mass of the current configuration)
@@ -140,7 +142,7 @@ def _open_servo(n):
 
 def step_direct(
     mech: Mechanism, t, forcing, state0, *, tool_mass: float, gravity, damping=None, servo: Servo | None = None,
-    max_torque=None, tol: float = 1e-9, max_iter: int = 20, max_error: float = np.inf,
+    max_torque=None, rotor_inertia=None, tol: float = 1e-9, max_iter: int = 20, max_error: float = np.inf,
     max_deflection: float = np.inf, engine: str | None = None,
 ) -> StepResult:
     """Step eq. (2.46) over the nodes ``t`` (module docstring).
@@ -164,6 +166,8 @@ def step_direct(
         The sampled controller, or ``None`` (open loop).
     max_torque ``(2,)`` [N m]:
         Torque limits of the motors (``None``: none).
+    rotor_inertia ``(2,)`` [kg m^2]:
+        Rotor inertia of the motors (``None``: 0).
     tol, max_iter:
         Tolerance and sweep limit of the per-step fixed point.
     max_error [rad], max_deflection [m]:
@@ -184,6 +188,9 @@ def step_direct(
     tmax = np.full(2, np.inf) if max_torque is None else np.asarray(max_torque, dtype=float).reshape(2)
     if not np.all(tmax > 0):
         raise InputError("max_torque", f"must be > 0 N m, got {tmax.tolist()}")
+    jr = np.zeros(2) if rotor_inertia is None else np.asarray(rotor_inertia, dtype=float).reshape(2)
+    if not np.all(np.isfinite(jr)) or np.any(jr < 0):
+        raise InputError("rotor_inertia", f"must be >= 0 kg m^2, got {jr.tolist()}")
     K = np.ascontiguousarray(mech.stiffness, dtype=float)
     C = np.zeros((ne, ne)) if damping is None else np.ascontiguousarray(damping, dtype=float)
     g = (0.0, 0.0) if gravity is None else tuple(float(x) for x in np.asarray(gravity, dtype=float))
@@ -200,7 +207,7 @@ def step_direct(
         raise InputError("servo", f"reference and servo nodes must have {n} rows")
     res_q = float(sv.resolution)
     args = dict(h=np.diff(ta), F=F, ref=ref, gains=gains, flags=flags, K=K, C=C, tmax=tmax, tol=float(tol),
-                max_iter=int(max_iter), emax=float(max_error), qemax=float(max_deflection))
+                max_iter=int(max_iter), emax=float(max_error), qemax=float(max_deflection), jr=jr)
     z = np.zeros((n, 3 * ni))
     z[0, :N_A], z[0, ni:ni + N_A], z[0, N_A:ni], z[0, ni + N_A:2 * ni] = qa0, qda0, qe0, qde0
     QP = np.zeros((n, 8))
@@ -211,7 +218,7 @@ def step_direct(
         li, ld = _link_table(mech)
         dpar = np.array([mech.robot.base_offset, float(tool_mass), g[0], g[1], DEFAULT_SINGULAR_TOL,
                          float(gravity is not None), BETA, GAMMA, float(tol), float(sv.period), res_q, tmax[0], tmax[1],
-                         float(max_error), float(max_deflection), _CLOSURE_TOL, *map(float, sv.integrator)])
+                         float(max_error), float(max_deflection), _CLOSURE_TOL, *map(float, sv.integrator), jr[0], jr[1]])
         sym = int(np.array_equal(K, K.T) and np.array_equal(C, C.T))
         ipar = np.array([ne, int(max_iter), int(sv.delay), int(sv.computed_torque), int(sv.hold_feedforward),
                          _CLOSURE_ITER, sym, int(not np.any(C))], dtype=np.int64)
@@ -234,7 +241,7 @@ class _Closure(Exception):
         self.code = code
 
 
-def _terms(mech, qa, qda, qp, tool_mass, gravity):
+def _terms(mech, qa, qda, qp, tool_mass, gravity, jr):
     """``M*``, ``H*`` of the undeformed mechanism at one configuration and its rigid passive
     coordinates (Newton from ``qp``)."""
     from adeptsim.errors import ClosureError, ReachError
@@ -248,7 +255,10 @@ def _terms(mech, qa, qda, qp, tool_mass, gravity):
         raise _Closure(2) from None
     except ReachError:
         raise _Closure(1) from None
-    return red.M[0], red.H[0], qp[0]
+    M = red.M[0].copy()
+    M[0, 0] += jr[0]
+    M[1, 1] += jr[1]
+    return M, red.H[0], qp[0]
 
 
 class _Ctl:
@@ -257,7 +267,7 @@ class _Ctl:
     def __init__(self, sv: Servo):
         self.sv = sv
         self.first = True
-        self.qm_prev = np.zeros(2)
+        self.e_prev = np.zeros(2)
         self.integ = np.array(sv.integrator, dtype=float)
         self.sat = np.zeros(2)
 
@@ -265,9 +275,9 @@ class _Ctl:
         sv = self.sv
         res = float(sv.resolution)
         qm = res * np.rint(q / res) if res > 0 else q.copy()
-        vh = qd if self.first else (qm - self.qm_prev) / sv.period
         e = ref[:2] - qm
-        ed = ref[2:] - vh
+        ep = e - sv.period * (ref[2:] - qd) if self.first else self.e_prev
+        ed = (e - ep) / sv.period
         kp, kd, ki = gn[0:4].reshape(2, 2), gn[4:8].reshape(2, 2), gn[8:12].reshape(2, 2)
         push = ki @ e
         upd = ~((self.sat != 0) & (push * self.sat > 0))
@@ -276,13 +286,13 @@ class _Ctl:
         u = M[:2, :2] @ w if sv.computed_torque else w
         if sv.hold_feedforward:
             u = u + ff
-        self.qm_prev = qm
+        self.e_prev = e
         self.first = False
         return u
 
 
 def _step_numpy(mech, sv, z, QP, TAU, its, *, h, F, ref, gains, flags, K, C, tmax, tol, max_iter, emax, qemax,
-                tool_mass, gravity):
+                tool_mass, gravity, jr):
     """The stepping of ``_engine.direct_step`` in numpy, one configuration at a time (reference)."""
     n, ne = F.shape[0], mech.n_e
     ni = N_A + ne
@@ -312,7 +322,7 @@ def _step_numpy(mech, sv, z, QP, TAU, its, *, h, F, ref, gains, flags, K, C, tma
 
     x0, v0 = z[0, :ni].copy(), z[0, ni:2 * ni].copy()
     try:
-        M, H, qp = _terms(mech, x0[:2], v0[:2], QP[0], tool_mass, gravity)
+        M, H, qp = _terms(mech, x0[:2], v0[:2], QP[0], tool_mass, gravity, jr)
     except _Closure as exc:
         return 0, exc.code
     QP[0] = qp
@@ -342,7 +352,7 @@ def _step_numpy(mech, sv, z, QP, TAU, its, *, h, F, ref, gains, flags, K, C, tma
         it = 0
         for it in range(1, max_iter + 1):
             try:
-                M, H, qpw = _terms(mech, xp[:2] + cx * ap[:2], vp[:2] + cv * ap[:2], qpw, tool_mass, gravity)
+                M, H, qpw = _terms(mech, xp[:2] + cx * ap[:2], vp[:2] + cv * ap[:2], qpw, tool_mass, gravity, jr)
             except _Closure as exc:
                 its[k + 1] = it
                 return k_last, exc.code

@@ -1,0 +1,216 @@
+"""Closed-loop run of a cycle: the direct model (eq. 2.46) with the sampled joint controller.
+
+:func:`track` takes the same trajectory and case parameters as
+:func:`~adeptsim.dynamics.simulate.simulate_cycle` and
+
+1. runs the perfect-controller simulation (or takes it as ``reference``): the time grid with
+   the hold window, the planned joint motion ``q_ref(t)`` (rigid inverse kinematics), the static
+   equilibrium at the pick pose, the elastic inverse model's torques, ``X_static``;
+2. builds the feedforward (:mod:`~adeptsim.control.feedforward`; plus ``J_r qdd_ref``, the
+   torque of the motors' rotors, :class:`~adeptsim.control.loop.ServoLoop`), the gains at the nodes
+   (:mod:`~adeptsim.control.controllers`, rigid reduced mass at the pick pose or along the
+   path) and the servo schedule (:mod:`~adeptsim.control.loop`);
+3. steps the direct model with the controller inside the step, from the static equilibrium at
+   the pick pose (:func:`~adeptsim.dynamics.stepping.step_direct`, compiled): a PID's integrator
+   starts at the static holding torque the feedforward lacks, so that a PID starts at rest; a PD
+   without feedforward starts at the pick pose and sags to its static error;
+4. computes the actual end-effector motion of the deformed mechanism
+   (:func:`~adeptsim.dynamics.closed_loop.end_effector_motion`) and the metrics of the simulate
+   stage with the same definitions (:func:`~adeptsim.dynamics.metrics.compute_metrics`, applied
+   torques) plus the tracking metrics.
+
+A run that diverges (``|q_ref - q_a| > max_error``, ``|q_e| > max_deflection``, non-finite
+state, loop closure lost) stops there: the result holds the nodes computed so far,
+``stable=False``, and the metrics that need the hold window (``residual_vibration_m``,
+``settling_time_s``) are ``inf``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from adeptsim.checks import number
+from adeptsim.control.controllers import Controller
+from adeptsim.control.feedforward import feedforward_torques
+from adeptsim.control.gains import joint_inertia
+from adeptsim.control.loop import ServoLoop, servo
+from adeptsim.dynamics import idm
+from adeptsim.dynamics.closed_loop import end_effector_motion, reduced_dynamics, rigid_passive
+from adeptsim.dynamics.metrics import compute_metrics
+from adeptsim.dynamics.simulate import DEFAULT_SETTLE_BAND, DEFAULT_SETTLE_TIME, SimulationResult, simulate_cycle
+from adeptsim.dynamics.stepping import step_direct
+from adeptsim.errors import ClosureError, InputError
+from adeptsim.model import mechanism as mm
+
+__all__ = ["TrackResult", "track", "holding_torque", "DEFAULT_MAX_ERROR", "DEFAULT_MAX_DEFLECTION"]
+
+#: Divergence limits of a run: joint tracking error [rad] and elastic coordinate [m].
+DEFAULT_MAX_ERROR = 0.2
+DEFAULT_MAX_DEFLECTION = 1e-2
+
+
+@dataclass(frozen=True)
+class TrackResult:
+    """Result of :func:`track` (time along axis 0; a repeated time marks a jump).
+
+    t : ``(n,)`` [s]; q_a, qd_a : ``(n, 2)``; q_e, qd_e : ``(n, n_e)``; q_ref, qd_ref : ``(n, 2)``
+    planned joint motion; tracking_error : ``(n, 2)`` ``q_ref - q_a`` [rad];
+    tau_cmd, tau : ``(n, 2)`` torque asked of / applied by the motors, tau_ff : feedforward [N m];
+    X, V, A : ``(n, 2)`` actual end-effector motion; X_desired : ``(n, 2)``; position_error :
+    ``(n, 2)`` ``X - X_desired`` [m]; deviation : ``(n, 2)`` ``X`` minus the perfect-controller
+    run's [m]; X_static : ``(2,)``; i_f : index of ``t_f``; stable : the run did not diverge;
+    status : :data:`~adeptsim.dynamics.stepping.STATUS`; metrics : dict (module docstring);
+    info : the loop and controller parameters.
+    """
+
+    t: np.ndarray
+    q_a: np.ndarray
+    qd_a: np.ndarray
+    q_e: np.ndarray
+    qd_e: np.ndarray
+    q_ref: np.ndarray
+    qd_ref: np.ndarray
+    tracking_error: np.ndarray
+    tau_cmd: np.ndarray
+    tau: np.ndarray
+    tau_ff: np.ndarray
+    X: np.ndarray
+    V: np.ndarray
+    A: np.ndarray
+    X_desired: np.ndarray
+    position_error: np.ndarray
+    deviation: np.ndarray
+    X_static: np.ndarray
+    i_f: int
+    stable: bool
+    status: str
+    metrics: dict = field(default_factory=dict)
+    info: dict = field(default_factory=dict)
+
+
+def holding_torque(mech, q_a, *, tool_mass: float, gravity) -> np.ndarray:
+    """Static torque ``H*_a`` ``(2,)`` [N m] that holds the robot at rest at ``q_a (2,)`` (eq. 2.46
+    with ``qd = qdd = 0``: gravity; the deflection does not enter the actuated rows of the
+    linearised model)."""
+    qa = np.asarray(q_a, dtype=float).reshape(1, 2)
+    red = reduced_dynamics(mech, qa, None, rigid_passive(mech.robot, qa), np.zeros((1, 2)), tool_mass=tool_mass,
+                           gravity=gravity, closure_terms=False)
+    return red.H[0, :2].copy()
+
+
+def _control_metrics(t, err, tau, tau_cmd, tmax) -> dict:
+    lim = np.full(2, np.inf) if tmax is None else np.asarray(tmax, dtype=float).reshape(2)
+    return {
+        "max_tracking_error_rad": [float(x) for x in np.max(np.abs(err), axis=0)],
+        "rms_tracking_error_rad": [float(x) for x in np.sqrt(np.mean(err ** 2, axis=0))],
+        "max_torque_nm": [float(x) for x in np.max(np.abs(tau), axis=0)],
+        "saturated_fraction": [float(x) for x in np.mean(np.abs(tau_cmd) > lim[None, :], axis=0)],
+    }
+
+
+def track(
+    robot, traj, controller: Controller, loop: ServoLoop, *, payload: float, gravity=(0.0, 9.81),
+    feedforward="elastic", settle_time: float = DEFAULT_SETTLE_TIME, damping_ratio: float = 0.0,
+    settle_band: float = DEFAULT_SETTLE_BAND, dt: float | None = None, reference: SimulationResult | None = None,
+    max_error: float = DEFAULT_MAX_ERROR, max_deflection: float = DEFAULT_MAX_DEFLECTION, tol: float = 1e-9,
+) -> TrackResult:
+    """Closed-loop run of the cycle ``traj`` (module docstring).
+
+    Parameters
+    ----------
+    robot, traj, payload, gravity, settle_time, damping_ratio, settle_band, dt:
+        As :func:`~adeptsim.dynamics.simulate.simulate_cycle`.
+    controller:
+        :class:`~adeptsim.control.controllers.Controller` (``make_controller``).
+    loop:
+        :class:`~adeptsim.control.loop.ServoLoop`: rate, delay, encoder, torque limits.
+    feedforward:
+        ``"none"``, ``"rigid"``, ``"elastic"`` or a torque series ``(n, 2)`` on the nodes of the
+        reference run (:mod:`~adeptsim.control.feedforward`).
+    reference:
+        The perfect-controller run of the same inputs, if already computed.
+    max_error [rad], max_deflection [m]:
+        Divergence limits.
+    tol:
+        Tolerance of the implicit steps (:mod:`~adeptsim.dynamics.stepping`).
+    """
+    if not isinstance(controller, Controller):
+        raise InputError("controller", f"expected a controller ({type(controller).__name__} given)")
+    if not isinstance(loop, ServoLoop):
+        raise InputError("loop", f"expected a ServoLoop ({type(loop).__name__} given)")
+    number(max_error, "max_error", "rad")
+    number(max_deflection, "max_deflection", "m")
+    m = number(payload, "payload", "kg", strict=False)
+    g = np.asarray(gravity, dtype=float)
+    ref = reference if reference is not None else simulate_cycle(
+        robot, traj, payload=m, gravity=g, settle_time=settle_time, damping_ratio=damping_ratio,
+        settle_band=settle_band, dt=dt)
+    mech = mm.build_mechanism(robot)
+    t = ref.t
+    q_ref, qd_ref = ref.q_a, ref.qd_a
+    jr = loop.rotor
+    ff = feedforward_torques(feedforward, mech, ref, tool_mass=m, gravity=g)
+    if isinstance(feedforward, str) and feedforward != "none":
+        ff = ff + ref.qdd_a * jr[None, :]          # the rotors follow the plan too
+    qp_ref = rigid_passive(robot, q_ref)
+    inertia = joint_inertia(robot, q_ref if controller.schedule == "path" else q_ref[:1], tool_mass=m,
+                            q_p=qp_ref if controller.schedule == "path" else qp_ref[:1])
+    inertia = inertia + np.diag(jr)[None]
+    if inertia.shape[0] == 1:
+        inertia = np.broadcast_to(inertia, (t.size, 2, 2))
+    gains = controller.gains(inertia)
+    # a PID starts at rest: its integrator holds the static torque the feedforward lacks
+    integ = np.zeros(2)
+    ki0 = gains[0, 2]
+    if np.any(ki0):
+        hold = holding_torque(mech, q_ref[0], tool_mass=m, gravity=g)
+        m0 = joint_inertia(robot, q_ref[:1], tool_mass=m)[0] + np.diag(jr)
+        ki_eff = m0 @ ki0 if controller.computed_torque else ki0
+        integ = np.linalg.solve(ki_eff, hold - ff[0])
+    sv = servo(loop, t, q_ref, qd_ref, gains, computed_torque=controller.computed_torque, integrator=integ)
+    C = None
+    z = float(damping_ratio)
+    if z > 0:
+        rest = reduced_dynamics(mech, q_ref[:1], None, qp_ref[:1], np.zeros((1, 2)), tool_mass=m, gravity=g)
+        C = idm.modal_damping(mech, rest.M[0, 2:, 2:], z)
+    st = step_direct(mech, t, ff, (ref.q_a[0], ref.qd_a[0], ref.q_e[0], ref.qd_e[0]), tool_mass=m, gravity=g,
+                     damping=C, servo=sv, max_torque=loop.max_torque, rotor_inertia=jr, tol=tol, max_error=max_error,
+                     max_deflection=max_deflection)
+    status = st.status
+    nk = st.t.size
+    try:
+        X, V, A, _ = end_effector_motion(mech, st.q_a, st.q_e, st.q_p, st.qd_a, st.qd_e, st.qdd_a, st.qdd_e)
+    except ClosureError as exc:       # the deformed loops no longer close: diverged there
+        nk = max(int(getattr(exc, "index", 1) or 1), 1)
+        status = "closure"
+        X, V, A, _ = end_effector_motion(mech, st.q_a[:nk], st.q_e[:nk], st.q_p[:nk], st.qd_a[:nk], st.qd_e[:nk],
+                                         st.qdd_a[:nk], st.qdd_e[:nk])
+    sl = slice(0, nk)
+    stable = status == "complete"
+    err = q_ref[sl] - st.q_a[sl]
+    cm = _control_metrics(t[sl], err, st.tau[sl], st.tau_cmd[sl], loop.max_torque)
+    if stable:
+        h = float(ref.metrics["dt_s"])
+        metrics = compute_metrics(t, st.tau, st.q_e, ref.X_desired, ref.V_desired, ref.A_desired, X, V, A,
+                                  ref.X_static, ref.i_f, settle_band, ref.uniform, h)
+    else:
+        metrics = {"residual_vibration_m": float("inf"), "settling_time_s": float("inf"),
+                   "max_position_error_m": float(np.max(np.linalg.norm(X - ref.X_desired[sl], axis=1))),
+                   "diverged_at_s": float(t[nk - 1]), "n_steps": int(nk - 1), "dt_s": float(ref.metrics["dt_s"])}
+    metrics.update(cm)
+    metrics["stable"] = bool(stable)
+    info = {"controller": controller.name, "bandwidth_hz": controller.bandwidth_hz,
+            "damping_ratio_loop": controller.damping_ratio, "schedule": controller.schedule,
+            "servo_rate_hz": float(loop.rate_hz), "delay_samples": int(loop.delay),
+            "counts_per_rev": loop.counts_per_rev, "rotor_inertia_kg_m2": jr.tolist(), "max_torque_nm": None if loop.max_torque is None
+            else [float(x) for x in loop.max_torque], "feedforward": feedforward if isinstance(feedforward, str)
+            else "series", "hold_feedforward": bool(loop.hold_feedforward), "status": status,
+            "mean_sweeps": float(np.mean(st.sweeps[1:nk])) if nk > 1 else 0.0}
+    return TrackResult(
+        t=t[sl].copy(), q_a=st.q_a[sl], qd_a=st.qd_a[sl], q_e=st.q_e[sl], qd_e=st.qd_e[sl], q_ref=q_ref[sl].copy(),
+        qd_ref=qd_ref[sl].copy(), tracking_error=err, tau_cmd=st.tau_cmd[sl], tau=st.tau[sl], tau_ff=ff[sl].copy(),
+        X=X, V=V, A=A, X_desired=ref.X_desired[sl].copy(), position_error=X - ref.X_desired[sl],
+        deviation=X - ref.X_actual[sl], X_static=ref.X_static.copy(), i_f=int(ref.i_f), stable=stable,
+        status=status, metrics=metrics, info=info)
