@@ -23,13 +23,16 @@ gain matrices of :mod:`~adeptsim.control.controllers` at the pose; computed torq
 ``M*_aa + J_r`` of the pose), applied ``delay`` samples later and held: the plant is discretised
 with a zero-order hold (exact), the delay is ``z^-d``.  Loop gains are broken at one motor's
 input with the other loop closed (loop at a time), ``L_i``; gain and phase margins per motor
-from :func:`control.stability_margins`; closed-loop poles of the whole sampled loop (both motors,
+from :func:`control.stability_margins` (with lightly damped modes a loop can cross 0 dB at a
+resonance, or cross -180 degrees at low frequency with a large gain, conditionally stable: the
+margins are the classical ones of ``L_i``, the verdict is the poles'); closed-loop poles of the whole sampled loop (both motors,
 all modes) and stability ``max |z| < 1``; step responses of the joint angles and the end
 effector to a step of one motor's reference.
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -170,7 +173,8 @@ class LoopAnalysis:
     (computed torque: multiplied by the joint inertia); controller, plant_d : discrete systems;
     loop : per motor the loop gain ``L_i`` (discrete); gain_margin_db, phase_margin_deg,
     gain_crossover_hz, phase_crossover_hz : ``(2,)`` per motor (``inf`` where a loop has no
-    crossover); closed_loop : discrete system ``q_ref (2) -> (q_a, X) (4)``; poles : its poles
+    crossover); stability_margin : ``(2,)`` the least distance of ``L_i`` to -1 (``1 / max |S|``);
+    closed_loop : discrete system ``q_ref (2) -> (q_a, X) (4)``; poles : its poles
     ``z``; pole_hz, pole_damping : their continuous equivalents ``s = ln z / T_s``;
     stable : ``max |z| < 1``; spectral_radius : ``max |z|``.
     """
@@ -186,6 +190,7 @@ class LoopAnalysis:
     phase_margin_deg: np.ndarray
     gain_crossover_hz: np.ndarray
     phase_crossover_hz: np.ndarray
+    stability_margin: np.ndarray
     closed_loop: object
     poles: np.ndarray
     pole_hz: np.ndarray
@@ -230,7 +235,7 @@ def analyse(robot, q_a, controller: Controller, loop: ServoLoop, *, payload: flo
     Pd = ctl.sample_system(P.system, T, method="zoh")
     Pq = Pd[0:2, :]
     Lmimo = K * Pq                                  # u -> controller output (negative feedback)
-    gm, pm, wg, wp = (np.full(2, np.inf) for _ in range(4))
+    gm, pm, wg, wp, sm = (np.full(2, np.inf) for _ in range(5))
     loops = []
     for i in range(2):
         j = 1 - i
@@ -238,9 +243,12 @@ def analyse(robot, q_a, controller: Controller, loop: ServoLoop, *, payload: flo
         F[j, j] = 1.0
         Li = ctl.feedback(Lmimo, F)[i, i]
         loops.append(Li)
-        g_, p_, _, wpc, wgc, _ = ctl.stability_margins(Li)
+        with warnings.catch_warnings():      # python-control warns about crossings it cannot refine
+            warnings.simplefilter("ignore")
+            g_, p_, s_, wpc, wgc, _ = ctl.stability_margins(Li)
         gm[i] = 20.0 * np.log10(g_) if np.isfinite(g_) and g_ > 0 else np.inf
         pm[i] = p_ if np.isfinite(p_) else np.inf
+        sm[i] = s_
         wp[i], wg[i] = wpc / (2 * np.pi), wgc / (2 * np.pi)
     H = np.hstack([np.eye(2), np.zeros((2, 2))])
     CL = ctl.feedback(Pd * K, H)
@@ -251,7 +259,7 @@ def analyse(robot, q_a, controller: Controller, loop: ServoLoop, *, payload: flo
     rho = float(np.max(np.abs(z))) if z.size else 0.0
     return LoopAnalysis(plant=P, rate_hz=float(loop.rate_hz), delay=int(loop.delay), gains=G, controller=K,
                         plant_d=Pd, loop=loops, gain_margin_db=gm, phase_margin_deg=pm, gain_crossover_hz=wg,
-                        phase_crossover_hz=wp, closed_loop=CL, poles=z, pole_hz=hz, pole_damping=zeta,
+                        phase_crossover_hz=wp, stability_margin=sm, closed_loop=CL, poles=z, pole_hz=hz, pole_damping=zeta,
                         stable=bool(rho < 1.0 - 1e-12), spectral_radius=rho,
                         info={"controller": controller.name, "n_modes": int(P.frequencies_hz.size)})
 

@@ -35,8 +35,10 @@ class ServoLoop:
 
     The thesis model has no rotor inertia: at high frequency an actuated joint then drives only
     ``M*_aa - M*_ae M*_ee^-1 M*_ea``, about 2e-5 kg m^2 on the thesis robot (4000 times less than
-    ``M*_aa``), and a sampled PD of any useful bandwidth is unstable (:mod:`~adeptsim.control.linear`
-    shows it).  A real drive's rotor, e.g. 0.01 kg m^2, makes the loop stable.
+    ``M*_aa``), the joints take part in modes up to 20 kHz and a sampled PD is stable at low
+    bandwidths only (5 Hz at 20 kHz with 2 % modal damping, :mod:`~adeptsim.control.linear`), and
+    its simulation needs an integration step well below the servo period.  A drive's rotor of
+    0.01-1 kg m^2 makes loops of tens (1 kg m^2: thousands) of hertz stable.
     """
 
     rate_hz: float
