@@ -44,7 +44,7 @@ from adeptsim.dynamics.stepping import step_direct
 from adeptsim.errors import ClosureError, InputError
 from adeptsim.model import mechanism as mm
 
-__all__ = ["TrackResult", "track", "holding_torque", "DEFAULT_MAX_ERROR", "DEFAULT_MAX_DEFLECTION"]
+__all__ = ["TrackResult", "track", "holding_torque", "pose_step_response", "DEFAULT_MAX_ERROR", "DEFAULT_MAX_DEFLECTION"]
 
 #: Divergence limits of a run: joint tracking error [rad] and elastic coordinate [m].
 DEFAULT_MAX_ERROR = 0.2
@@ -214,3 +214,54 @@ def track(
         X=X, V=V, A=A, X_desired=ref.X_desired[sl].copy(), position_error=X - ref.X_desired[sl],
         deviation=X - ref.X_actual[sl], X_static=ref.X_static.copy(), i_f=int(ref.i_f), stable=stable,
         status=status, metrics=metrics, info=info)
+
+
+def pose_step_response(
+    robot, q_a, controller: Controller, loop: ServoLoop, *, payload: float, gravity=(0.0, 9.81), motor: int = 0,
+    amplitude: float = 1e-5, start: int = 5, duration: float = 0.1, damping_ratio: float = 0.0,
+    dt: float | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Small-motion closed-loop simulation at a pose: the robot at static equilibrium at the
+    actuated angles ``q_a (2,)`` [rad], held by its static torque as the feedforward, the reference
+    of ``motor`` stepping by ``amplitude`` [rad] at servo sample ``start``; ``duration`` [s];
+    integration step ``dt`` (default: a tenth of the servo period, at most 50 us).  The
+    counterpart of :meth:`~adeptsim.control.linear.LoopAnalysis.step` on the direct model.
+
+    Returns the servo instants ``(m,)`` [s] and the deviations from rest of the joint angles
+    ``(m, 2)`` [rad] and of the end effector ``(m, 2)`` [m] there."""
+    if motor not in (0, 1):
+        raise InputError("motor", f"motor = {motor!r}; allowed: 0 (left), 1 (right)")
+    number(duration, "duration", "s")
+    mech = mm.build_mechanism(robot)
+    m = number(payload, "payload", "kg", strict=False)
+    g = np.asarray(gravity, dtype=float)
+    q0 = np.asarray(q_a, dtype=float).reshape(2)
+    Ts = loop.period
+    sub = max(1, int(np.ceil(Ts / min(5e-5, Ts / 10.0)))) if dt is None else int(round(Ts / number(dt, "dt", "s")))
+    if sub < 1 or abs(sub * (Ts / sub) - Ts) > 1e-12 * Ts:
+        raise InputError("dt", f"dt must divide the servo period {Ts:.6g} s")
+    n_s = int(np.floor(duration / Ts)) + 1
+    n = (n_s - 1) * sub + 1
+    t = np.arange(n) * (Ts / sub)
+    qp0 = rigid_passive(robot, q0[None, :])
+    qe0, _ = idm.static_equilibrium(mech, q0[None, :], qp0, tool_mass=m, gravity=g)
+    jr = loop.rotor
+    inertia = joint_inertia(robot, q0[None, :], tool_mass=m) + np.diag(jr)[None]
+    gains = controller.gains(np.broadcast_to(inertia, (n, 2, 2)))
+    q_ref = np.tile(q0, (n, 1))
+    q_ref[int(start) * sub:, motor] += float(amplitude)
+    sv = servo(loop, t, q_ref, np.zeros((n, 2)), gains, computed_torque=controller.computed_torque)
+    hold = holding_torque(mech, q0, tool_mass=m, gravity=g)
+    C = None
+    if float(damping_ratio) > 0:
+        rest = reduced_dynamics(mech, q0[None, :], None, qp0, np.zeros((1, 2)), tool_mass=m, gravity=g)
+        C = idm.modal_damping(mech, rest.M[0, 2:, 2:], float(damping_ratio))
+    st = step_direct(mech, t, np.tile(hold, (n, 1)), (q0, np.zeros(2), qe0[0], np.zeros(mech.n_e)), tool_mass=m,
+                     gravity=g, damping=C, servo=sv, rotor_inertia=jr, max_error=1e3 * abs(amplitude) + 1e-9)
+    if not st.complete:
+        raise ClosureError(f"the closed loop at the pose diverged at t = {st.t[-1]:.4g} s ({st.status})",
+                           t=float(st.t[-1]))
+    k = np.arange(0, n, sub)
+    X, _, _, _ = end_effector_motion(mech, st.q_a[k], st.q_e[k], st.q_p[k], st.qd_a[k], st.qd_e[k], st.qdd_a[k],
+                                     st.qdd_e[k])
+    return t[k], st.q_a[k] - q0, X - X[0]
