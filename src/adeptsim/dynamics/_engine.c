@@ -866,6 +866,19 @@ static int solve_sys(double *S, const double *S0, double *dinv, int *piv, double
     return 0;
 }
 
+/* Factor S (S0 its copy) by Cholesky if sym and positive definite (1), else LU (2); -1 singular. */
+static int factor_sys(double *S, const double *S0, double *dinv, int *piv, int m, int sym)
+{
+    if (sym && chol(S, dinv, m) == 0) return 1;
+    memcpy(S, S0, sizeof(double) * (size_t)m * m);
+    return lu(S, piv, m) == 0 ? 2 : -1;
+}
+
+static void solve_fact(const double *S, const double *dinv, const int *piv, double *r, int m, int f)
+{
+    if (f == 1) chol_solve(S, dinv, r, m); else lu_solve(S, piv, r, m);
+}
+
 /* The sampled joint controller at a servo instant (adeptsim.dynamics.stepping): encoder
  * quantisation of the measured angles, backward difference of the joint error, PID with per-node 2 x 2 gain
  * matrices (conditional integration while a motor saturates), optionally premultiplied by the
@@ -908,7 +921,8 @@ static void servo_update(Servo *S, const double *q, const double *qd, const doub
  *   (M*(q_a, qd_a) + blockdiag(J_r, 0)) qdd + H*(q_a, qd_a) + (0, K q_e + C qd_e) = (tau, 0)
  * on the nodes of h (n-1,) with the implicit Newmark step of newmark, M*, H* at the end-of-step
  * state: per step a fixed-point iteration on (q_a, qd_a) from the Newmark predictor with the
- * linearly extrapolated acceleration, accepted when the estimated error of the accelerations,
+ * linearly extrapolated acceleration (the effective matrix factored in the first sweep, the next
+ * sweeps solve with one refinement step on those factors), accepted when the estimated error of the accelerations,
  * rho / (1 - rho) |a_j - a_j-1| with the observed contraction rho of the q_a group, is below
  * tol times the running maximum of |a| per group q_a / q_e (floor 1e-3).
  * Torque at node k: tau_cmd = u_held + (hold_ff ? 0 : ff[k]), tau = clip(tau_cmd, +-tmax); u_held
@@ -1037,7 +1051,7 @@ static PyObject *direct_step(PyObject *self, PyObject *args)
         }
         memcpy(qpw, QP + 8 * k, sizeof qpw);
         double dprev_a = 0.0, dprev_e = 0.0;
-        int conv = 0, it;
+        int conv = 0, it, fact = 0;
         for (it = 1; it <= max_iter; it++) {
             double qe_[2], qde_[2];
             for (int i = 0; i < 2; i++) { qe_[i] = xp[i] + cx * ap[i]; qde_[i] = vp[i] + cv * ap[i]; }
@@ -1052,11 +1066,23 @@ static PyObject *direct_step(PyObject *self, PyObject *args)
                         e_ = cx * Kx[(i - 2) * ne + j - 2] + (czero ? 0.0 : cv * Cx[(i - 2) * ne + j - 2]);
                     S0[i * ni + j] = M[i * ni + j] + e_;
                 }
-            memcpy(S, S0, sizeof(double) * nn);
             for (int i = 0; i < ni; i++) r[i] = -Hs[i];
             r[0] += TAU[4 * (k + 1) + 2]; r[1] += TAU[4 * (k + 1) + 3];
             for (int i = 0; i < ne; i++) r[2 + i] -= fe[i];
-            if (solve_sys(S, S0, dinv, piv, r, ni, sym)) { code = 5; break; }
+            if (it == 1) {
+                memcpy(S, S0, sizeof(double) * nn);
+                fact = factor_sys(S, S0, dinv, piv, ni, sym);
+                if (fact < 0) { code = 5; break; }
+                solve_fact(S, dinv, piv, r, ni, fact);
+            } else {   /* a refinement step with the factors of the first sweep: S_j a = r_j */
+                for (int i = 0; i < ni; i++) {
+                    double s_ = r[i];
+                    for (int j = 0; j < ni; j++) s_ -= S0[i * ni + j] * al[j];
+                    r[i] = s_;
+                }
+                solve_fact(S, dinv, piv, r, ni, fact);
+                for (int i = 0; i < ni; i++) r[i] += al[i];
+            }
             double da = 0.0, de = 0.0;
             for (int i = 0; i < ni; i++) {
                 double dd = fabs(r[i] - ap[i]);

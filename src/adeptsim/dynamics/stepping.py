@@ -15,11 +15,13 @@ end-of-step state; ``J_r`` is the rotor inertia of the motors (``diag``, default
 model, whose actuated joints have no inertia of their own).  Per step the implicit equations are solved by a fixed-point iteration on the
 coefficients' arguments ``(q_a, qd_a)``: the first sweep at the Newmark predictor with the
 acceleration extrapolated linearly from the last two nodes, each next sweep at the state of the
-previous one.  The contraction ``rho`` of the ``q_a`` accelerations between sweeps (about
+previous one (the effective matrix of the first sweep, with one refinement step: ``a_j = a_j-1 +
+S_1^-1 (r_j - S_j a_j-1)``).  The contraction ``rho`` of the ``q_a`` accelerations between sweeps (about
 ``|dqdd/dqd| gamma h``, 1e-3 here) is observed, and a step is accepted when the estimated error
 of its accelerations ``rho / (1 - rho) |a_j - a_j-1|`` is below ``tol`` times the running
 maximum of ``|a|`` of its group (``q_a`` / ``q_e``; floor 1e-3): two sweeps per step on the
-thesis sets.  This is the implicit solution of :func:`~adeptsim.dynamics.ddm.direct_dynamics`
+thesis sets, whose second brings the error to about ``rho`` times the first's (a single sweep
+accepted at ``tol`` would make the open-loop direct model drift by 1e-9 rad over a cycle).  This is the implicit solution of :func:`~adeptsim.dynamics.ddm.direct_dynamics`
 (whose block waveform relaxation stops when two sweeps agree within ``tol``), step by step.
 
 Torques
@@ -219,7 +221,7 @@ def step_direct(
         dpar = np.array([mech.robot.base_offset, float(tool_mass), g[0], g[1], DEFAULT_SINGULAR_TOL,
                          float(gravity is not None), BETA, GAMMA, float(tol), float(sv.period), res_q, tmax[0], tmax[1],
                          float(max_error), float(max_deflection), _CLOSURE_TOL, *map(float, sv.integrator), jr[0], jr[1]])
-        sym = int(np.array_equal(K, K.T) and np.array_equal(C, C.T))
+        sym = int(_symmetric(K) and _symmetric(C))     # Cholesky (the lower triangle), else LU
         ipar = np.array([ne, int(max_iter), int(sv.delay), int(sv.computed_torque), int(sv.hold_feedforward),
                          _CLOSURE_ITER, sym, int(not np.any(C))], dtype=np.int64)
         k_last, code = _engine.direct_step(np.ascontiguousarray(args["h"]), F, ref, gains,
@@ -234,6 +236,11 @@ def step_direct(
                       qdd_a=z[:, 2 * ni:2 * ni + N_A].copy(), q_e=z[:, N_A:ni].copy(), qd_e=z[:, ni + N_A:2 * ni].copy(),
                       qdd_e=z[:, 2 * ni + N_A:].copy(), q_p=QP[:m].copy(), tau_cmd=TAU[:m, :2].copy(),
                       tau=TAU[:m, 2:].copy(), sweeps=its[:m].copy(), status=STATUS[code], k_last=int(k_last))
+
+
+def _symmetric(A) -> bool:
+    """Symmetric to rounding (the assembled stiffness is, to 1e-17 of its largest entry)."""
+    return bool(np.all(np.abs(A - A.T) <= 1e-12 * max(float(np.max(np.abs(A), initial=0.0)), 1e-300)))
 
 
 class _Closure(Exception):
@@ -362,7 +369,11 @@ def _step_numpy(mech, sv, z, QP, TAU, its, *, h, F, ref, gains, flags, K, C, tma
             rhs[:2] += TAU[k + 1, 2:]
             rhs[2:] -= fe
             try:
-                anew = np.linalg.solve(S, rhs)
+                if it == 1:
+                    S1 = S
+                    anew = np.linalg.solve(S, rhs)
+                else:                  # a refinement step with the first sweep's matrix
+                    anew = ap + np.linalg.solve(S1, rhs - S @ ap)
             except np.linalg.LinAlgError:
                 its[k + 1] = it
                 return k_last, 5
