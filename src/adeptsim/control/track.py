@@ -41,7 +41,7 @@ from adeptsim.dynamics.closed_loop import end_effector_motion, reduced_dynamics,
 from adeptsim.dynamics.metrics import compute_metrics
 from adeptsim.dynamics.simulate import DEFAULT_SETTLE_BAND, DEFAULT_SETTLE_TIME, SimulationResult, simulate_cycle
 from adeptsim.dynamics.stepping import step_direct
-from adeptsim.errors import ClosureError, InputError
+from adeptsim.errors import ClosureError, InputError, ReachError
 from adeptsim.model import mechanism as mm
 
 __all__ = ["TrackResult", "track", "holding_torque", "pose_step_response", "DEFAULT_MAX_ERROR", "DEFAULT_MAX_DEFLECTION"]
@@ -108,6 +108,30 @@ def _control_metrics(t, err, tau, tau_cmd, tmax) -> dict:
         "max_torque_nm": [float(x) for x in np.max(np.abs(tau), axis=0)],
         "saturated_fraction": [float(x) for x in np.mean(np.abs(tau_cmd) > lim[None, :], axis=0)],
     }
+
+
+def _end_effector(mech, st):
+    """The elastic end-effector motion of the nodes of ``st``, or of its longest prefix whose
+    deformed loops close (a diverging run may end beyond them)."""
+    def motion(m):
+        X, V, A, _ = end_effector_motion(mech, st.q_a[:m], st.q_e[:m], st.q_p[:m], st.qd_a[:m], st.qd_e[:m],
+                                         st.qdd_a[:m], st.qdd_e[:m])
+        return X, V, A
+
+    n = st.t.size
+    try:
+        return (n, *motion(n))
+    except ReachError:                 # ClosureError included
+        pass
+    lo, hi = 1, n                      # motion(lo) succeeds (the initial state closes), motion(hi) fails
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        try:
+            motion(mid)
+            lo = mid
+        except ReachError:
+            hi = mid
+    return (lo, *motion(lo))
 
 
 def track(
@@ -179,14 +203,9 @@ def track(
                      damping=C, servo=sv, max_torque=loop.max_torque, rotor_inertia=jr, tol=tol, max_error=max_error,
                      max_deflection=max_deflection)
     status = st.status
-    nk = st.t.size
-    try:
-        X, V, A, _ = end_effector_motion(mech, st.q_a, st.q_e, st.q_p, st.qd_a, st.qd_e, st.qdd_a, st.qdd_e)
-    except ClosureError as exc:       # the deformed loops no longer close: diverged there
-        nk = max(int(getattr(exc, "index", 1) or 1), 1)
+    nk, X, V, A = _end_effector(mech, st)
+    if nk < st.t.size:                 # the deformed loops no longer close: diverged there
         status = "closure"
-        X, V, A, _ = end_effector_motion(mech, st.q_a[:nk], st.q_e[:nk], st.q_p[:nk], st.qd_a[:nk], st.qd_e[:nk],
-                                         st.qdd_a[:nk], st.qdd_e[:nk])
     sl = slice(0, nk)
     stable = status == "complete"
     err = q_ref[sl] - st.q_a[sl]
