@@ -12,6 +12,13 @@ Printed, each measured in this run:
    equilibrium, the elastic coordinates, the torques, the elastic end-effector motion and the
    metrics (PSD included).  Also the ``--nonlinear`` model and the direct model (``--direct``)
    against the default, as ratios.
+   **Closed loop** (``--closed-loop-only`` runs this part alone): :func:`adeptsim.control.track`
+   of the same cycle (PD of 30 Hz sampled at the simulation rate, so the controller acts in
+   every step; elastic feedforward; rotor 0.01 kg m^2; the perfect-controller run given, so
+   that only the closed loop is timed: feedforward, gains, the compiled direct model with the
+   controller inside the step, the elastic end-effector motion, the metrics) against one
+   ``simulate_cycle`` (target: at most 2) and against the inverse model alone
+   (:func:`~adeptsim.dynamics.idm.inverse_dynamics`), interleaved, best of ``--repeat``.
 2. **The 44 runs of sets 1-4** (the runs behind the 48 cells of Tables 4.4/4.8/4.10/4.12),
    sequentially in this process, trajectory sampling included.
 3. **Whole commands.**  ``adeptsim --help`` against ``python -c "import typer"`` (target: at
@@ -129,6 +136,42 @@ def per_step(repeat: int) -> None:
     print(f"--direct (direct model on the IDM torques): {t_d:.2f} s = {t_d / t_sim:.0f} x one simulate_cycle")
 
 
+def closed_loop(repeat: int) -> None:
+    from adeptsim.control import ServoLoop, make_controller, track
+    from adeptsim.dynamics import idm
+    from adeptsim.dynamics.simulate import rigid_motion
+    from adeptsim.model import mechanism as mm
+
+    case, traj = _prepare("set2", [])
+    res = _simulate(case, traj)
+    n = res.metrics["n_steps"]
+    robot = case.robot.to_core()
+    mech = mm.build_mechanism(robot)
+    rig = rigid_motion(robot, res.t, res.X_desired, res.V_desired, res.A_desired)
+    ctl = make_controller("pd", bandwidth_hz=30.0)
+    loop = ServoLoop(rate_hz=1.0 / res.metrics["dt_s"], rotor_inertia=(0.01, 0.01))
+    sim = case.simulation
+
+    def run_track():
+        return track(robot, traj, ctl, loop, payload=case.payload, gravity=case.gravity,
+                     settle_time=sim.settle_time, damping_ratio=sim.damping_ratio, settle_band=sim.settle_band,
+                     reference=res, feedforward="elastic")
+
+    def run_idm():
+        idm.inverse_dynamics(mech, res.t, rig["q_a"], rig["qd_a"], rig["qdd_a"], rig["q_p"], tool_mass=case.payload,
+                             gravity=case.gravity, q_e0=res.q_e[0])
+
+    r = run_track()                                        # warm-up (and the run's numbers)
+    rounds = [(_best(lambda: _simulate(case, traj), 1), _best(run_idm, 1), _best(run_track, 1))
+              for _ in range(repeat)]
+    t_sim, t_idm, t_cl = (min(x[i] for x in rounds) for i in range(3))
+    per = sorted(x[2] / x[0] for x in rounds)
+    print(f"closed loop, set 2 ({n} steps, PD 30 Hz sampled every step, {r.info['mean_sweeps']:.2f} sweeps per "
+          f"step, {'stable' if r.stable else 'UNSTABLE'}): {t_cl * 1e3:.1f} ms = {t_cl / n * 1e6:.2f} us per step")
+    print(f"RATIO closed loop / simulate_cycle ({t_sim * 1e3:.1f} ms): {t_cl / t_sim:.2f}   (target <= 2; per round "
+          f"{per[0]:.2f}-{per[-1]:.2f}); against the inverse model alone ({t_idm * 1e3:.1f} ms): {t_cl / t_idm:.2f}")
+
+
 def all_runs() -> None:
     cells = matrix()
     t0 = time.perf_counter()
@@ -204,10 +247,16 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--skip-matrix", action="store_true")
     ap.add_argument("--skip-commands", action="store_true")
+    ap.add_argument("--closed-loop-only", action="store_true")
     args = ap.parse_args()
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"python {platform.python_version()}, numpy {np.__version__}")
+          f"python {platform.python_version()}, numpy {np.__version__}, load average {load:.1f}")
+    if args.closed_loop_only:
+        closed_loop(args.repeat)
+        return
     per_step(args.repeat)
+    closed_loop(args.repeat)
     if not args.skip_matrix:
         all_runs()
     if not args.skip_commands:

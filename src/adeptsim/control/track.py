@@ -178,9 +178,9 @@ def track(
     ff = feedforward_torques(feedforward, mech, ref, tool_mass=m, gravity=g)
     if isinstance(feedforward, str) and feedforward != "none":
         ff = ff + ref.qdd_a * jr[None, :]          # the rotors follow the plan too
-    qp_ref = rigid_passive(robot, q_ref)
-    inertia = joint_inertia(robot, q_ref if controller.schedule == "path" else q_ref[:1], tool_mass=m,
-                            q_p=qp_ref if controller.schedule == "path" else qp_ref[:1])
+    along = controller.schedule == "path" and not controller.computed_torque and controller.bandwidth_hz is not None
+    qp_ref = rigid_passive(robot, q_ref if along else q_ref[:1])
+    inertia = joint_inertia(robot, q_ref if along else q_ref[:1], tool_mass=m, q_p=qp_ref)
     inertia = inertia + np.diag(jr)[None]
     if inertia.shape[0] == 1:
         inertia = np.broadcast_to(inertia, (t.size, 2, 2))

@@ -991,6 +991,7 @@ static PyObject *direct_step(PyObject *self, PyObject *args)
     Servo sv = {dp[9], dp[10], {0.0, 0.0}, {dp[16], dp[17]}, 1, (int)ip[3], (int)ip[4], {0, 0}};
     double held[2] = {0.0, 0.0}, qpw[8], scale_a = 1e-3, scale_e = 1e-3;
     long long jsamp = 0;
+    double e_h = -1.0, E[4 * MAXK * 4 * MAXK];
     /* the torque at node k from the held command */
 #define TORQUE_AT(k) do { \
         for (int i_ = 0; i_ < 2; i_++) { \
@@ -1059,13 +1060,13 @@ static PyObject *direct_step(PyObject *self, PyObject *args)
             if (c) { code = c; break; }
             if (rigid_one(L, ni, mt, g0, g1, has_g, stol, Mc, qe_, qde_, qpw, M, Hs, J, gam, qdp, A, B)) { code = 1; break; }
             M[0] += jr0; M[ni + 1] += jr1;
-            for (int i = 0; i < ni; i++)
-                for (int j = 0; j < ni; j++) {
-                    double e_ = 0.0;
-                    if (i >= 2 && j >= 2)
-                        e_ = cx * Kx[(i - 2) * ne + j - 2] + (czero ? 0.0 : cv * Cx[(i - 2) * ne + j - 2]);
-                    S0[i * ni + j] = M[i * ni + j] + e_;
-                }
+            if (hk != e_h) {   /* E = beta h^2 K + gamma h C of this step length */
+                for (int i = 0; i < ne * ne; i++) E[i] = cx * Kx[i] + (czero ? 0.0 : cv * Cx[i]);
+                e_h = hk;
+            }
+            memcpy(S0, M, sizeof(double) * nn);
+            for (int i = 0; i < ne; i++)
+                for (int j = 0; j < ne; j++) S0[(2 + i) * ni + 2 + j] += E[i * ne + j];
             for (int i = 0; i < ni; i++) r[i] = -Hs[i];
             r[0] += TAU[4 * (k + 1) + 2]; r[1] += TAU[4 * (k + 1) + 3];
             for (int i = 0; i < ne; i++) r[2 + i] -= fe[i];
