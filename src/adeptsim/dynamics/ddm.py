@@ -28,8 +28,9 @@ Solution of the implicit equations: the compiled stepping
 For the linearised formulation (the default) with the compiled engine built, the steps are
 solved one at a time by :func:`~adeptsim.dynamics.stepping.step_direct` (``_engine.c``,
 ``direct_step``): the same Newmark equations, ``M*``, ``H*`` at the end-of-step state, solved
-by a per-step fixed point accepted at the same tolerance ``tol`` (two sweeps per step), at about
-the cost of one inverse-model run instead of 25-45 times it.  The two solutions of the implicit
+by a per-step fixed point accepted at the same tolerance ``tol`` (two sweeps per step), at 1.2-1.6
+times the cost of the perfect-controller simulation of the same cycle instead of 25-45 times it
+(``bench/bench_simulate.py``).  The two solutions of the implicit
 equations agree within that tolerance: on thesis sets 1 and 2 driven by the inverse model's
 torques, ``q_a`` within 3e-13 rad, ``q_e`` within 1e-17 m, ``X`` within 1e-13 m and the
 accelerations within 1e-8 of their peak (set 2: ``qdd_a`` 3e-7 of 210 rad/s^2, ``qdd_e`` 3e-8

@@ -185,7 +185,13 @@ def step_direct(
         raise InputError("forcing", f"expected shape ({n}, 2), got {F.shape}")
     if n < 1 or np.any(np.diff(ta) < 0):
         raise InputError("t", "time nodes must be non-decreasing")
-    qa0, qda0, qe0, qde0 = (np.asarray(s, dtype=float).ravel() for s in state0)
+    try:
+        qa0, qda0, qe0, qde0 = (np.asarray(s, dtype=float).ravel() for s in state0)
+    except (TypeError, ValueError):
+        raise InputError("state0", "expected (q_a, qd_a, q_e, qd_e)") from None
+    if (qa0.size, qda0.size, qe0.size, qde0.size) != (2, 2, ne, ne) or not all(
+            np.all(np.isfinite(v)) for v in (qa0, qda0, qe0, qde0)):
+        raise InputError("state0", f"expected finite q_a (2,), qd_a (2,), q_e ({ne},), qd_e ({ne},)")
     sv = servo if servo is not None else _open_servo(n)
     tmax = np.full(2, np.inf) if max_torque is None else np.asarray(max_torque, dtype=float).reshape(2)
     if not np.all(tmax > 0):
