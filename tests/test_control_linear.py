@@ -18,8 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from adeptsim.control import ServoLoop, make_controller, track
-from adeptsim.control import linear
+from adeptsim.control import ServoLoop, linear, make_controller, track
 from adeptsim.control.track import pose_step_response
 from adeptsim.dynamics.simulate import rigid_motion, simulate_cycle
 from adeptsim.model import modal

@@ -223,9 +223,9 @@ def track(
     info = {"controller": controller.name, "bandwidth_hz": controller.bandwidth_hz,
             "damping_ratio_loop": controller.damping_ratio, "schedule": controller.schedule,
             "servo_rate_hz": float(loop.rate_hz), "delay_samples": int(loop.delay),
-            "counts_per_rev": loop.counts_per_rev, "rotor_inertia_kg_m2": jr.tolist(), "max_torque_nm": None if loop.max_torque is None
-            else [float(x) for x in loop.max_torque], "feedforward": feedforward if isinstance(feedforward, str)
-            else "series", "hold_feedforward": bool(loop.hold_feedforward), "status": status,
+            "counts_per_rev": loop.counts_per_rev, "rotor_inertia_kg_m2": jr.tolist(),
+            "max_torque_nm": None if loop.max_torque is None else [float(x) for x in loop.max_torque],
+            "feedforward": feedforward if isinstance(feedforward, str) else "series", "hold_feedforward": bool(loop.hold_feedforward), "status": status,
             "mean_sweeps": float(np.mean(st.sweeps[1:nk])) if nk > 1 else 0.0}
     return TrackResult(
         t=t[sl].copy(), q_a=st.q_a[sl], qd_a=st.qd_a[sl], q_e=st.q_e[sl], qd_e=st.qd_e[sl], q_ref=q_ref[sl].copy(),
@@ -256,9 +256,13 @@ def pose_step_response(
     g = np.asarray(gravity, dtype=float)
     q0 = np.asarray(q_a, dtype=float).reshape(2)
     Ts = loop.period
-    sub = max(1, int(np.ceil(Ts / min(5e-5, Ts / 10.0)))) if dt is None else int(round(Ts / number(dt, "dt", "s")))
-    if sub < 1 or abs(sub * (Ts / sub) - Ts) > 1e-12 * Ts:
-        raise InputError("dt", f"dt must divide the servo period {Ts:.6g} s")
+    if dt is None:
+        sub = max(1, int(np.ceil(Ts / min(5e-5, Ts / 10.0))))
+    else:
+        h = number(dt, "dt", "s")
+        sub = round(Ts / h)
+        if sub < 1 or abs(sub * h - Ts) > 1e-9 * Ts:
+            raise InputError("dt", f"dt = {dt!r} s; allowed: the servo period {Ts:.6g} s divided by 1, 2, 3, ...")
     n_s = int(np.floor(duration / Ts)) + 1
     n = (n_s - 1) * sub + 1
     t = np.arange(n) * (Ts / sub)
