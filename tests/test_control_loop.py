@@ -95,3 +95,26 @@ def test_an_encoder_leaves_the_joints_within_half_a_count_at_rest():
         assert np.all(hold[counts] <= half + hold[None])
         assert np.max(hold[counts]) > 10 * np.max(hold[None])      # the quantisation shows
     assert np.max(hold[2 ** 12]) > np.max(hold[2 ** 16])
+
+
+def test_a_design_pose_sets_the_gains_of_the_run_and_of_the_analysis():
+    from adeptsim.control import linear
+
+    case, robot, traj, ref = _ref()
+    other = ref.q_a[4000]                      # mid-path
+    at_pick = make_controller("pd", bandwidth_hz=10.0)
+    at_other = make_controller("pd", bandwidth_hz=10.0, pose=tuple(other))
+    loop = ServoLoop(rate_hz=2000.0, rotor_inertia=(0.05, 0.05))
+    a = linear.analyse(robot, ref.q_a[0], at_other, loop, payload=case.payload, gravity=case.gravity)
+    b = linear.analyse(robot, ref.q_a[0], at_pick, loop, payload=case.payload, gravity=case.gravity)
+    m_other = joint_inertia(robot, other[None], tool_mass=case.payload)[0] + 0.05 * np.eye(2)
+    assert np.allclose(np.diag(a.gains[0]), np.diag(m_other) * (2 * np.pi * 10.0) ** 2, rtol=1e-12)
+    assert not np.allclose(a.gains[0], b.gains[0], rtol=1e-3)
+    r = track(robot, traj, at_other, loop, payload=case.payload, gravity=case.gravity, reference=ref,
+              feedforward="rigid")
+    r0 = track(robot, traj, at_pick, loop, payload=case.payload, gravity=case.gravity, reference=ref,
+               feedforward="rigid")
+    assert r.stable and r0.stable and not np.allclose(r.tau, r0.tau)
+    with pytest.raises(InputError) as exc:
+        make_controller("pd", bandwidth_hz=10.0, pose=(0.1,))
+    assert exc.value.field == "pose"

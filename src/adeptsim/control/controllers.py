@@ -10,9 +10,9 @@ the joint error ``e = q_ref - q_m`` and its rate (:mod:`adeptsim.control.loop`).
   error through the rigid reduced mass of the current configuration, gains per unit mass.
 
 Gains: ``bandwidth_hz`` and ``damping_ratio`` of the rigid joint loop
-(:func:`~adeptsim.control.gains.pole_gains`), with the rigid inertia at the first reference
-node (``schedule="pose"``, the pick pose of a cycle) or at every reference node
-(``schedule="path"``); or explicit ``kp``, ``kd`` (``ki``) per motor [N m/rad, N m s/rad,
+(:func:`~adeptsim.control.gains.pole_gains`), with the rigid inertia at the design ``pose``
+(actuated angles; default the first reference node, the pick pose of a cycle;
+``schedule="pose"``) or at every reference node (``schedule="path"``); or explicit ``kp``, ``kd`` (``ki``) per motor [N m/rad, N m s/rad,
 N m/(rad s)]; per unit mass for ``computed_torque`` [1/s^2, 1/s, 1/s^3].
 """
 
@@ -58,6 +58,7 @@ class Controller:
     ki: tuple | None = None
     integral_ratio: float = 0.25
     schedule: str = "pose"
+    pose: tuple | None = None
 
     def __post_init__(self):
         explicit = self.kp is not None or self.kd is not None or self.ki is not None
@@ -77,6 +78,12 @@ class Controller:
             _pair(self.kp, "kp"), _pair(self.kd, "kd"), _pair(self.ki, "ki")
         if self.schedule not in SCHEDULES:
             raise InputError("schedule", f"schedule = {self.schedule!r}; allowed: {', '.join(SCHEDULES)}")
+        if self.pose is not None:
+            p = np.asarray(self.pose, dtype=float).reshape(-1)
+            if p.size != 2 or not np.all(np.isfinite(p)):
+                raise InputError("pose", f"pose = {self.pose!r}; allowed: the actuated angles (q11, q21) [rad]")
+            if self.schedule == "path":
+                raise InputError("pose", "a design pose goes with schedule='pose'")
 
     def gains(self, inertia) -> np.ndarray:
         """``(n, 3, 2, 2)`` gains at the nodes whose rigid reduced mass is ``inertia (n, 2, 2)``

@@ -170,8 +170,9 @@ class LoopAnalysis:
     """Result of :func:`analyse` at one pose (module docstring).
 
     plant : :class:`Plant`; rate_hz, delay; gains : ``(3, 2, 2)`` ``K_p, K_d, K_i`` applied
-    (computed torque: multiplied by the joint inertia); controller, plant_d : discrete systems;
-    loop : per motor the loop gain ``L_i`` (discrete); gain_margin_db, phase_margin_deg,
+    (computed torque: multiplied by the joint inertia); controller, plant_d : discrete systems
+    (``e -> u`` with the delay; ``tau -> (q_a, X)``); open_loop : the loop broken at both motors'
+    inputs, ``u -> controller output`` (2 x 2); loop : per motor the loop gain ``L_i`` (discrete); gain_margin_db, phase_margin_deg,
     gain_crossover_hz, phase_crossover_hz : ``(2,)`` per motor (``inf`` where a loop has no
     crossover); stability_margin : ``(2,)`` the least distance of ``L_i`` to -1 (``1 / max |S|``);
     closed_loop : discrete system ``q_ref (2) -> (q_a, X) (4)``; poles : its poles
@@ -185,6 +186,7 @@ class LoopAnalysis:
     gains: np.ndarray
     controller: object
     plant_d: object
+    open_loop: object
     loop: list
     gain_margin_db: np.ndarray
     phase_margin_deg: np.ndarray
@@ -219,13 +221,16 @@ def analyse(robot, q_a, controller: Controller, loop: ServoLoop, *, payload: flo
             damping_ratio: float = 0.0, damping=None, n_modes: int | None = None, gains=None) -> LoopAnalysis:
     """The sampled loop at the actuated angles ``q_a (2,)`` [rad] (module docstring).
 
-    ``gains``: explicit ``(3, 2, 2)`` gain matrices instead of the controller's at this pose."""
+    The controller's gains are designed at its ``pose`` if it has one, else at this pose (what
+    :func:`~adeptsim.control.track.track` uses at the pick pose, or along the path when
+    scheduled); ``gains``: explicit ``(3, 2, 2)`` gain matrices instead."""
     ctl = _control()
     P = plant(robot, q_a, payload=payload, gravity=gravity, damping_ratio=damping_ratio, damping=damping,
               rotor_inertia=loop.rotor, n_modes=n_modes)
     T = loop.period
     if gains is None:
-        inertia = joint_inertia(robot, P.q_a[None, :], tool_mass=payload) + np.diag(loop.rotor)[None]
+        design = P.q_a if controller.pose is None else np.asarray(controller.pose, dtype=float).reshape(2)
+        inertia = joint_inertia(robot, design[None, :], tool_mass=payload) + np.diag(loop.rotor)[None]
         G = controller.gains(inertia)[0]
     else:
         G = np.asarray(gains, dtype=float).reshape(3, 2, 2)
@@ -258,7 +263,7 @@ def analyse(robot, q_a, controller: Controller, loop: ServoLoop, *, payload: flo
     zeta = np.where(np.abs(s) > 0, -s.real / np.maximum(np.abs(s), 1e-300), 1.0)
     rho = float(np.max(np.abs(z))) if z.size else 0.0
     return LoopAnalysis(plant=P, rate_hz=float(loop.rate_hz), delay=int(loop.delay), gains=G, controller=K,
-                        plant_d=Pd, loop=loops, gain_margin_db=gm, phase_margin_deg=pm, gain_crossover_hz=wg,
+                        plant_d=Pd, open_loop=Lmimo, loop=loops, gain_margin_db=gm, phase_margin_deg=pm, gain_crossover_hz=wg,
                         phase_crossover_hz=wp, stability_margin=sm, closed_loop=CL, poles=z, pole_hz=hz, pole_damping=zeta,
                         stable=bool(rho < 1.0 - 1e-12), spectral_radius=rho,
                         info={"controller": controller.name, "n_modes": int(P.frequencies_hz.size)})

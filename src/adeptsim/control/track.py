@@ -180,7 +180,10 @@ def track(
         ff = ff + ref.qdd_a * jr[None, :]          # the rotors follow the plan too
     along = controller.schedule == "path" and not controller.computed_torque and controller.bandwidth_hz is not None
     qp_ref = rigid_passive(robot, q_ref if along else q_ref[:1])
-    inertia = joint_inertia(robot, q_ref if along else q_ref[:1], tool_mass=m, q_p=qp_ref)
+    if controller.pose is not None and not along:
+        inertia = joint_inertia(robot, np.asarray(controller.pose, dtype=float).reshape(1, 2), tool_mass=m)
+    else:
+        inertia = joint_inertia(robot, q_ref if along else q_ref[:1], tool_mass=m, q_p=qp_ref)
     inertia = inertia + np.diag(jr)[None]
     if inertia.shape[0] == 1:
         inertia = np.broadcast_to(inertia, (t.size, 2, 2))
