@@ -58,7 +58,7 @@ VARIANTS = {
 
 def run(overrides: list[str]) -> dict:
     from adeptsim.dynamics.simulate import simulate_cycle
-    from adeptsim.spec_loading import load_case
+    from adeptsim.spec.loading import load_case
     from adeptsim.stages.common import build_law, build_path
     from adeptsim.trajectory import sample_trajectory
 

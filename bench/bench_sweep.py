@@ -78,7 +78,7 @@ def speed(folder: Path, n_payload: int, n_tf: int, repeat: int = 1, keep: bool =
     process waits for a core that other jobs hold, so they show per-case overhead on a loaded
     machine, which wall times do not."""
     from adeptsim.study.sweep import run_sweep
-    from adeptsim.study.sweep_spec import load_sweep
+    from adeptsim.study.sweep import read_sweep as load_sweep
     from adeptsim.study.sweep_table import read_rows
 
     grid = {"payload": [round(float(v), 3) for v in np.linspace(0.1, 6.0, n_payload)],
@@ -178,7 +178,7 @@ def reference_loop(sweep_path: Path, out_root: Path, part: str = "0/1") -> None:
     from adeptsim.study.evaluate import evaluate
     from adeptsim.study.sweep import by_upstream, check_case
     from adeptsim.study.sweep_cluster import preload
-    from adeptsim.study.sweep_spec import load_sweep
+    from adeptsim.study.sweep import read_sweep as load_sweep
 
     sweep = load_sweep(sweep_path)
     preload(sweep.stage)
@@ -208,7 +208,7 @@ def _disk_bytes(root: Path) -> int:
 
 def memory(folder: Path, n_cases: int, stages: list[str]) -> None:
     from adeptsim.study.sweep import run_sweep
-    from adeptsim.study.sweep_spec import load_sweep
+    from adeptsim.study.sweep import read_sweep as load_sweep
     from adeptsim.study.sweep_table import read_h5, read_rows
 
     b = 25 if n_cases % 25 == 0 else int(np.sqrt(n_cases))  # 1000 = 40 x 25, 100 = 4 x 25

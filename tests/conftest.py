@@ -34,6 +34,7 @@ def runner():
 def counts(monkeypatch):
     """How many times each stage function runs: the registered functions wrapped (and the
     in-process API's memory cache emptied before and after, so that every run is counted)."""
+    import functools
     from collections import Counter
     from dataclasses import replace
 
@@ -45,6 +46,7 @@ def counts(monkeypatch):
     for name in ("path", "profile", "ik", "modal", "simulate", "workspace"):
         st = pipeline.STAGES[name]
 
+        @functools.wraps(st.run)  # the stage's options are its run's keyword-only parameters
         def counted(*a, _fn=st.run, _name=name, **k):
             n[_name] += 1
             return _fn(*a, **k)

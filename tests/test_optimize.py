@@ -16,7 +16,16 @@ from adeptsim.errors import InputError
 from adeptsim.spec import Case, load_case
 from adeptsim.study import optimize as opt
 from adeptsim.study.optimize_results import THESIS_LAWS, THESIS_PATHS, front, thesis_designs
-from adeptsim.study.optimize_space import check_space, overrides_of, resolve_key, sample
+from adeptsim.spec.space import check_space as _check_space, resolve_key as _resolve_key
+from adeptsim.study.optimize_space import overrides_of, sample
+
+
+def check_space(space):
+    return _check_space(space, Case)
+
+
+def resolve_key(key):
+    return _resolve_key(key, Case)
 
 CASE = str(Path(__file__).resolve().parents[1] / "cases" / "optimize" / "adept_6kg.yaml")
 

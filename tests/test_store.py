@@ -11,7 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
-from adeptsim import pipeline
+from adeptsim import pipeline, store
 from adeptsim.artifacts import read_artifact
 from adeptsim.spec import load_case
 from adeptsim.study.evaluate import clear_cache, evaluate, resolve_case
@@ -74,7 +74,7 @@ def test_read_back_false_returns_what_reading_the_view_returns(workdir):
     case = load_case(SET2, ["payload=0.7"])
     base = load_case(SET2)
     for read_back in (True, False, False):  # computed, then up to date
-        art = pipeline.run_stage("ik", case, root=workdir / "outputs",
+        art = store.run_stage("ik", case, root=workdir / "outputs",
                                  folder=pipeline.case_folder(case, workdir / "outputs", base), read_back=read_back)
         ref = read_artifact(art.path, "ik")
         assert art.path == ref.path and art.json == ref.json and art.input_hash == ref.input_hash

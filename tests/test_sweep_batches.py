@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from adeptsim.study.sweep import Batches, by_upstream, check_case, group_runs
-from adeptsim.study.sweep_spec import load_sweep
+from adeptsim.study.sweep import read_sweep as load_sweep
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -125,7 +125,7 @@ def test_a_dead_workers_case_is_run_again(workdir):
     worker and the row is ok.  A case that leaves the workspace fails on its worker and
     is recorded with its message."""
     from adeptsim.study.sweep import run_sweep
-    from adeptsim.study.sweep_spec import load_sweep
+    from adeptsim.study.sweep import read_sweep as load_sweep
 
     import test_sweep_helpers
 
@@ -150,7 +150,7 @@ def test_a_case_that_always_kills_its_worker_fails_alone_not_its_batch(workdir):
     # would otherwise take the whole 'distributed' section with it when it ends)
 
     from adeptsim.study.sweep import run_sweep
-    from adeptsim.study.sweep_spec import load_sweep
+    from adeptsim.study.sweep import read_sweep as load_sweep
 
     import test_sweep_helpers
 

@@ -11,7 +11,8 @@ import yaml
 
 from adeptsim.errors import InputError
 from adeptsim.spec import parse_override
-from adeptsim.study.sweep_spec import check_key, load_sweep
+from adeptsim.spec.sweep import check_key
+from adeptsim.study.sweep import read_sweep as load_sweep
 
 REPO = Path(__file__).resolve().parents[1]
 SET2 = str(REPO / "cases" / "thesis" / "set2.yaml")

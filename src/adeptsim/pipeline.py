@@ -13,13 +13,13 @@ read reuses that stage's artefact.  Adding a stage is one module and one ``regis
 
 from __future__ import annotations
 
-import hashlib
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Callable
 
-from .artifacts import SCHEMA_VERSION, StageResult, jsonable
+from .artifacts import SCHEMA_VERSION, StageResult
+from .canonical import digest, jsonable
+from .errors import InputError
 from .spec import Case
 
 StageFn = Callable[..., StageResult]
@@ -108,9 +108,44 @@ def register(name: str, sections: tuple[str, ...], upstream: tuple[str, ...] = (
     return deco
 
 
-def _hash(obj: Any) -> str:
-    text = json.dumps(jsonable(obj), sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+# ---- options ----------------------------------------------------------------------------------
+
+#: Keyword arguments of a stage's ``run`` that follow a run (a progress bar, a log) and change
+#: nothing in its result: no options of the stage.
+RUN_OPTIONS = ("progress", "log")
+#: Options of a command that select another stage: ``adeptsim ik --workspace`` (``workspace``
+#: in a sweep's or ``evaluate``'s options) is the ``workspace`` stage.
+STAGE_SWITCHES = {"ik": ("workspace", "workspace")}
+
+
+def options_of(stage: str) -> tuple[str, ...]:
+    """The options of ``stage``: the keyword-only parameters of its ``run`` (the one
+    declaration; every command's flags, ``evaluate`` and a sweep's ``options`` take these)."""
+    import inspect
+
+    params = inspect.signature(STAGES[stage].run).parameters.values()
+    return tuple(p.name for p in params if p.kind is p.KEYWORD_ONLY and p.name not in RUN_OPTIONS)
+
+
+def stage_options(stage: str, options: dict | None) -> tuple[str, dict]:
+    """The registered stage and its options for ``stage`` and the command-like ``options``
+    (``ik`` with ``workspace=True`` is the ``workspace`` stage); options left at None or
+    False are dropped (their defaults).  Raises :class:`InputError` (field ``stage`` or
+    ``options``)."""
+    if stage not in STAGES:
+        raise InputError("stage", f"unknown stage '{stage}'; allowed: {', '.join(sorted(STAGES))}")
+    if options is not None and not isinstance(options, dict):
+        raise InputError("options", f"a mapping of the stage's options, got {type(options).__name__}")
+    opts = dict(options or {})
+    switch = STAGE_SWITCHES.get(stage)
+    if switch is not None and opts.pop(switch[0], False):
+        stage = switch[1]
+    allowed = options_of(stage)
+    unknown = sorted(set(opts) - set(allowed) - ({switch[0]} if switch else set()))
+    if unknown:
+        shown = ", ".join(allowed + ((switch[0],) if switch else ())) or "none"
+        raise InputError("options", f"unknown option(s) {', '.join(unknown)} for stage '{stage}'; allowed: {shown}")
+    return stage, {k: v for k, v in opts.items() if v is not None and v is not False}
 
 
 # ---- identity ------------------------------------------------------------------------------------
@@ -139,17 +174,13 @@ def identity(stage: str, case: Case, options: dict | None = None) -> str:
     """Hash (16 hex) of the inputs ``stage`` reads: its case sections, its options that change
     the result and its upstream artefacts' identities (upstream stages run with their defaults)."""
     st = STAGES[stage]
-    return _hash({
+    return digest({
         "stage": stage,
         "schema_version": SCHEMA_VERSION,
         "sections": case.section_hash(sections_of(stage, case)),
         "options": option_key(stage, case, options),
         "upstream": {u: identity(u, case) for u in upstream_of(stage, options)},
     })
-
-
-#: Kept for readers of older code: the identity is what ``input_hash`` records.
-input_hash = identity
 
 
 # ---- layout --------------------------------------------------------------------------------------
@@ -180,7 +211,7 @@ def view_name(stage: str, case: Case, options: dict | None = None) -> str:
     key = option_key(stage, case, options)
     if key == option_key(stage, case, {}):
         return f"{stage}.h5"
-    suffix = st.variant(key) if st.variant else _hash(key)[:8]
+    suffix = st.variant(key) if st.variant else digest(key, 8)
     return f"{stage}-{suffix}.h5"
 
 
@@ -200,8 +231,3 @@ def cached_stages() -> set[str]:
     """Stages whose results other stages read (worth keeping in memory across cases)."""
     ups = {u for st in STAGES.values() for u in st.upstream}
     return ups | {u for st in STAGES.values() for us in st.option_upstream.values() for u in us}
-
-
-# ---- running (in adeptsim.store; re-exported here) --------------------------------------------------
-
-from .store import RUN_OPTIONS, Context, check_artifact, guard_target, obtain, run_for_cli, run_stage  # noqa: E402,F401

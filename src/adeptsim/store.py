@@ -28,9 +28,9 @@ from typing import Any, Callable
 from .artifacts import (Artifact, memory_artifact, peek_attrs, peek_case_yaml, read_artifact, restamp_case,
                         write_artifact)
 from .errors import ArtifactError
-from .pipeline import (STAGES, STORE, case_folder, cached_stages, identity, in_store, option_key, sections_of,
-                       store_path, upstream_of, view_name)
-from .spec import Case
+from .pipeline import (RUN_OPTIONS, STAGES, STORE, case_folder, cached_stages, identity, in_store, option_key,
+                       sections_of, store_path, upstream_of, view_name)
+from .spec import Case, load_case
 
 
 @dataclass
@@ -336,18 +336,12 @@ def run_stage(stage: str, case: Case, *, root: Path = Path("outputs"), folder: P
     return replace(art, path=target, case_hash=shown["case_hash"], case_yaml=peek_case_yaml(target))
 
 
-#: Keyword arguments of a stage call that do not change its result (never in the identity).
-RUN_OPTIONS = ("progress", "log")
-
-
 def run_for_cli(stage: str, case_file: Path, sets: list[str], output: Path | None,
                 explicit: dict[str, Path] | None = None, log: Callable[[str], None] | None = None,
                 root: Path = Path("outputs"), **options: Any) -> Artifact:
     """The body of a stage command: load the case (with ``--set`` overrides), run the stage
     into its case folder (``<root>/<name>``, or ``<root>/<name>-<hash>`` when the overrides
     change the case) or to ``output``; the artefact returned has the path shown."""
-    from .spec import load_case
-
     case = load_case(case_file, sets)
     base = load_case(case_file) if sets else case
     run_opts = {k: options.pop(k) for k in RUN_OPTIONS if k in options}

@@ -118,7 +118,7 @@ def emit(result_json: dict[str, Any], as_json: bool, target: Path) -> None:
 def run_stage_cli(stage: str, case_file: Path, sets: list[str] | None, output: Path | None,
                   as_json: bool, explicit: dict[str, Path] | None = None, **options: Any) -> None:
     """Shared body of every stage subcommand."""
-    from ..pipeline import run_for_cli
+    from ..store import run_for_cli
 
     with user_errors(case_file, sets):
         _guards.check_outputs(output)

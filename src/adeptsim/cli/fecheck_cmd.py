@@ -70,7 +70,7 @@ def fecheck_cmd(
             run_stage_cli("fecheck", case, set_, output, as_json, points=points, n_elements=elements,
                           tool_mass=tool_mass)
             return
-        from ..pipeline import run_for_cli
+        from ..store import run_for_cli
 
         with user_errors(case):
             art = run_for_cli("fecheck", case, set_ or [], output, None, log=log, points=points,

@@ -62,10 +62,10 @@ def sweep_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object with the sweep's summary on stdout")] = False,
 ) -> None:
     """Evaluate every case of a sweep on a Dask cluster; one table (sweep.csv, sweep.h5) of keys and metrics."""
-    from ..study.sweep_spec import load_sweep
+    from ..study.sweep import read_sweep
 
     with user_errors(sweep_file):
-        sweep = load_sweep(sweep_file)
+        sweep = read_sweep(sweep_file)
         if workers is not None and scheduler:
             from ..errors import InputError
 

@@ -138,7 +138,7 @@ def draw_history(case, res, refs):
 
 def _residual(data: dict):
     """(t - t_f [s], |X - X_static| [m]) of a design, simulated in memory."""
-    from ..pipeline import Context, obtain
+    from ..store import Context, obtain
     from ..spec import Case
 
     case = Case.model_validate(data)
@@ -152,10 +152,11 @@ def _residual(data: dict):
 def shaper_counterpart(case, params: dict) -> tuple[dict | None, str]:
     """The best design's counterpart for the residual figure: without its shaper when it has
     one, else with the first shaper the schema offers; (None, why) if the schema has none."""
-    from ..study.optimize_space import _leaf_kind, resolve_key
+    from ..spec import Case
+    from ..spec.space import _leaf_kind, resolve_key
 
     try:
-        field = resolve_key("profile.shaper.type")
+        field = resolve_key("profile.shaper.type", Case)
     except ValueError:
         return None, "this schema has no profile.shaper"
     kinds = [v for v in _leaf_kind(field.annotation)[1] if v not in (None, "none")]

@@ -47,7 +47,7 @@ def metric_label(name: str) -> str:
 def key_label(key: str) -> str:
     """A dotted case key with the unit its schema description gives (``payload [kg]``)."""
     from ..spec import Case
-    from ..study.sweep_spec import _model_of
+    from ..spec.sweep import _model_of
 
     model, info = Case, None
     for part in key.split("."):

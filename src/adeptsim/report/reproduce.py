@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from ..pipeline import STAGES, case_folder, run_stage
+from ..pipeline import STAGES, case_folder
+from ..store import run_stage
 from ..spec import load_case
 
 PATHS = {

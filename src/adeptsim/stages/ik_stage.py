@@ -93,7 +93,7 @@ def workspace_key(case: Case, o: dict) -> dict:
 
 
 @register("workspace", sections=GEOMETRY, key=workspace_key, variant=lambda key: f"grid{key['grid']}")
-def run_workspace(case: Case, upstream: dict, grid: int = WORKSPACE_GRID) -> StageResult:
+def run_workspace(case: Case, upstream: dict, *, grid: int = WORKSPACE_GRID) -> StageResult:
     robot = case.robot.to_core()
     reach = robot.proximal.length + robot.distal.length
     a = robot.base_offset

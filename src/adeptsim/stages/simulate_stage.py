@@ -26,6 +26,8 @@ def simulate_key(case: Case, o: dict) -> dict:
     for flag in ("nonlinear", "direct"):
         if not isinstance(o.get(flag, False), (bool, np.bool_)):
             raise InputError(f"--{flag}", f"a flag: true or false, got {o[flag]!r}")
+    if o.get("torques") is not None and not o.get("direct"):
+        raise InputError("--torques", "applies only with --direct")
     key = {"formulation": "nonlinear" if o.get("nonlinear") else "linearised", "direct": bool(o.get("direct"))}
     if key["direct"] and o.get("torques") is not None:
         key["torques_sha256"] = file_digest(o["torques"])

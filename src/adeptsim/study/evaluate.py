@@ -18,23 +18,20 @@ share a path and a law (other payloads, damping, stiffness) compute them once.
 
 from __future__ import annotations
 
+import re
 from collections import OrderedDict
 from pathlib import Path
 from typing import Any, Iterable
 
-from ..errors import AdeptError, ArtifactError, InputError
+from pydantic import ValidationError
+
+from .. import spec
+from ..canonical import jsonable
+from ..errors import AdeptError, ArtifactError, InputError, os_error_message
+from ..spec.loading import format_validation_error
 
 __all__ = ["evaluate", "evaluate_many", "clear_cache", "resolve_case", "stage_options"]
 
-#: Options each stage accepts (the CLI's flags, by their Python names).
-OPTIONS = {
-    "path": (),
-    "profile": (),
-    "ik": ("workspace", "grid"),
-    "workspace": ("grid",),
-    "modal": ("points", "tool_mass", "load", "grid", "along"),
-    "simulate": ("nonlinear", "direct", "torques"),
-}
 #: Memory budget of the cache of results [bytes] (a set-2 simulation is about 10 MB).
 CACHE_BYTES = 512 * 2**20
 
@@ -82,8 +79,6 @@ def clear_cache() -> None:
 def _field_of(text: str, head: str) -> str:
     """The first field a one-line message of ``spec`` names after its source ``head``
     (``HEAD[ (--set ...)]: FIELD: what is wrong``), or ""."""
-    import re
-
     if not text.startswith(head):
         return ""
     m = re.match(r"^(?: \(.*?\))?: (--?[A-Za-z][\w-]*|[A-Za-z_][\w.\[\]]*): ", text[len(head):])
@@ -92,16 +87,11 @@ def _field_of(text: str, head: str) -> str:
 
 def _validate(data: dict, source: str, overrides: list[str]):
     """``spec.Case`` of ``data``; an :class:`InputError` whose ``.field`` is the first field at fault."""
-    from pydantic import ValidationError
-
-    from .. import spec
-
     try:
         return spec.Case.model_validate(data)
     except ValidationError as exc:
-        fmt = getattr(spec, "_format_validation_error", None)
         loc = ".".join(str(p) for p in exc.errors()[0]["loc"])
-        msg = fmt(source, overrides, exc) if fmt else f"{source}: {loc}: {exc.errors()[0]['msg']}"
+        msg = format_validation_error(source, overrides, exc)
         err = InputError("", msg)
         err.field = _field_of(msg, source) or loc
         raise err from None
@@ -109,8 +99,6 @@ def _validate(data: dict, source: str, overrides: list[str]):
 
 def _load(path: str | Path, overrides: list[str]):
     """``spec.load_case`` with the field at fault in ``.field`` of its :class:`InputError`."""
-    from .. import spec
-
     try:
         return spec.load_case(path, overrides)
     except InputError as exc:
@@ -122,8 +110,6 @@ def _load(path: str | Path, overrides: list[str]):
 def resolve_case(case: Any, overrides: list[str] | None = None):
     """``(case, base)``: the validated case with ``overrides`` applied, and the case without them
     (``base`` decides the case folder: equal to it -> ``<name>``, else ``<name>-<hash>``)."""
-    from .. import spec
-
     overrides = list(overrides or [])
     if isinstance(overrides, str) or not all(isinstance(o, str) for o in overrides):
         raise InputError("overrides", "a list of 'dotted.key=value' strings, like --set")
@@ -144,66 +130,22 @@ def resolve_case(case: Any, overrides: list[str] | None = None):
     raise InputError("case", f"a spec.Case, a YAML path or a dict of case data, got {type(case).__name__}")
 
 
-def _registered_options(stage: str) -> tuple[str, ...] | None:
-    """The keyword options of another registered stage (e.g. ``shape``, ``fecheck``), or None."""
-    import inspect
-
-    from .. import pipeline
-
-    try:
-        fn = pipeline.STAGES[stage].run
-    except KeyError:
-        return None
-    params = inspect.signature(fn).parameters.values()
-    return tuple(p.name for p in params if p.kind is p.KEYWORD_ONLY and p.name not in pipeline.RUN_OPTIONS)
-
-
-def stage_options(stage: str, options: dict | None) -> tuple[str, dict]:
-    """The registered stage and its keyword options for ``stage`` and the CLI-like ``options``
-    (``ik`` with ``workspace=True`` is the ``workspace`` stage)."""
-    allowed = OPTIONS.get(stage)
-    if allowed is None:
-        allowed = _registered_options(stage)
-    if allowed is None:
-        raise InputError("stage", f"unknown stage '{stage}'; allowed: {', '.join(OPTIONS)} (and registered stages)")
-    if options is not None and not isinstance(options, dict):
-        raise InputError("options", f"a mapping of the stage's options, got {type(options).__name__}")
-    opts = dict(options or {})
-    unknown = sorted(set(opts) - set(allowed))
-    if unknown:
-        allowed = ", ".join(allowed) or "none"
-        raise InputError("options", f"unknown option(s) {', '.join(unknown)} for stage '{stage}'; allowed: {allowed}")
-    if stage == "ik":
-        if opts.pop("workspace", False):
-            return "workspace", opts
-        if opts.get("grid") is not None:
-            raise InputError("options", "grid applies to ik only with workspace=True")
-        opts.pop("grid", None)
-    if stage == "simulate":
-        if opts.get("torques") is not None and not opts.get("direct"):
-            raise InputError("--torques", "applies only with --direct")
-    return stage, {k: v for k, v in opts.items() if v is not None and v is not False}
-
-
 def _evaluate(case: Any, overrides, stage: str, options, write: bool, out_root, link_views: bool = False) -> dict:
-    from .. import pipeline
-    from ..artifacts import jsonable
+    from .. import pipeline, store  # the stages and h5py: imported when a case runs (a light import)
 
     c, base = resolve_case(case, overrides)
-    st, opts = stage_options(stage, options)
+    st, opts = pipeline.stage_options(stage, options)
     pipeline.identity(st, c, opts)  # checks the options before anything runs
     if not write:
-        ctx = pipeline.Context(write=False, cache=_CACHE)
-        art = pipeline.obtain(st, c, ctx, opts)
+        ctx = store.Context(write=False, cache=_CACHE)
+        art = store.obtain(st, c, ctx, opts)
         return jsonable(art.json)
     root = Path(out_root)
     folder = pipeline.case_folder(c, root, base)
     try:
-        art = pipeline.run_stage(st, c, root=root, folder=folder, options=opts, cache=_CACHE,
-                                 link_views=link_views, read_back=False)
+        art = store.run_stage(st, c, root=root, folder=folder, options=opts, cache=_CACHE,
+                              link_views=link_views, read_back=False)
     except OSError as exc:  # a folder that cannot be written, a full disk: a typed error
-        from ..errors import os_error_message
-
         raise ArtifactError(f"cannot write the artefact: {os_error_message(exc, root)}") from None
     return {**jsonable(art.json), "artifact": str(art.path)}
 
@@ -217,10 +159,12 @@ def evaluate(case: Any, *, overrides: list[str] | None = None, stage: str = "sim
     ----------
     case : a :class:`adeptsim.spec.Case`, a YAML path (str or Path) or a dict of case data.
     overrides : ``["dotted.key=value", ...]``, exactly like ``--set``.
-    stage : ``path``, ``profile``, ``ik``, ``modal`` or ``simulate``.
-    options : the stage's options as the CLI has them: simulate ``{"nonlinear", "direct",
-        "torques"}``; modal ``{"points": [[x, y]], "tool_mass", "load": [fx, fy], "grid", "along"}``;
-        ik ``{"workspace", "grid"}``.
+    stage : any stage (``path``, ``profile``, ``ik``, ``modal``, ``simulate``, ...).
+    options : the stage's options as its command has them, by their Python names: the
+        keyword-only parameters of the stage's ``run`` (:func:`adeptsim.pipeline.options_of`),
+        e.g. simulate ``{"nonlinear", "direct", "torques"}``; modal ``{"points": [[x, y]],
+        "tool_mass", "load": [fx, fy], "grid", "along", "n_modes"}``; ik ``{"workspace"}``
+        (the ``workspace`` stage, ``{"grid"}``).
     write : also write the artefacts (case folder under ``out_root`` and the store); the dict
         then has the key ``"artifact"`` (the path shown in the case folder).
     link_views : with ``write``, the case folder's files are hard links to the store even

@@ -41,14 +41,15 @@ the next run (:func:`ensure_start`).
 from __future__ import annotations
 
 import copy
-import hashlib
-import json
 import math
 from dataclasses import dataclass
 from typing import Any, Callable
 
 from ..errors import AdeptError, InputError
-from .optimize_space import Dimension, check_space, get_key, sample
+from ..canonical import digest
+from ..spec import Case
+from ..spec.space import Dimension, check_space
+from .optimize_space import get_key, sample
 
 #: Violation recorded for every constraint of a pruned design (simulated ones are O(0.1-1)).
 PRUNED_VIOLATION = 10.0
@@ -65,7 +66,6 @@ METRICS: dict[str, str] = {
 def design_metrics(data: dict) -> dict[str, float]:
     """Metrics (:data:`METRICS`) of the design described by case ``data`` (a dict as the YAML
     holds, without an ``optimize`` section), from the full elastic simulation."""
-    from ..spec import Case
     from .evaluate import evaluate
 
     case = Case.model_validate(data)
@@ -124,8 +124,7 @@ def fingerprint(case) -> str:
     opt = case.optimize
     problem = {"case": base_data(case), "space": opt.space, "objectives": list(opt.objectives),
                "constraints": opt.constraints.model_dump(mode="json")}
-    text = json.dumps(problem, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    return digest(problem)
 
 
 #: The law the first trial of a study starts from, when the space offers it.
@@ -209,7 +208,6 @@ def start_params(case) -> tuple[dict | None, list[str]]:
     import optuna
     from pydantic import ValidationError
 
-    from ..spec import Case
 
     choices = _law_choices(case)
     if not (START_LAW in choices if choices is not None else case.profile.law == START_LAW):
@@ -217,7 +215,7 @@ def start_params(case) -> tuple[dict | None, list[str]]:
     base = base_data(case)
     trial = _StartTrial(base)
     try:
-        data, _ = sample(trial, check_space(case.optimize.space), base)
+        data, _ = sample(trial, check_space(case.optimize.space, Case), base)
         Case.model_validate(data)
     except _NotInSpace as exc:
         return None, [f"the base design is not in the space ({exc})"]
@@ -238,7 +236,7 @@ class Problem:
     @classmethod
     def of(cls, case) -> "Problem":
         opt = case.optimize
-        return cls(base_data(case), check_space(opt.space), list(opt.objectives), opt.constraints)
+        return cls(base_data(case), check_space(opt.space, Case), list(opt.objectives), opt.constraints)
 
     def objective(self, trial):
         """Optuna objective: sample, validate, simulate; prune what cannot be evaluated."""
@@ -255,7 +253,6 @@ class Problem:
         import optuna
         from pydantic import ValidationError
 
-        from ..spec import Case
 
         try:
             data, params = sample(trial, self.dims, self.base)
@@ -469,7 +466,6 @@ def run_trials(case, storage, name: str, *, worker: int = 0,
 
 def _worker(data: dict, url: str, name: str, worker: int) -> None:  # pragma: no cover - other process
     """Entry point of a ``--jobs`` process: the same case, storage and study."""
-    from ..spec import Case
 
     case = Case.model_validate(data)
     try:

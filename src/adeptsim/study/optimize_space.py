@@ -26,143 +26,18 @@ as soon as they exist.  Conditional keys:
 
 from __future__ import annotations
 
-import types
-import typing
-from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any
 
-from pydantic import BaseModel, ValidationError
+from pydantic import ValidationError
 
-from .optimize_spec import range_of
-
-#: Keys that are not design variables.
-_FORBIDDEN = ("name", "optimize")
-
-
-@dataclass(frozen=True)
-class Dimension:
-    """One searched key: ``choices`` (a list) or a numeric range ``low..high`` (``integer``
-    when the case field is an int)."""
-
-    key: str
-    choices: tuple | None = None
-    low: float = 0.0
-    high: float = 0.0
-    log: bool = False
-    integer: bool = False
-    #: the optional section (e.g. ``profile.shaper``) that the choice ``none`` removes
-    optional_section: str | None = None
-
-
-def _models_in(annotation) -> list[type[BaseModel]]:
-    """The pydantic models an annotation admits (``Model``, ``Model | None``, unions)."""
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return [annotation]
-    out: list[type[BaseModel]] = []
-    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
-        for arg in typing.get_args(annotation):
-            out.extend(_models_in(arg))
-    elif typing.get_origin(annotation) is typing.Annotated:
-        out.extend(_models_in(typing.get_args(annotation)[0]))
-    return out
-
-
-def _leaf_kind(annotation) -> tuple[str, tuple]:
-    """('literal', values) | ('int', ()) | ('float', ()) | ('other', ()) of a leaf field."""
-    origin = typing.get_origin(annotation)
-    if origin is Literal:
-        return "literal", typing.get_args(annotation)
-    if origin is typing.Annotated:
-        return _leaf_kind(typing.get_args(annotation)[0])
-    if origin in (typing.Union, types.UnionType):
-        kinds = [_leaf_kind(a) for a in typing.get_args(annotation) if a is not type(None)]
-        lits = tuple(v for k, vals in kinds if k == "literal" for v in vals)
-        if kinds and all(k == "literal" for k, _ in kinds):
-            return "literal", lits
-        if any(k == "float" for k, _ in kinds):
-            return "float", ()
-        if any(k == "int" for k, _ in kinds):
-            return "int", ()
-        return "other", ()
-    if annotation is bool:
-        return "other", ()
-    if annotation is int:
-        return "int", ()
-    if annotation is float:
-        return "float", ()
-    return "other", ()
-
-
-def resolve_key(key: str):
-    """The leaf field of the case schema that dotted ``key`` names; ``ValueError`` if none."""
-    from ..spec import Case
-
-    parts = key.split(".")
-    if not all(parts):
-        raise ValueError(f"space: '{key}' is not a dotted case key such as profile.cycle_time")
-    if parts[0] in _FORBIDDEN:
-        raise ValueError(f"space: '{key}' cannot be searched (not a design variable)")
-    models: list[type[BaseModel]] = [Case]
-    for i, part in enumerate(parts):
-        field = next((m.model_fields[part] for m in models if part in m.model_fields), None)
-        if field is None:
-            where = ".".join(parts[:i]) or "the case"
-            allowed = sorted({f for m in models for f in m.model_fields if not (i == 0 and f in _FORBIDDEN)})
-            raise ValueError(f"space: unknown key '{key}' ('{part}' is not a key of {where}; "
-                             f"allowed: {', '.join(allowed)})")
-        sub = _models_in(field.annotation)
-        if i == len(parts) - 1:
-            if sub and _leaf_kind(field.annotation)[0] == "other":
-                raise ValueError(f"space: '{key}' is a section, not a value; search its keys "
-                                 f"({', '.join(sorted({f for m in sub for f in m.model_fields}))})")
-            return field
-        if not sub:
-            raise ValueError(f"space: unknown key '{key}' ('{'.'.join(parts[:i + 1])}' is a value, not a section)")
-        models = sub
-    raise AssertionError("unreachable")
+from ..profile import LAWS
+from ..spec import Case, SamplingSpec
+from ..spec.space import Dimension, optional_parent as _optional_parent
 
 
 def optional_parent(key: str) -> str | None:
-    """The dotted key of the nearest enclosing section of ``key`` that may be absent (its
-    default is None, like ``profile.shaper``), or None."""
-    from ..spec import Case
-
-    parts = key.split(".")
-    models: list[type[BaseModel]] = [Case]
-    found = None
-    for i, part in enumerate(parts[:-1]):
-        field = next((m.model_fields[part] for m in models if part in m.model_fields), None)
-        if field is None:
-            return None
-        if field.default is None and not field.is_required():
-            found = ".".join(parts[: i + 1])
-        models = _models_in(field.annotation)
-    return found
-
-
-def check_space(space: dict[str, Any]) -> list[Dimension]:
-    """Validate ``space`` against the case schema; return its dimensions (``ValueError`` with a
-    one-line message otherwise)."""
-    dims = []
-    for key, dom in space.items():
-        field = resolve_key(key)
-        kind, values = _leaf_kind(field.annotation)
-        if isinstance(dom, list):
-            parent = optional_parent(key)
-            if kind == "literal":
-                bad = [v for v in dom if v not in values and not (parent and v in (None, "none"))]
-                if bad:
-                    raise ValueError(f"space.{key}: {bad[0]!r} is not allowed; allowed: "
-                                     f"{', '.join(map(str, values))}")
-            dims.append(Dimension(key, choices=tuple(dom), optional_section=parent))
-        else:
-            if kind not in ("float", "int"):
-                raise ValueError(f"space.{key}: a range needs a numeric key; give a list of choices"
-                                 + (f" from {', '.join(map(str, values))}" if values else ""))
-            r = range_of(dom)
-            dims.append(Dimension(key, low=r.low, high=r.high, log=r.log, integer=kind == "int"))
-    return dims
-
+    """The optional section of the case that ``key`` lies in (:func:`adeptsim.spec.space.optional_parent`)."""
+    return _optional_parent(key, Case)
 
 # ---- sampling ---------------------------------------------------------------------------------
 
@@ -223,8 +98,6 @@ def drop_foreign_law_keys(data: dict) -> dict:
     (the parameters every law declares, :data:`adeptsim.profile.LAWS`): a base case of law
     ``elastic_optimal`` with ``ocp_intervals`` stays a valid case when a trial sets
     ``profile.law: poly7``."""
-    from ..profile import LAWS
-
     prof = data.get("profile")
     if not isinstance(prof, dict) or prof.get("law") not in LAWS:
         return data
@@ -236,8 +109,6 @@ def drop_foreign_law_keys(data: dict) -> dict:
 
 
 def _validates(data: dict) -> bool:
-    from ..spec import Case
-
     try:
         Case.model_validate(data)
     except ValidationError:
@@ -256,8 +127,6 @@ def _suggest_range(trial, dim: Dimension, low: float | None = None, high: float 
 def on_sampling_grid(t_f: float, rate) -> float:
     """``t_f`` rounded to a multiple of the sampling period ``1/rate`` (the nearest, and at
     least one period), so that the sampled trajectory has a node exactly at ``t_f``."""
-    from ..spec import SamplingSpec
-
     rate = float(rate) if rate is not None else float(SamplingSpec().rate)
     return max(1, round(t_f * rate)) / rate
 

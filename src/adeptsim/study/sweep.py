@@ -32,14 +32,15 @@ functions that need it.
 
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
 from ..errors import AdeptError
-from .sweep_spec import Sweep, SweepCase
+from .. import pipeline
+from ..pipeline import stage_options
+from ..spec.sweep import Sweep, SweepCase, load_sweep
 from .sweep_cluster import connect, dashboard_note, preload, remove_worker_tmp
 from .sweep_table import SweepTable, check_writable, flatten, guard_table, read_rows, remove_dirs
 
@@ -169,7 +170,6 @@ def _row(case: SweepCase, case_id: str, res: dict) -> dict:
 def artifact_identity(path: str, stage: str, options: dict) -> str | None:
     """The identity (input hash) recorded in the artefact at ``path``, None if it is missing."""
     from ..artifacts import peek_input_hash
-    from .evaluate import stage_options
 
     return peek_input_hash(Path(path), stage_options(stage, options)[0])
 
@@ -177,8 +177,7 @@ def artifact_identity(path: str, stage: str, options: dict) -> str | None:
 def identity_of(sweep: Sweep, case: SweepCase) -> str | None:
     """The identity (input hash) the artefact of ``case`` has when it is fresh; None if the
     case does not validate."""
-    from .. import pipeline
-    from .evaluate import resolve_case, stage_options
+    from .evaluate import resolve_case
 
     try:
         c, _ = resolve_case(sweep.base_data, list(case.overrides))
@@ -194,8 +193,7 @@ def check_case(sweep: Sweep, case: SweepCase) -> tuple[str | None, tuple, tuple 
     artefacts its stage reads (path, profile, ik for simulate), by which the sweep orders its
     cases so that a batch shares them and computes them once; and ``(case, base)`` resolved
     (None if it does not validate)."""
-    from .. import pipeline
-    from .evaluate import resolve_case, stage_options
+    from .evaluate import resolve_case
 
     try:
         c, base = resolve_case(sweep.base_data, list(case.overrides))
@@ -264,6 +262,12 @@ def found_row(sweep: Sweep, case: SweepCase, case_id: str, out_root: Path, resol
 def _failed(error: str) -> dict:
     return {"status": "failed", "error": error, "artifact": None, "input_hash": None, "metrics": {},
             "wall_time_s": None}
+
+
+def read_sweep(path: str | Path) -> Sweep:
+    """The sweep file at ``path``, read and expanded (:func:`adeptsim.spec.sweep.load_sweep`),
+    its stage and options checked against the stages that exist."""
+    return load_sweep(path, stage_options)
 
 
 def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, scheduler: str | None = None,

@@ -1,9 +1,7 @@
 """Reading a case: the YAML text (a key given twice refused), the ``--set`` overrides, and the
 one-line messages that name the file, every field at fault and the ``--set`` that gave it.
 
-The schema itself is :mod:`adeptsim.spec`, which re-exports everything public here
-(``from adeptsim.spec import load_case`` keeps working).  The schema is imported inside the
-functions, so that either module can be imported first.
+The schema itself is :mod:`adeptsim.spec.case`; both are the package :mod:`adeptsim.spec`.
 """
 
 from __future__ import annotations
@@ -12,15 +10,15 @@ import copy
 import json
 import re
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import yaml
 from pydantic import ValidationError
 
-from .errors import InputError
+from ..canonical import digest
+from ..errors import InputError
+from .case import Case
 
-if TYPE_CHECKING:
-    from .spec import Case
 
 
 class DuplicateKeyError(yaml.constructor.ConstructorError):
@@ -91,10 +89,8 @@ def apply_overrides(data: dict, overrides: list[str]) -> dict:
 
 def override_tag(overrides: list[str]) -> str:
     """Short stable hash of the overrides (order-insensitive for distinct keys), for output folders."""
-    from .spec import _hash_obj
-
     parsed = sorted((".".join(k), json.dumps(v, sort_keys=True, default=str)) for k, v in map(parse_override, overrides))
-    return _hash_obj(parsed)[:8]
+    return digest(parsed, 8)
 
 
 def _override_key(text: str) -> str:
@@ -132,8 +128,6 @@ def _unit_of(loc: tuple) -> str:
     """The unit ``[...]`` that the schema's description of field ``loc`` states, or ``""``."""
     from pydantic import BaseModel
 
-    from .spec import Case
-
     model, info = Case, None
     for part in loc:
         if not isinstance(part, str):
@@ -161,7 +155,7 @@ def _shown(value: Any) -> str:
     return got if len(got) <= 60 else got[:57] + "..."
 
 
-def _format_validation_error(path: str | Path, overrides: list[str], exc: ValidationError) -> str:
+def format_validation_error(path: str | Path, overrides: list[str], exc: ValidationError) -> str:
     """One line listing every error (one per field), each with its dotted field."""
     parts: dict[str, str] = {}
     behind: list[str] = []
@@ -187,8 +181,6 @@ def _format_validation_error(path: str | Path, overrides: list[str], exc: Valida
 
 def load_case(path: str | Path, overrides: list[str] | None = None) -> Case:
     """Read, override and validate a case file.  Raises :class:`InputError` with a one-line message."""
-    from .spec import Case
-
     path = Path(path)
     overrides = overrides or []
     try:
@@ -219,6 +211,6 @@ def load_case(path: str | Path, overrides: list[str] | None = None) -> Case:
     try:
         return Case.model_validate(data)
     except ValidationError as exc:
-        raise InputError("", _format_validation_error(path, overrides, exc)) from None
+        raise InputError("", format_validation_error(path, overrides, exc)) from None
     except RecursionError:
         raise InputError("", f"{path}: the YAML refers to itself (a recursive anchor)") from None

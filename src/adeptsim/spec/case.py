@@ -16,21 +16,20 @@ Validation (issue 13) runs before any stage does:
 * the products that set an array size are bounded (:data:`MIN_SAMPLES`, :data:`MAX_SAMPLES`;
   the path grid is bounded by the lengths, :data:`MAX_LENGTH`);
 * a partial section is merged with the section's defaults (``robot: {proximal: {length: 0.3}}``);
-* duplicate YAML keys are refused with the key and its lines (:mod:`adeptsim.spec_loading`);
+* duplicate YAML keys are refused with the key and its lines (:mod:`adeptsim.spec.loading`);
 * the case name is one safe path component;
 * every error is listed on one line with its dotted field, and a value given with ``--set`` is
-  named as such (``cases/x.yaml (--set payload=1e30): payload: ...``; :mod:`adeptsim.spec_loading`).
+  named as such (``cases/x.yaml (--set payload=1e30): payload: ...``; :mod:`adeptsim.spec.loading`).
 
 This module is at the I/O edge: it holds the schema and converts the validated case into the
 plain objects of the numerical core (:class:`adeptsim.robot.Robot`); reading the YAML and
-applying the ``--set`` overrides is :mod:`adeptsim.spec_loading` (re-exported here:
+applying the ``--set`` overrides is :mod:`adeptsim.spec.loading` (re-exported here:
 ``from adeptsim.spec import load_case``).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 import math
 import typing
@@ -39,10 +38,12 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from .path.base import BLENDS
-from .profile.registry import law_names, shaper_names
-from .robot import Link, Robot
-from .study.optimize_spec import OptimizeSpec
+from ..canonical import digest
+from ..path.base import BLENDS
+from ..profile.registry import law_names, shaper_names
+from ..robot import Link, Robot
+from .optimize import OptimizeSpec
+from .space import check_space
 
 PositiveFloat = float  # for readability below; positivity is enforced with Field(gt=0)
 
@@ -282,7 +283,7 @@ class ProfileSpec(_Model):
 
     @model_validator(mode="after")
     def _params_of_the_law(self) -> "ProfileSpec":
-        from .profile import LAWS
+        from ..profile import LAWS
 
         takes = LAWS[self.law].parameters
         for key in _LAW_KEYS:
@@ -344,10 +345,18 @@ class Case(_Model):
                              "of letters, digits and . _ + - that is not '.' or '..'")
         return name
 
+    @field_validator("optimize")
+    @classmethod
+    def _space_of_this_schema(cls, opt: OptimizeSpec | None) -> OptimizeSpec | None:
+        """The searched keys are keys of this schema, of the right kind (:mod:`adeptsim.spec.space`)."""
+        if opt is not None:
+            check_space(opt.space, cls)
+        return opt
+
     @model_validator(mode="after")
     def _motors_for_the_law(self) -> "Case":
         """A law designed under motor limits needs them (refused before any stage runs)."""
-        from .profile import LAWS
+        from ..profile import LAWS
 
         law = self.profile.law
         if getattr(LAWS[law], "needs_motors", False) and self.robot.motors is None:
@@ -387,27 +396,15 @@ class Case(_Model):
             for part in key.split("."):
                 node = node[part]
             sub[key] = node
-        return _hash_obj(sub)
+        return digest(sub)
 
     def full_hash(self) -> str:
-        return _hash_obj(self.model_dump(mode="json"))
+        return digest(self.model_dump(mode="json"))
 
     def to_yaml(self) -> str:
         # libyaml's dumper where PyYAML has it: the same text as safe_dump, faster
         return yaml.dump(self.model_dump(mode="json"), Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper),
                          sort_keys=False)
-
-
-def _hash_obj(obj: Any) -> str:
-    text = json.dumps(obj, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-
-# ---- loading: adeptsim.spec_loading (YAML, --set overrides, messages), re-exported here ----
-from .spec_loading import (  # noqa: E402,F401  (after Case: spec_loading imports it lazily)
-    DuplicateKeyError, _format_validation_error, apply_overrides, describe_source, load_case,
-    override_tag, overrides_behind, parse_override,
-)
 
 
 def schema_json() -> str:

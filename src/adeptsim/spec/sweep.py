@@ -22,18 +22,19 @@ field on bad input.
 from __future__ import annotations
 
 import csv
-import hashlib
 import itertools
 import json
 import types
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import yaml
 
+from ..canonical import digest
 from ..errors import InputError
+from .case import Case
 
 TOP_KEYS = ("base", "case", "stage", "options", "grid", "zip", "random", "overrides_csv")
 #: The allowed combinations of variation sections.
@@ -51,8 +52,7 @@ class SweepCase:
 
     def case_id(self, base_data: dict, stage: str, options: dict) -> str:
         """Hash of everything that makes this case's result: base data, overrides, stage, options."""
-        text = json.dumps([base_data, sorted(self.overrides), stage, options], sort_keys=True, default=str)
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        return digest([base_data, sorted(self.overrides), stage, options])
 
 
 @dataclass
@@ -100,8 +100,6 @@ def _model_of(annotation: Any):
 
 def check_key(key: str) -> None:
     """Raise ``ValueError`` unless ``key`` (dotted) names a field of the case schema."""
-    from ..spec import Case
-
     model: Any = Case
     parts = key.split(".")
     if not all(parts):
@@ -234,8 +232,12 @@ def _base(src: Path, data: dict) -> tuple[dict, str]:
     return base, str(path)
 
 
-def load_sweep(path: str | Path) -> Sweep:
-    """Read, check and expand a sweep file (no case is run).  Raises :class:`InputError`."""
+def load_sweep(path: str | Path, check_stage: Callable[[str, dict], Any] | None = None) -> Sweep:
+    """Read, check and expand a sweep file (no case is run).  Raises :class:`InputError`.
+
+    ``check_stage(stage, options)`` checks the stage and its options against the stages that
+    exist (:func:`adeptsim.study.sweep.read_sweep` passes the stage registry's); it raises an
+    :class:`InputError` whose field is ``stage`` or ``options``."""
     src = Path(path)
     try:
         data = yaml.safe_load(src.read_text())
@@ -254,18 +256,15 @@ def load_sweep(path: str | Path) -> Sweep:
             raise _err(src, str(k), f"unknown key; allowed: {', '.join(TOP_KEYS)}")
     base_data, base_label = _base(src, data)
 
-    from .evaluate import OPTIONS, stage_options
-
     stage = data.get("stage", "simulate")
-    if stage not in OPTIONS:
-        raise _err(src, "stage", f"unknown stage {stage!r}; allowed: {', '.join(OPTIONS)}")
     options = data.get("options") or {}
     if not isinstance(options, dict):
         raise _err(src, "options", "must be a mapping of the stage's options")
-    try:
-        stage_options(stage, options)
-    except InputError as exc:
-        raise _err(src, "options", exc.message) from None
+    if check_stage is not None:
+        try:
+            check_stage(stage, options)
+        except InputError as exc:
+            raise _err(src, "stage" if exc.field == "stage" else "options", exc.message) from None
 
     present = {k for k in ("grid", "zip", "random", "overrides_csv") if k in data}
     if present not in COMBINATIONS:

@@ -105,10 +105,7 @@ class OptimizeSpec(_Model):
             else:
                 raise ValueError(f"space.{key}: give a list of choices or a range {{low: .., high: .., log: false}}, "
                                  f"got {dom!r}")
-        from .optimize_space import check_space  # the case schema, read lazily (spec imports us)
-
-        check_space(self.space)
-        return self
+        return self  # the keys themselves are checked against the case schema by Case
 
 
 def _first_error(exc: Exception) -> str:
