@@ -50,9 +50,9 @@ def serve() -> None:
     import adeptsim.cli  # noqa: F401
     import adeptsim.report.collect  # noqa: F401
     import adeptsim.spec  # noqa: F401
-    from adeptsim import stages
+    from adeptsim.stages.registry import load_all
 
-    stages.load_all()
+    load_all()
 
     for line in sys.stdin:
         req = json.loads(line)

@@ -19,28 +19,10 @@ import h5py
 import numpy as np
 
 from . import __version__
+from .canonical import jsonable
 from .errors import ArtifactError
 
 SCHEMA_VERSION = 1
-
-
-def jsonable(obj: Any) -> Any:
-    """``obj`` with numpy scalars/arrays made plain and non-finite floats made ``None``, so that
-    ``--json`` output is strict JSON (no ``NaN``/``Infinity``) that any parser reads."""
-    if isinstance(obj, dict):
-        return {str(k): jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return jsonable(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if np.isfinite(v) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
 
 
 @dataclass

@@ -20,7 +20,8 @@ import numpy as np
 
 from ..artifacts import Quantity, StageResult
 from ..errors import InputError
-from ..pipeline import register
+from ..canonical import digest
+from .registry import register
 from ..spec import Case
 from .simulate_stage import SECTIONS
 
@@ -42,11 +43,7 @@ def fecheck_key(case: Case, o: dict) -> dict:
 
 
 def fecheck_variant(key: dict) -> str:
-    import hashlib
-    import json
-
-    h = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:8]
-    return f"{key['mode']}-{key['n_elements']}el-{h}"
+    return f"{key['mode']}-{key['n_elements']}el-{digest(key, 8)}"
 
 
 def amm_labels(mech, shapes: np.ndarray) -> tuple[list[str], np.ndarray]:

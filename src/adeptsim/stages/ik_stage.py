@@ -9,7 +9,7 @@ import numpy as np
 from ..artifacts import Quantity, StageResult
 from ..errors import InputError
 from ..kinematics import check_reachable, joint_trajectory, workspace_map
-from ..pipeline import register
+from .registry import register
 from ..spec import Case
 from ..spectral import band_energy, psd
 

@@ -14,7 +14,8 @@ from ..artifacts import Quantity, StageResult
 from ..errors import InputError, ReachError
 from ..kinematics import igm, singularity_measures
 from ..model.modal import frequencies, static_deflection
-from ..pipeline import register
+from ..canonical import digest
+from .registry import register
 from ..spec import Case
 
 N_FREQ = 3
@@ -117,11 +118,7 @@ def modal_variant(key: dict) -> str:
         return f"grid{key['grid']}-{m}"
     if key["mode"] == "along":
         return f"along-{m}"
-    import hashlib
-    import json
-
-    h = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:8]
-    return f"points-{h}"
+    return f"points-{digest(key, 8)}"
 
 
 @register("modal", sections=("robot", "payload"), key=modal_key, option_upstream={"along": ("ik",)},

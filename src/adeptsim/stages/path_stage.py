@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..artifacts import Quantity, StageResult
-from ..pipeline import register
+from .registry import register
 from ..spec import Case
 from .common import build_path
 

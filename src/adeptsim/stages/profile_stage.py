@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..artifacts import Quantity, StageResult
-from ..pipeline import register
+from .registry import register
 from ..spec import Case
 from ..profile import MotionLaw
 from ..trajectory import path_deviation, sample_trajectory, sampled_peaks, trajectory_peaks

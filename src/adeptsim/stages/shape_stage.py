@@ -27,7 +27,7 @@ import dataclasses
 import numpy as np
 
 from ..artifacts import Quantity, StageResult
-from ..pipeline import register
+from .registry import register
 from ..spec import Case, ShaperSpec
 from ..trajectory import sample_trajectory
 from .common import build_law, build_path, cycle_time_of

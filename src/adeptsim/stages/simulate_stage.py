@@ -12,7 +12,7 @@ from ..artifacts import Quantity, StageResult
 from ..dynamics.ddm import direct_dynamics
 from ..dynamics.simulate import psd_peaks, simulate_cycle
 from ..errors import ClosureError, InputError, ReachError
-from ..pipeline import register
+from .registry import register
 from ..spec import Case
 from .ik_stage import _Traj
 from .torques import file_digest, on_case_grid

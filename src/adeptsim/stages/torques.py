@@ -3,12 +3,12 @@ the case's time grid."""
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
+from .. import canonical
 from ..errors import InputError
 
 FLAG = "--torques"
@@ -20,7 +20,7 @@ def file_digest(path: Path) -> str:
     """SHA-256 (16 hex) of a file's bytes: the identity of a torque file is its content."""
     p = Path(path)
     try:
-        return hashlib.sha256(p.read_bytes()).hexdigest()[:16]
+        return canonical.file_digest(p, 16)
     except OSError as exc:
         raise InputError(f"{FLAG} {p}", f"cannot read torques ({exc.__class__.__name__})") from None
 

@@ -132,9 +132,10 @@ def resolve_case(case: Any, overrides: list[str] | None = None):
 
 def _evaluate(case: Any, overrides, stage: str, options, write: bool, out_root, link_views: bool = False) -> dict:
     from .. import pipeline, store  # the stages and h5py: imported when a case runs (a light import)
+    from ..stages.registry import stage_options
 
     c, base = resolve_case(case, overrides)
-    st, opts = pipeline.stage_options(stage, options)
+    st, opts = stage_options(stage, options)
     pipeline.identity(st, c, opts)  # checks the options before anything runs
     if not write:
         ctx = store.Context(write=False, cache=_CACHE)
@@ -161,7 +162,7 @@ def evaluate(case: Any, *, overrides: list[str] | None = None, stage: str = "sim
     overrides : ``["dotted.key=value", ...]``, exactly like ``--set``.
     stage : any stage (``path``, ``profile``, ``ik``, ``modal``, ``simulate``, ...).
     options : the stage's options as its command has them, by their Python names: the
-        keyword-only parameters of the stage's ``run`` (:func:`adeptsim.pipeline.options_of`),
+        keyword-only parameters of the stage's ``run`` (:func:`adeptsim.stages.registry.options_of`),
         e.g. simulate ``{"nonlinear", "direct", "torques"}``; modal ``{"points": [[x, y]],
         "tool_mass", "load": [fx, fy], "grid", "along", "n_modes"}``; ik ``{"workspace"}``
         (the ``workspace`` stage, ``{"grid"}``).

@@ -159,7 +159,7 @@ def dominated_by_front(res: Results, refs: list[dict], axes=("total_time", "max_
 
 
 def row_json(row: TrialRow, objectives: list[str]) -> dict:
-    from ..artifacts import jsonable
+    from ..canonical import jsonable
 
     return jsonable({"trial": row.number, "params": row.params,
                      "objectives": {o: row.metrics.get(o) for o in objectives},

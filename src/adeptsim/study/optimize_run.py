@@ -178,7 +178,7 @@ def _run_local(case, storage, url: str, name: str, jobs: int, progress) -> None:
 
 
 def summarise(case, res: Results, refs: list[dict], url: str, name: str) -> dict:
-    from ..artifacts import jsonable
+    from ..canonical import jsonable
 
     obj = res.objectives
     out: dict[str, Any] = {

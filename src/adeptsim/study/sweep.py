@@ -39,7 +39,7 @@ from typing import Any, Callable
 
 from ..errors import AdeptError
 from .. import pipeline
-from ..pipeline import stage_options
+from ..stages.registry import stage_options
 from ..spec.sweep import Sweep, SweepCase, load_sweep
 from .sweep_cluster import connect, dashboard_note, preload, remove_worker_tmp
 from .sweep_table import SweepTable, check_writable, flatten, guard_table, read_rows, remove_dirs
