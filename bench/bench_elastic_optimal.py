@@ -1,6 +1,6 @@
 """The ``elastic_optimal`` law: solve time, IPOPT iterations and what the full model says.
 
-Each run builds the law of a case (:func:`adeptsim.stages.common.build_law`: the optimal
+Each run builds the law of a case (:func:`adeptsim.binding.build_law`: the optimal
 control problem solved by IPOPT, then judged by the full elastic simulation, re-solved if the
 full model's peak torque misses the limit) and prints, per run:
 
@@ -59,7 +59,7 @@ VARIANTS = {
 def run(overrides: list[str]) -> dict:
     from adeptsim.dynamics.simulate import simulate_cycle
     from adeptsim.spec.loading import load_case
-    from adeptsim.stages.common import build_law, build_path
+    from adeptsim.binding import build_law, build_path
     from adeptsim.trajectory import sample_trajectory
 
     case = load_case(BASE, LAW + overrides)

@@ -64,7 +64,7 @@ class _Sim(dict):
 def _simulate(name, overrides, *, nonlinear=False, dt=None):
     from adeptsim.dynamics.simulate import simulate_cycle
     from adeptsim.spec import load_case
-    from adeptsim.stages.common import build_law, build_path
+    from adeptsim.binding import build_law, build_path
     from adeptsim.trajectory import sample_trajectory
 
     case = load_case(CASES / f"{name}.yaml", overrides)

@@ -46,7 +46,7 @@ LAWS = tuple(_LAWS.values())
 
 def _prepare(name: str, overrides: list[str]):
     from adeptsim.spec import load_case
-    from adeptsim.stages.common import build_law, build_path
+    from adeptsim.binding import build_law, build_path
     from adeptsim.trajectory import sample_trajectory
 
     case = load_case(CASES / f"{name}.yaml", overrides)

@@ -22,7 +22,7 @@ from adeptsim.dynamics.simulate import rigid_motion, simulate_cycle
 from adeptsim.model import mechanism as mm
 from adeptsim.model import modal
 from adeptsim.spec import load_case
-from adeptsim.stages.common import build_law, build_path
+from adeptsim.binding import build_law, build_path
 from adeptsim.trajectory import sample_trajectory
 
 CASES = Path(__file__).resolve().parents[1] / "cases" / "thesis"

@@ -25,7 +25,7 @@ CASES = HERE.parent / "cases" / "thesis"
 
 def _prepare(name, overrides):
     from adeptsim.spec import load_case
-    from adeptsim.stages.common import build_law, build_path
+    from adeptsim.binding import build_law, build_path
     from adeptsim.trajectory import sample_trajectory
 
     case = load_case(CASES / f"{name}.yaml", overrides)

@@ -230,7 +230,7 @@ def test_issue_cycles_replayed_in_fe_within_the_bounds(run):
     """The issue's first "Done when" on its four cycles, FE with 4 elements per link at the case's step."""
     from adeptsim.dynamics.simulate import simulate_cycle
     from adeptsim.fe.replay import replay
-    from adeptsim.stages.common import build_law, build_path
+    from adeptsim.binding import build_law, build_path
     from adeptsim.stages.fecheck_stage import compare
     from adeptsim.trajectory import sample_trajectory
 
@@ -267,7 +267,7 @@ def test_compare_uses_the_simulate_metric_definitions():
     """``compare`` of a run against itself: fe_ == amm_ == simulate's own metrics (docs/metrics.md)."""
     from adeptsim.dynamics.simulate import simulate_cycle
     from adeptsim.fe.replay import FEReplay
-    from adeptsim.stages.common import build_law, build_path
+    from adeptsim.binding import build_law, build_path
     from adeptsim.stages.fecheck_stage import compare
     from adeptsim.trajectory import sample_trajectory
 

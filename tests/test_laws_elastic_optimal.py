@@ -19,7 +19,7 @@ from adeptsim.dynamics.simulate import rigid_motion, simulate_cycle
 from adeptsim.model.mechanism import build_mechanism
 from adeptsim.profile.elastic_optimal.coefficients import path_model
 from adeptsim.spec import load_case
-from adeptsim.stages.common import build_law, build_path
+from adeptsim.binding import build_law, build_path
 from adeptsim.trajectory import sample_trajectory
 
 pytestmark = pytest.mark.xdist_group("elastic_optimal")

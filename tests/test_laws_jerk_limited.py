@@ -10,7 +10,7 @@ import pytest
 from adeptsim.errors import InputError
 from adeptsim.model.modal import frequencies
 from adeptsim.spec import load_case
-from adeptsim.stages.common import build_law, build_path
+from adeptsim.binding import build_law, build_path
 
 SET2 = "cases/thesis/set2.yaml"
 

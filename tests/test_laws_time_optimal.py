@@ -10,7 +10,7 @@ from adeptsim.dynamics.rigid import rigid_inverse_dynamics
 from adeptsim.errors import InputError
 from adeptsim.kinematics import joint_trajectory
 from adeptsim.spec import load_case
-from adeptsim.stages.common import build_law, build_path, cycle_time_of
+from adeptsim.binding import build_law, build_path, cycle_time_of
 from adeptsim.trajectory import sample_trajectory
 
 SET2 = "cases/thesis/set2.yaml"

@@ -10,6 +10,7 @@ import h5py
 import numpy as np
 import pytest
 
+from adeptsim import binding
 from adeptsim.errors import ClosureError, InputError
 from adeptsim.stages import simulate_stage
 from adeptsim.stages.torques import on_case_grid, read_torques
@@ -71,14 +72,14 @@ def _raise_closure(*a, **k):
 def test_loop_closure_lost_under_the_torques_names_the_file_and_the_time(workdir, runner, monkeypatch):
     np.savetxt("tau.csv", np.zeros((3, 3)))  # read before the direct model (which is replaced here)
     monkeypatch.setattr(simulate_stage, "on_case_grid", lambda path, t, log=None: np.zeros((t.size, 2)))
-    monkeypatch.setattr(simulate_stage, "direct_dynamics", _raise_closure)
+    monkeypatch.setattr(binding, "direct_dynamics", _raise_closure)
     res = run(runner, "simulate", SET1, *FAST, "--direct", "--torques", "tau.csv", "-o", "d.h5")
     failed_cleanly(res, "--torques tau.csv: the mechanism cannot follow these torques (loop closure lost at t = 0.213 s)")
     assert "configuration" not in res.stderr and not Path("d.h5").exists()
 
 
 def test_loop_closure_lost_in_the_inverse_model_names_the_cycle_time(workdir, runner, monkeypatch):
-    monkeypatch.setattr(simulate_stage, "simulate_cycle", _raise_closure)
+    monkeypatch.setattr(binding, "simulate_cycle", _raise_closure)
     res = run(runner, "simulate", SET1, *FAST, "-o", "s.h5")
     failed_cleanly(res, "set1.yaml", "profile.cycle_time", "t = 0.213 s", "0.3 s cycle")
     assert not Path("s.h5").exists() and not list(Path("outputs").rglob("simulate*.h5"))

@@ -16,7 +16,7 @@ from adeptsim.errors import InputError
 from adeptsim.kinematics import joint_trajectory
 from adeptsim.profile import TimeOptimal, get_shaper, shape_law
 from adeptsim.spec import load_case
-from adeptsim.stages.common import build_law, build_path, cycle_time_of, law_context
+from adeptsim.binding import build_law, build_path, cycle_time_of, law_context
 from adeptsim.stages.profile_stage import profile_summary
 from adeptsim.trajectory import sample_trajectory
 

@@ -30,7 +30,7 @@ from adeptsim.checks import finite_vector, fraction, number
 from adeptsim.dynamics import closed_loop, idm
 from adeptsim.dynamics.metrics import PSD_FLOOR_HZ, PSD_MAX_PEAKS, PSD_PROMINENCE, compute_metrics, psd_peaks
 from adeptsim.dynamics.time_grid import DEFAULT_DT, DEFAULT_SETTLE_TIME, JUMP_TOL, desired_motion, distinct_runs
-from adeptsim.errors import ClosureError, ReachError
+from adeptsim.errors import ClosureError, InputError, ReachError
 from adeptsim.model import mechanism as mm
 from adeptsim.model.mechanism import N_A
 from adeptsim.robot import Robot
@@ -130,6 +130,25 @@ def rigid_motion(robot: Robot, t, X, V, A) -> dict:
             "qdd_a": qdd[:, act].take(idx, axis=0), "q_p": qp.take(idx, axis=0)}
 
 
+def _held(rigid: dict, t: np.ndarray) -> dict:
+    """The rigid joint motion ``rigid`` of the cycle (on the first nodes of the grid ``t``),
+    extended over the hold window at rest: the last pose, zero rates and accelerations."""
+    tc = np.asarray(rigid["t"], dtype=float)
+    n = tc.size
+    if n > t.size or not np.array_equal(tc, t[:n]):
+        raise InputError("rigid", "the joint motion is not on this trajectory's integration grid "
+                         f"({n} nodes to {tc[-1]:.6g} s against {t.size} nodes of this trajectory)")
+    k = t.size - n
+    out = {}
+    for name in ("q_a", "q_p"):
+        a = np.asarray(rigid[name], dtype=float)
+        out[name] = np.concatenate([a, np.repeat(a[-1:], k, axis=0)])
+    for name in ("qd_a", "qdd_a"):
+        a = np.asarray(rigid[name], dtype=float)
+        out[name] = np.concatenate([a, np.zeros((k, a.shape[1]))])
+    return out
+
+
 def simulate_cycle(
     robot: Robot,
     traj: Any,
@@ -144,6 +163,7 @@ def simulate_cycle(
     progress: Callable[[float], None] | None = None,
     initial_q_e=None,
     initial_qd_e=None,
+    rigid: dict | None = None,
 ) -> SimulationResult:
     """Simulate one cycle with a perfect joint controller (module docstring).
 
@@ -174,6 +194,10 @@ def simulate_cycle(
         Optional ``progress(fraction)`` callable, fraction in [0, 1].
     initial_q_e, initial_qd_e:
         Initial elastic state ``(n_e,)`` instead of static equilibrium at rest (tests).
+    rigid:
+        The rigid joint motion of the cycle on its integration grid, as :func:`rigid_motion`
+        returns it with its times ``t`` (the ``ik`` stage computes it once): used instead of
+        solving the inverse kinematics again; the hold window is added at rest.
 
     Raises
     ------
@@ -196,7 +220,7 @@ def simulate_cycle(
     report(0.0)
     des = desired_motion(traj, settle_time=settle_time, dt=dt)
     t = des["t"]
-    rig = rigid_motion(robot, t, des["X"], des["V"], des["A"])
+    rig = rigid_motion(robot, t, des["X"], des["V"], des["A"]) if rigid is None else _held(rigid, t)
     qa, qda, qdda, qp0 = rig["q_a"], rig["qd_a"], rig["qdd_a"], rig["q_p"]
     report(0.05)
     # initial state: static equilibrium at the pick pose, at rest

@@ -1,6 +1,6 @@
 """What a law may need beyond its own parameters: the path, the cycle time, the robot.
 
-The stage layer (:mod:`adeptsim.stages.common`) fills a :class:`LawContext` from the case;
+The stage layer (:mod:`adeptsim.binding`) fills a :class:`LawContext` from the case;
 the analytic laws ignore it, ``jerk_limited`` reads the path length (and the modal period for
 ``jerk_time: auto``), ``time_optimal`` the path, robot, payload, gravity and motor limits, ``elastic_optimal`` also
 the simulation settings it is judged with, and

@@ -46,7 +46,7 @@ Jerk limit (``max_jerk`` [m/s^3] along the path)
 ``design`` reports the design model (``"rigid"``), the motor torque limit and the peak rigid
 torque of the law; the stages put it in the profile's JSON.  :meth:`TimeOptimal.with_limit_factor`
 re-designs the law for scaled limits (the headroom a shaper needs,
-:func:`adeptsim.stages.common.build_law`).
+:func:`adeptsim.binding.build_law`).
 """
 
 from __future__ import annotations
@@ -505,7 +505,7 @@ class TimeOptimal(MotionLaw):
         and acceleration limits and the speed limit) times each limit: TOPP-RA's profile under
         them, or with ``max_jerk`` the box-filtered TOPP-RA profile under this law's TOPP-RA
         limits scaled alike (no new search: the caller checks the law it makes of it).  The hook
-        of :func:`adeptsim.stages.common.build_law` that gives a shaper its headroom."""
+        of :func:`adeptsim.binding.build_law` that gives a shaper its headroom."""
         g = np.broadcast_to(np.asarray(factor, dtype=float), (2,))
         if self.max_jerk is None:
             return TimeOptimal(**self._args, limit_factor=g)

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..artifacts import Quantity, StageResult
 from ..errors import InputError
+from ..binding import rigid_joint_motion
 from ..kinematics import check_reachable, joint_trajectory, workspace_map
 from .registry import register
 from ..spec import Case
@@ -35,6 +36,7 @@ def run_ik(case: Case, upstream: dict) -> StageResult:
     traj = _Traj(upstream["profile"])
     meas = check_reachable(robot, traj.t, traj.position, margin=case.ik.singularity_margin)
     joints = joint_trajectory(robot, traj)
+    motion = rigid_joint_motion(case, traj)  # on the elastic models' integration grid
     q, qd, qdd = joints["q"], joints["qd"], joints["qdd"]
     qdd_a = qdd[:, [0, 2]]
     rate = case.sampling.rate
@@ -51,6 +53,13 @@ def run_ik(case: Case, upstream: dict) -> StageResult:
             "joints/q": Quantity(q, "rad", "[q11, q12, q21, q22] absolute link angles (unwrapped)"),
             "joints/qd": Quantity(qd, "rad/s", "joint rates, eqs. 2.80-2.83"),
             "joints/qdd": Quantity(qdd, "rad/s^2", "joint accelerations, eqs. 2.84-2.85"),
+            "motion/t": Quantity(motion["t"], "s", "integration grid of the cycle (simulate's time nodes up to "
+                                                  "t_f; a repeated time marks a jump of the acceleration)"),
+            "motion/q_a": Quantity(motion["q_a"], "rad", "actuated coordinates (q11, q21) on motion/t"),
+            "motion/qd_a": Quantity(motion["qd_a"], "rad/s"),
+            "motion/qdd_a": Quantity(motion["qdd_a"], "rad/s^2", "left and right limits at a repeated time"),
+            "motion/q_p": Quantity(motion["q_p"], "m|rad", "rigid passive coordinates (x12, y12, q12, x22, y22, "
+                                                         "q22, x, y)"),
             "conditioning/serial": Quantity(meas["serial"], "1", "type I figure |sin(q_i2 - q_i1)| per leg"),
             "conditioning/parallel": Quantity(meas["parallel"], "1", "type II figure |sin(q12 - q22)|"),
             "conditioning/transmission": Quantity(meas["transmission"], "1",

@@ -11,7 +11,8 @@ from .registry import register
 from ..spec import Case
 from ..profile import MotionLaw
 from ..trajectory import path_deviation, sample_trajectory, sampled_peaks, trajectory_peaks
-from .common import build_law, build_path, cycle_time_of
+from ..binding import build_law, cycle_time_of
+from .path_stage import path_of
 
 #: The robot, payload and gravity enter through time_optimal (rigid dynamics) and the modal
 #: model of ``frequency: auto`` / ``jerk_time: auto``.
@@ -82,9 +83,7 @@ def design_datasets(law) -> dict:
 
 @register("profile", sections=profile_sections, upstream=("path",))
 def run_profile(case: Case, upstream: dict, *, progress=None) -> StageResult:
-    # The path artefact has been checked against this case's path section (same hash), so the
-    # exact evaluator rebuilt from the case is the one that made it.
-    path = build_path(case.path)
+    path = path_of(upstream["path"])  # the exact evaluator of the path artefact
     law = build_law(case, path, progress=progress)
     t_f = cycle_time_of(case, law)
     traj = sample_trajectory(path, law, t_f, case.sampling.rate)

@@ -30,7 +30,7 @@ from ..artifacts import Quantity, StageResult
 from .registry import register
 from ..spec import Case, ShaperSpec
 from ..trajectory import sample_trajectory
-from .common import build_law, build_path, cycle_time_of
+from ..binding import build_law, build_path, cycle_time_of
 from .profile_stage import profile_summary
 
 SECTIONS = ("robot", "gravity", "payload", "path", "profile", "sampling", "ik", "simulation")

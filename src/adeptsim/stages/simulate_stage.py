@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from ..artifacts import Quantity, StageResult
-from ..dynamics.ddm import direct_dynamics
-from ..dynamics.simulate import psd_peaks, simulate_cycle
+from .. import binding
+from ..dynamics.simulate import psd_peaks
 from ..errors import ClosureError, InputError, ReachError
 from .registry import register
 from ..spec import Case
@@ -86,14 +86,13 @@ def run_simulate(case: Case, upstream: dict, *, direct: bool = False, torques: P
     """The IDM run (perfect joint controller) and, with ``direct``, the direct model driven by
     the IDM's torques or by ``torques`` (a file; its run's metrics are then the main ones and
     the IDM's carry the prefix ``idm_``)."""
-    robot = case.robot.to_core()
     traj = _Traj(upstream["profile"])
+    ik = upstream["ik"]
+    rigid = {k: ik[f"motion/{k}"] for k in ("t", "q_a", "qd_a", "qdd_a", "q_p")}  # the ik stage's joint motion
     sim = case.simulation
     try:
-        res = simulate_cycle(robot, traj, payload=case.payload, gravity=case.gravity,
-                             settle_time=sim.settle_time, damping_ratio=sim.damping_ratio,
-                             settle_band=sim.settle_band, nonlinear=nonlinear,
-                             progress=None if progress is None else (lambda x: progress(x * (0.5 if direct else 1.0))))
+        res = binding.simulate(case, traj, rigid=rigid, nonlinear=nonlinear,
+                               progress=None if progress is None else (lambda x: progress(x * (0.5 if direct else 1.0))))
     except ClosureError as exc:
         raise _idm_closure(exc, case) from None
     m = {"formulation": "nonlinear" if nonlinear else "linearised", "direct": bool(direct),
@@ -132,9 +131,8 @@ def run_simulate(case: Case, upstream: dict, *, direct: bool = False, torques: P
     if direct:
         tau = res.tau if torques is None else on_case_grid(torques, res.t, log)
         try:
-            d = direct_dynamics(robot, res.t, tau, res.initial_state(), payload=case.payload, gravity=case.gravity,
-                                damping_ratio=sim.damping_ratio, nonlinear=nonlinear,
-                                progress=None if progress is None else (lambda x: progress(0.5 + 0.5 * x)))
+            d = binding.direct(case, res, tau, nonlinear=nonlinear,
+                               progress=None if progress is None else (lambda x: progress(0.5 + 0.5 * x)))
         except ReachError as exc:  # ClosureError included
             raise _ddm_failure(exc, torques) from None
         ds.update({

@@ -1,9 +1,18 @@
-"""Helpers shared by the stages: build core objects from the validated case.
+"""The binding: the one place where a validated case becomes calls of the numerical core.
 
-This is where case keys meet the core's parameters: :func:`law_context` gathers what a law may
-need (path, robot, payload, gravity, motor limits, the modal model), :func:`build_law` builds
-the law of ``profile.law`` and, with ``profile.shaper``, shapes it
-(:func:`adeptsim.profile.shape_law`).
+Like pvlib's ``ModelChain``, it maps the case's keys to the core's own parameter names
+(``profile.cycle_time`` -> ``cycle_time``, ``simulation.damping_ratio`` -> ``damping_ratio``,
+``payload`` -> ``payload``) and calls the core; every stage, the studies, the benches and the
+tests build core objects from a case through it, so a case means one computation wherever it
+runs.  Nothing here reads or writes a file.
+
+* :func:`build_path`, :func:`path_params`, :func:`path_from_params`: the Adept cycle;
+* :func:`law_context`, :func:`build_law`, :func:`cycle_time_of`, :func:`sample`: the motion
+  law (shaped when ``profile.shaper`` is set) and its sampled trajectory;
+* :func:`rigid_joint_motion`: the rigid inverse kinematics on the integration grid (the
+  ``ik`` stage's joint trajectory, which ``simulate`` reads);
+* :func:`simulate`, :func:`direct`: the inverse and direct elastic models under the case's
+  simulation settings.
 """
 
 from __future__ import annotations
@@ -12,24 +21,40 @@ import dataclasses
 
 import numpy as np
 
-from ..errors import InputError
-from ..path import build_cycle
-from ..profile import LAWS, LawContext, Motors, get_shaper, shape_law
-from ..spec import Case, PathSpec
+from .dynamics.ddm import direct_dynamics
+from .dynamics.simulate import SimulationResult, rigid_motion, simulate_cycle
+from .dynamics.time_grid import desired_motion
+from .errors import InputError
+from .path import build_cycle
+from .profile import LAWS, LawContext, Motors, get_shaper, shape_law
+from .spec import Case, PathSpec
+from .trajectory import sample_trajectory
+
+
+def path_params(spec: PathSpec) -> dict:
+    """The core's parameters of the Adept cycle of ``spec`` (:func:`adeptsim.path.build_cycle`)."""
+    b = spec.blend
+    return {"pick": [float(v) for v in spec.pick], "lift": float(spec.lift), "traverse": float(spec.traverse),
+            "blend": b.type, "d": b.d, "e": b.e, "degree": b.degree}
+
+
+def path_from_params(params: dict):
+    """The exact arc-length evaluator of the Adept cycle with the core parameters ``params``
+    (what a ``path`` artefact records), :func:`adeptsim.path.build_cycle`."""
+    p = dict(params)
+    return build_cycle(pick=tuple(p.pop("pick")), **p)
 
 
 def build_path(spec: PathSpec):
     """The exact arc-length evaluator of the Adept cycle described by ``spec``."""
-    b = spec.blend
-    return build_cycle(pick=tuple(spec.pick), lift=spec.lift, traverse=spec.traverse,
-                       blend=b.type, d=b.d, e=b.e, degree=b.degree)
+    return path_from_params(path_params(spec))
 
 
 def law_context(case: Case, path=None, robot=None) -> LawContext:
     """The :class:`~adeptsim.profile.LawContext` of ``case`` (``robot`` overrides the case's
     robot, e.g. the nominal one a shaper is designed on)."""
-    from ..model.mechanism import build_mechanism
-    from ..model.modal import frequencies
+    from .model.mechanism import build_mechanism
+    from .model.modal import frequencies
 
     path = build_path(case.path) if path is None else path
     robot = case.robot.to_core() if robot is None else robot
@@ -90,10 +115,10 @@ def build_law(case: Case, path=None, *, context: LawContext | None = None, shape
     # the jumps), and the base law re-designed (`with_limit_factor`) for the factors of the
     # limits (torque and acceleration, speed) that bring the shaped law's largest peak / limit
     # into RATIO_WINDOW; the factors are in its `design`.
-    from ..dynamics.rigid import rigid_inverse_dynamics
-    from ..kinematics import igm, joint_motion
-    from ..profile.time_optimal import fit_limit_factors
-    from ..trajectory import evaluate_trajectory, sample_trajectory
+    from .dynamics.rigid import rigid_inverse_dynamics
+    from .kinematics import igm, joint_motion
+    from .profile.time_optimal import fit_limit_factors
+    from .trajectory import evaluate_trajectory
 
     mot = ctx.motors
     tau_max, w_max = np.asarray(mot.max_torque, dtype=float), np.asarray(mot.max_speed, dtype=float)
@@ -135,3 +160,43 @@ def build_law(case: Case, path=None, *, context: LawContext | None = None, shape
 def cycle_time_of(case: Case, law) -> float:
     """The total duration [s] of ``law`` for ``case``: its own, or ``profile.cycle_time``."""
     return float(law.duration) if getattr(law, "duration", None) is not None else float(case.profile.cycle_time)
+
+
+def sample(case: Case, path, law):
+    """The trajectory of ``law`` along ``path`` sampled at ``sampling.rate`` over its cycle time."""
+    return sample_trajectory(path, law, cycle_time_of(case, law), case.sampling.rate)
+
+
+def rigid_joint_motion(case: Case, traj) -> dict:
+    """The rigid inverse kinematics of the trajectory ``traj`` (arrays ``t``, ``position``,
+    ``velocity``, ``acceleration``) on the grid the elastic models integrate over the cycle
+    (:func:`~adeptsim.dynamics.time_grid.desired_motion` without the hold window): ``t`` (a
+    repeated time at an acceleration jump), ``q_a``, ``qd_a``, ``qdd_a``, ``q_p``
+    (:func:`~adeptsim.dynamics.simulate.rigid_motion`, eqs. 2.58-2.85)."""
+    des = desired_motion(traj, settle_time=0.0)
+    return {"t": des["t"], **rigid_motion(case.robot.to_core(), des["t"], des["X"], des["V"], des["A"])}
+
+
+def simulation_params(case: Case) -> dict:
+    """The keyword arguments of :func:`~adeptsim.dynamics.simulate.simulate_cycle` that the case sets."""
+    sim = case.simulation
+    return {"payload": case.payload, "gravity": case.gravity, "settle_time": sim.settle_time,
+            "damping_ratio": sim.damping_ratio, "settle_band": sim.settle_band}
+
+
+def simulate(case: Case, traj, *, robot=None, rigid: dict | None = None, nonlinear: bool = False,
+             progress=None) -> SimulationResult:
+    """The perfect-controller run of ``traj`` under the case's simulation settings
+    (:func:`~adeptsim.dynamics.simulate.simulate_cycle`, eqs. 2.49-2.50), on ``robot`` (default:
+    the case's), from the rigid joint motion ``rigid`` of :func:`rigid_joint_motion` when
+    given (the ``ik`` artefact's)."""
+    return simulate_cycle(case.robot.to_core() if robot is None else robot, traj, rigid=rigid,
+                          nonlinear=nonlinear, progress=progress, **simulation_params(case))
+
+
+def direct(case: Case, res: SimulationResult, tau, *, nonlinear: bool = False, progress=None):
+    """The direct model (eq. 2.46) driven by the torques ``tau`` on the time nodes of ``res``,
+    from its initial state (:func:`~adeptsim.dynamics.ddm.direct_dynamics`)."""
+    return direct_dynamics(case.robot.to_core(), res.t, tau, res.initial_state(), payload=case.payload,
+                           gravity=case.gravity, damping_ratio=case.simulation.damping_ratio, nonlinear=nonlinear,
+                           progress=progress)
