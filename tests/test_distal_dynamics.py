@@ -54,7 +54,7 @@ def test_free_vibration_with_distal_bending_conserves_energy_and_rings_at_a_moda
     s = mech.e_slices["12"]
     nb = robot.distal.bending_modes
     assert abs(qe0[0, s.stop - nb]) > 0     # gravity bends the distal link: the modes are excited
-    res = simulate_cycle(robot, rest, payload=m, gravity=(0.0, 0.0), settle_time=0.0, dt=1.0 / rate,
+    res = simulate_cycle(robot, rest, payload=m, gravity=(0.0, 0.0), hold_time=0.0, dt=1.0 / rate,
                          initial_q_e=qe0[0])
     red = idm.reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], np.zeros((1, 2)), tool_mass=m)
     M, K = red.M[0, 2:, 2:], np.asarray(mech.stiffness)

@@ -93,7 +93,7 @@ def test_free_vibration_rings_at_the_modal_first_frequency_and_conserves_energy(
     rig = rigid_motion(robot, rest.t[:1], rest.position[:1], rest.velocity[:1], rest.acceleration[:1])
     # released from the static deflection under gravity, then vibrating without gravity
     qe0, _ = idm.static_equilibrium(mech, rig["q_a"], rig["q_p"], tool_mass=m, gravity=np.array(case.gravity))
-    res = simulate_cycle(robot, rest, payload=m, gravity=(0.0, 0.0), settle_time=0.0, dt=1.0 / rate,
+    res = simulate_cycle(robot, rest, payload=m, gravity=(0.0, 0.0), hold_time=0.0, dt=1.0 / rate,
                          initial_q_e=qe0[0])
     assert np.max(np.abs(res.q_a - res.q_a[0])) == 0.0
     # frequency: periodogram peak of q_e (zero-padded to 0.01 Hz) against modal f1 at that point
@@ -118,9 +118,9 @@ def test_free_vibration_rings_at_the_modal_first_frequency_and_conserves_energy(
 def test_slow_cycle_follows_the_static_deflection_under_the_same_loads():
     case, traj = _case("set1", ("profile.cycle_time=20.0", "sampling.rate=1000.0"))
     robot, m, g = case.robot.to_core(), case.payload, np.array(case.gravity)
-    res = simulate_cycle(robot, traj, payload=m, gravity=g, settle_time=0.0, dt=1e-3)
+    res = simulate_cycle(robot, traj, payload=m, gravity=g, hold_time=0.0, dt=1e-3)
     mech = mm.build_mechanism(robot)
-    des = desired_motion(traj, settle_time=0.0, dt=1e-3)
+    des = desired_motion(traj, hold_time=0.0, dt=1e-3)
     rig = rigid_motion(robot, des["t"], des["X"], des["V"], des["A"])
     red = closed_loop.reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], rig["qd_a"], tool_mass=m, gravity=g)
     load = -(np.einsum("nij,nj->ni", red.M[:, 2:, :2], rig["qdd_a"]) + red.H[:, 2:])
@@ -194,7 +194,7 @@ def test_an_acceleration_jump_sets_off_the_amplitude_of_a_suddenly_applied_load(
     case, _ = _case("set1")
     robot, m, g = case.robot.to_core(), case.payload, np.array(case.gravity)
     traj = _bang(case.path.pick, (20.0, 0.0), 0.03, 20_000.0)
-    res = simulate_cycle(robot, traj, payload=m, gravity=g, settle_time=0.0)
+    res = simulate_cycle(robot, traj, payload=m, gravity=g, hold_time=0.0)
     mech = mm.build_mechanism(robot)
     rig = rigid_motion(robot, res.t, res.X_desired, res.V_desired, res.A_desired)
     red = closed_loop.reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], rig["qd_a"], tool_mass=m, gravity=g)
@@ -258,7 +258,7 @@ needs_c = pytest.mark.skipif(closed_loop.ENGINE != "c", reason="the compiled eng
 def test_compiled_rigid_terms_equal_the_numpy_reduced_model(name, monkeypatch):
     case, traj = _case(name, ("profile.law=bangbang",))
     robot = case.robot.to_core()
-    des = desired_motion(traj, settle_time=0.0)
+    des = desired_motion(traj, hold_time=0.0)
     rig = rigid_motion(robot, des["t"], des["X"], des["V"], des["A"])
     mech = mm.build_mechanism(robot)
     sel = slice(0, None, 97)

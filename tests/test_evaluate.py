@@ -18,7 +18,7 @@ from adeptsim.study import evaluate as ev
 from cli_helpers import run
 
 SET1 = "cases/thesis/set1.yaml"
-FAST = ["sampling.rate=2000", "simulation.settle_time=0.02"]
+FAST = ["sampling.rate=2000", "simulation.hold_time=0.02"]
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 

@@ -123,7 +123,7 @@ def test_fecheck_bad_options_exit_2():
 
 
 def test_short_cycle_replayed_in_fe_gives_the_amm_torques(tmp_path):
-    sets = ["robot.distal.bending_modes=2", "profile.cycle_time=0.12", "simulation.settle_time=0.03",
+    sets = ["robot.distal.bending_modes=2", "profile.cycle_time=0.12", "simulation.hold_time=0.03",
             "sampling.rate=10000.0"]
     args = ["fecheck", str(CASES / "set1.yaml"), "--elements", "3", "--json", "-o", str(tmp_path / "fe.h5")]
     for s in sets:
@@ -144,7 +144,7 @@ def test_short_cycle_replayed_in_fe_gives_the_amm_torques(tmp_path):
 def test_short_cycle_replayed_against_the_nonlinear_amm(tmp_path):
     """--nonlinear: the same FE replay against the nonlinear AMM (same q_a(t), so the same FE
     side); slow tier, since it replays the FE model a second time."""
-    sets = ["robot.distal.bending_modes=2", "profile.cycle_time=0.12", "simulation.settle_time=0.03",
+    sets = ["robot.distal.bending_modes=2", "profile.cycle_time=0.12", "simulation.hold_time=0.03",
             "sampling.rate=10000.0"]
     args = ["fecheck", str(CASES / "set1.yaml"), "--elements", "3", "--json", "-o", str(tmp_path / "fe.h5")]
     for s in sets:
@@ -238,7 +238,7 @@ def test_issue_cycles_replayed_in_fe_within_the_bounds(run):
     case = load_case(CASES / f"{name}.yaml", extra + ["robot.distal.bending_modes=2"])
     traj = sample_trajectory(build_path(case.path), build_law(case), case.profile.cycle_time, case.sampling.rate)
     sims = {nl: simulate_cycle(case.robot.to_core(), traj, payload=case.payload, gravity=case.gravity,
-                               settle_time=case.simulation.settle_time, nonlinear=nl) for nl in (False, True)}
+                               hold_time=case.simulation.hold_time, nonlinear=nl) for nl in (False, True)}
     lin = sims[False]
     rep = replay(case.robot.to_core(), lin.t, lin.q_a, lin.qd_a, X_pick=lin.X_desired[0],
                  X_place=lin.X_desired[lin.i_f], payload=case.payload, gravity=case.gravity, n_elements=4)
@@ -271,11 +271,11 @@ def test_compare_uses_the_simulate_metric_definitions():
     from adeptsim.stages.fecheck_stage import compare
     from adeptsim.trajectory import sample_trajectory
 
-    case = load_case(CASES / "set1.yaml", ["profile.cycle_time=0.12", "simulation.settle_time=0.03",
+    case = load_case(CASES / "set1.yaml", ["profile.cycle_time=0.12", "simulation.hold_time=0.03",
                                            "sampling.rate=10000.0", "profile.law=trapezoid"])
     traj = sample_trajectory(build_path(case.path), build_law(case), case.profile.cycle_time, case.sampling.rate)
     res = simulate_cycle(case.robot.to_core(), traj, payload=case.payload, gravity=case.gravity,
-                         settle_time=case.simulation.settle_time)
+                         hold_time=case.simulation.hold_time)
     sim = {f"sim/{k}": getattr(res, k) for k in ("tau", "X_actual", "A_actual", "A_desired", "X_desired", "X_static")}
     rep = FEReplay(t=res.t, tau=res.tau, X=res.X_actual, V=res.V_actual, A=res.A_actual, X_static=res.X_static,
                    X_start=res.X_actual[0], n_elements=1, dt=1e-4)

@@ -33,7 +33,7 @@ def _simulate(case, law):
     tr = sample_trajectory(path, law, law.duration, case.sampling.rate)
     sim = case.simulation
     res = simulate_cycle(case.robot.to_core(), tr, payload=case.payload, gravity=case.gravity,
-                         settle_time=sim.settle_time, damping_ratio=sim.damping_ratio, settle_band=sim.settle_band)
+                         hold_time=sim.hold_time, damping_ratio=sim.damping_ratio, settle_band=sim.settle_band)
     return tr, res
 
 

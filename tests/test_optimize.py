@@ -201,7 +201,7 @@ def test_total_time_charges_the_settling_time():
         m = opt.design_metrics(data)
         # by hand: cycle 0.43 s + settling 0.05 s; the larger of the fake torques
         assert m["total_time"] == pytest.approx(0.48) and m["settled"] == 1.0 and m["max_torque"] == 12.0
-        fake.ts = None  # not settled within simulation.settle_time = 0.2 s: 0.43 + 0.2 s
+        fake.ts = None  # not settled within simulation.hold_time = 0.2 s: 0.43 + 0.2 s
         m = opt.design_metrics(data)
         assert m["total_time"] == pytest.approx(0.63) and m["settled"] == 0.0 and math.isnan(m["settling_time"])
     finally:

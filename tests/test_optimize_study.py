@@ -208,7 +208,7 @@ def test_a_users_best_yaml_is_not_overwritten(case_file, runner, fake, workdir):
 def test_real_study_best_yaml_reproduces_with_simulate(workdir, runner):
     data = yaml.safe_load(open("cases/optimize/adept_6kg.yaml"))
     data["optimize"].update(space={"profile.cycle_time": {"low": 0.42, "high": 0.46}}, trials=2, constraints={})
-    data["simulation"]["settle_time"] = 0.05
+    data["simulation"]["hold_time"] = 0.05
     (workdir / "real.yaml").write_text(yaml.safe_dump(data))
     res = cli(runner, "optimize", "real.yaml", "--no-figures", "--json")
     assert res.exit_code == 0, res.stderr
@@ -317,7 +317,7 @@ def test_trials_on_a_local_two_worker_cluster_equal_in_process_evaluations(workd
     data = yaml.safe_load(open("cases/optimize/adept_6kg.yaml"))
     data["optimize"].update(space={"profile.cycle_time": {"low": 0.42, "high": 0.46},
                                    "profile.law": ["poly7", "bangbang"]}, trials=3, constraints={})
-    data["simulation"]["settle_time"] = 0.05
+    data["simulation"]["hold_time"] = 0.05
     (workdir / "real.yaml").write_text(yaml.safe_dump(data))
     case = load_case(workdir / "real.yaml")
     s = run(case, workdir / "o", figures=False, workers=2)

@@ -18,7 +18,7 @@ from cli_helpers import failed_cleanly, run
 
 SET1 = "cases/thesis/set1.yaml"
 #: A cheaper set 1 (coarser trajectory samples, a short hold): same code paths, less work.
-FAST = ["--set", "sampling.rate=2000", "--set", "simulation.settle_time=0.02"]
+FAST = ["--set", "sampling.rate=2000", "--set", "simulation.hold_time=0.02"]
 
 
 def _attrs(path) -> dict:

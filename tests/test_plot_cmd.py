@@ -23,7 +23,7 @@ pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("test_plot_cmd")]  # run
 REPO = Path(__file__).resolve().parents[1]
 SET1 = "cases/thesis/set1.yaml"
 TF_SET1 = 0.3  # profile.cycle_time of cases/thesis/set1.yaml
-SETTLE_SET1 = 0.2  # simulation.settle_time of cases/thesis/set1.yaml
+SETTLE_SET1 = 0.2  # simulation.hold_time of cases/thesis/set1.yaml
 
 
 @pytest.fixture(scope="module")
@@ -139,7 +139,7 @@ def test_simulate_figure(arts):
     assert "[N m]" in ax_tau.get_ylabel() and "[Hz]" in ax_psd.get_xlabel()
     tau = [ln for ln in ax_tau.get_lines() if ln.get_label().startswith("τ")]
     assert np.array_equal(tau[0].get_ydata(), a["sim/tau"][:, 0])
-    # t_f marked at the case's cycle time, the hold shaded up to t_f + settle_time
+    # t_f marked at the case's cycle time, the hold shaded up to t_f + hold_time
     vlines = [ln.get_xdata()[0] for ln in ax_tau.get_lines() if ln.get_label().startswith("$t_f$")]
     assert vlines == [pytest.approx(TF_SET1)]
     assert ax_tau.get_xlim()[1] == pytest.approx(TF_SET1 + SETTLE_SET1)

@@ -20,7 +20,7 @@ pytestmark = pytest.mark.xdist_group("test_plot_sim")
 CASES = Path(__file__).resolve().parents[1] / "cases"
 SET1, SET2, SET4 = "cases/thesis/set1.yaml", "cases/thesis/set2.yaml", "cases/thesis/set4.yaml"
 # a shorter hold window keeps each run under half a second; the figures do not depend on it
-FAST = ["--set", "sampling.rate=2000", "--set", "simulation.settle_time=0.05"]
+FAST = ["--set", "sampling.rate=2000", "--set", "simulation.hold_time=0.05"]
 PATHS = {"lame": [], "clothoid": ["--set", "path.blend.type=clothoid"], "polar": ["--set", "path.blend.type=polar"]}
 LAWS = {
     "poly7": ["--set", "profile.law=poly7"],

@@ -96,7 +96,7 @@ def test_section_renders_the_artefacts_numbers(folder, tmp_path):
         j = art.json
         assert cells[1] == f"{j['cycle_time_s']:.4f}"
         st = j["settling_time_s"]
-        window = art.attrs["settle_time_s"]
+        window = art.attrs["hold_time_s"]
         if st is None:
             assert cells[2] == "not settled" and cells[3] == f"not settled in the {window:.3g} s window"
         else:

@@ -27,7 +27,7 @@ def residual(sh, r, zeta):
     """Singer and Seering (1990): V = exp(-zeta w t_N) sqrt(C^2 + S^2), C = sum A_i
     exp(zeta w t_i) cos(w_d t_i), S likewise with sin, for a mode at w = r w_design (w_design
     = 1: the times are t_i = theta_i / sqrt(1 - zeta_s^2) in radians of the natural frequency)."""
-    t = np.asarray(sh.phases) / math.sqrt(1.0 - sh.damping**2)
+    t = np.asarray(sh.phases) / math.sqrt(1.0 - sh.damping_ratio**2)
     w, wd = r, r * math.sqrt(1.0 - zeta**2)
     z = np.sum(np.asarray(sh.amplitudes) * np.exp(zeta * w * t) * np.exp(1j * wd * t))
     return math.exp(-zeta * w * t[-1]) * abs(z)
@@ -44,7 +44,7 @@ def vmin(sh, lo, hi, zeta):
     alone would read ~1e-9)."""
     r0 = minimize_scalar(lambda r: residual(sh, r, zeta), bounds=(lo, hi), method="bounded",
                          options={"xatol": 1e-13}).x
-    t = np.asarray(sh.phases) / math.sqrt(1.0 - sh.damping**2)
+    t = np.asarray(sh.phases) / math.sqrt(1.0 - sh.damping_ratio**2)
     b = math.sqrt(1.0 - zeta**2)
     z = lambda r: np.sum(np.asarray(sh.amplitudes) * np.exp((zeta + 1j * b) * r * t))  # noqa: E731
     h = 1e-6
@@ -186,7 +186,7 @@ def test_damped_ei_beyond_klippers_range_is_refused():
     for name, z in (("ei", 0.45), ("2hump_ei", 0.35)):
         with pytest.raises(InputError) as exc:
             get_shaper(name, z)
-        assert exc.value.field == "profile.shaper.damping"
+        assert exc.value.field == "damping_ratio"
 
 
 # --- the default shaping space --------------------------------------------------------------

@@ -17,7 +17,7 @@ from adeptsim.stages.torques import on_case_grid, read_torques
 from cli_helpers import failed_cleanly, run
 
 SET1 = "cases/thesis/set1.yaml"
-FAST = ["--set", "sampling.rate=2000", "--set", "simulation.settle_time=0.02"]
+FAST = ["--set", "sampling.rate=2000", "--set", "simulation.hold_time=0.02"]
 
 
 def test_a_csv_header_line_is_accepted(tmp_path):

@@ -126,7 +126,7 @@ def run_in_scratch(runner, *args: str):
 
 def test_the_walk_finds_the_numeric_keys():
     for key in ("robot.youngs_modulus", "robot.proximal.length", "payload", "gravity", "path.pick",
-                "path.blend.degree", "profile.cycle_time", "sampling.rate", "simulation.settle_time",
+                "path.blend.degree", "profile.cycle_time", "sampling.rate", "simulation.hold_time",
                 "ik.singularity_margin"):
         assert key in KEYS, key
 

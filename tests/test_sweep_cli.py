@@ -74,10 +74,10 @@ def test_sweep_equals_one_by_one_records_failures_and_resumes(workdir, runner):
     """Three simulate cases (one a bad combination of values) on 2 local workers, then each
     case with `adeptsim simulate --set ... --json`: the same numbers; the failed case is a row
     with its message; exit 1; a second run evaluates nothing again."""
-    short = {"simulation.settle_time": 0.02}
+    short = {"simulation.hold_time": 0.02}
     base = yaml.safe_load(Path("cases/thesis/set1.yaml").read_text())
     base.update(name="sw")
-    base.setdefault("simulation", {})["settle_time"] = short["simulation.settle_time"]
+    base.setdefault("simulation", {})["hold_time"] = short["simulation.hold_time"]
     Path("base.yaml").write_text(yaml.safe_dump(base))
     p = sweep_file({"base": "base.yaml", "stage": "simulate",
                     "zip": {"payload": [0.1, 3.0, 0.1], "profile.accel_fraction": [None, None, 0.2]}})

@@ -137,7 +137,7 @@ def test_the_case_key_builds_it_and_the_plain_law_is_unchanged():
 def _simulate(runner, *sets):
     res = run(runner, "simulate", CASE, "--set", "profile.law=time_optimal", "--set", MOTORS,
               "--set", "robot.youngs_modulus=1e13", "--set", "simulation.damping_ratio=0.05",
-              "--set", "simulation.settle_time=0.05", *[a for s in sets for a in ("--set", s)], "--json")
+              "--set", "simulation.hold_time=0.05", *[a for s in sets for a in ("--set", s)], "--json")
     assert res.exit_code == 0, res.stderr
     return json.loads(res.stdout)
 

@@ -70,7 +70,7 @@ def law_context(case: Case, path=None, robot=None) -> LawContext:
     return LawContext(path=path, cycle_time=float(case.profile.cycle_time), robot=robot, payload=payload,
                       gravity=tuple(case.gravity), motors=motors, frequencies=freqs,
                       n_modes=int(build_mechanism(robot).n_e), damping_ratio=float(sim.damping_ratio),
-                      settle_band=float(sim.settle_band), settle_time=float(sim.settle_time),
+                      settle_band=float(sim.settle_band), hold_time=float(sim.hold_time),
                       sample_rate=float(case.sampling.rate))
 
 
@@ -91,7 +91,7 @@ def build_law(case: Case, path=None, *, context: LawContext | None = None, shape
     if bad:
         raise InputError("profile.shaper.modes", f"modes = {list(sh.modes)}: the elastic model of this robot has "
                          f"{ctx.n_modes} modes (1..{ctx.n_modes}); mode {bad[0]} does not exist")
-    shapers = [get_shaper(sh.type, sh.damping) for _ in sh.modes]
+    shapers = [get_shaper(sh.type, sh.damping_ratio) for _ in sh.modes]
     cols = [m - 1 for m in sh.modes]
     if sh.frequency == "auto":
         def f_modes(X):
@@ -173,14 +173,14 @@ def rigid_joint_motion(case: Case, traj) -> dict:
     (:func:`~adeptsim.dynamics.time_grid.desired_motion` without the hold window): ``t`` (a
     repeated time at an acceleration jump), ``q_a``, ``qd_a``, ``qdd_a``, ``q_p``
     (:func:`~adeptsim.dynamics.simulate.rigid_motion`, eqs. 2.58-2.85)."""
-    des = desired_motion(traj, settle_time=0.0)
+    des = desired_motion(traj, hold_time=0.0)
     return {"t": des["t"], **rigid_motion(case.robot.to_core(), des["t"], des["X"], des["V"], des["A"])}
 
 
 def simulation_params(case: Case) -> dict:
     """The keyword arguments of :func:`~adeptsim.dynamics.simulate.simulate_cycle` that the case sets."""
     sim = case.simulation
-    return {"payload": case.payload, "gravity": case.gravity, "settle_time": sim.settle_time,
+    return {"payload": case.payload, "gravity": case.gravity, "hold_time": sim.hold_time,
             "damping_ratio": sim.damping_ratio, "settle_band": sim.settle_band}
 
 

@@ -25,6 +25,11 @@ class InputError(AdeptError):
         super().__init__(f"{field}: {message}" if field else message)
 
 
+class RenamedKeyWarning(FutureWarning):
+    """A case key under its old name: accepted for one release, then refused.  The command
+    line prints it as one line on stderr (``adeptsim: warning: ...``)."""
+
+
 class ReachError(AdeptError):
     """A configuration or trajectory leaves the workspace or comes too close to a singularity."""
 

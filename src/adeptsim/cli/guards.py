@@ -138,6 +138,23 @@ def _redeliver_interrupts(previous: Callable) -> Callable:
     return hook
 
 
+def _one_line_warnings() -> None:
+    """adeptsim's own warnings (a renamed case key) as one line on stderr, each once."""
+    import warnings
+
+    from ..errors import RenamedKeyWarning
+
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, RenamedKeyWarning):
+            sys.stderr.write(f"adeptsim: warning: {message}\n")
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
+
+
 def run_main(app: Callable[[], object]) -> None:
     """Run the Typer ``app`` as the console script.  Typer turns a Ctrl-C outside the commands'
     own handling (e.g. during a command's imports) into a silent exit 130 (``Exit(130) from``
@@ -148,6 +165,7 @@ def run_main(app: Callable[[], object]) -> None:
 
     sys.unraisablehook = _redeliver_interrupts(sys.unraisablehook)
     quiet_failed_close_noise()
+    _one_line_warnings()
     try:
         app()
     except SystemExit as exc:

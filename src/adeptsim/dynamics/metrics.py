@@ -1,7 +1,7 @@
 """Metrics of a simulated cycle (the definitions are in ``docs/metrics.md``).
 
 Errors are actual minus desired, with the desired motion at rest at the place point after
-``t_f``; the *cycle* is ``0 <= t <= t_f``, the *settle window* ``t_f < t <= t_f + settle_time``.
+``t_f``; the *cycle* is ``0 <= t <= t_f``, the *settle window* ``t_f < t <= t_f + hold_time``.
 """
 
 from __future__ import annotations

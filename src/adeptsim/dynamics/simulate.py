@@ -4,7 +4,7 @@
 ``position``, ``velocity``, ``acceleration``, e.g. :func:`adeptsim.trajectory.sample_trajectory`)
 and
 
-1. extends it with a hold window (after ``t_f`` the actuators hold still for ``settle_time``)
+1. extends it with a hold window (after ``t_f`` the actuators hold still for ``hold_time``)
    and builds the integration grid (:mod:`~adeptsim.dynamics.time_grid`);
 2. computes the rigid inverse kinematics ``q_a(t)`` of the desired motion
    (:mod:`adeptsim.kinematics`, eqs. 2.58-2.85): the perfect controller of chapter 4;
@@ -29,7 +29,7 @@ from adeptsim import kinematics
 from adeptsim.checks import finite_vector, fraction, number
 from adeptsim.dynamics import closed_loop, idm
 from adeptsim.dynamics.metrics import PSD_FLOOR_HZ, PSD_MAX_PEAKS, PSD_PROMINENCE, compute_metrics, psd_peaks
-from adeptsim.dynamics.time_grid import DEFAULT_DT, DEFAULT_SETTLE_TIME, JUMP_TOL, desired_motion, distinct_runs
+from adeptsim.dynamics.time_grid import DEFAULT_DT, DEFAULT_HOLD_TIME, JUMP_TOL, desired_motion, distinct_runs
 from adeptsim.errors import ClosureError, InputError, ReachError
 from adeptsim.model import mechanism as mm
 from adeptsim.model.mechanism import N_A
@@ -42,7 +42,7 @@ __all__ = [
     "desired_motion",
     "psd_peaks",
     "DEFAULT_DT",
-    "DEFAULT_SETTLE_TIME",
+    "DEFAULT_HOLD_TIME",
     "DEFAULT_SETTLE_BAND",
     "JUMP_TOL",
     "PSD_FLOOR_HZ",
@@ -69,7 +69,7 @@ class SimulationResult:
     X_desired, V_desired, A_desired, X_actual, V_actual, A_actual : ``(n, 2)``.
     position_error, velocity_error, accel_error : ``(n, 2)`` actual minus desired.
     X_static : ``(2,)`` static equilibrium of the end effector at the place point [m].
-    cycle_time, settle_time : [s]; i_f : index of the node at ``t_f`` (left limit).
+    cycle_time, hold_time : [s]; i_f : index of the node at ``t_f`` (left limit).
     uniform : ``(n,)`` bool, one node per time (for spectra).
     metrics : dict (module docstring).  info : formulation, step, jumps, iterations.
     """
@@ -94,7 +94,7 @@ class SimulationResult:
     accel_error: np.ndarray
     X_static: np.ndarray
     cycle_time: float
-    settle_time: float
+    hold_time: float
     i_f: int
     uniform: np.ndarray
     metrics: dict = field(default_factory=dict)
@@ -155,7 +155,7 @@ def simulate_cycle(
     *,
     payload: float,
     gravity=(0.0, 9.81),
-    settle_time: float = DEFAULT_SETTLE_TIME,
+    hold_time: float = DEFAULT_HOLD_TIME,
     damping_ratio: float = 0.0,
     settle_band: float = DEFAULT_SETTLE_BAND,
     dt: float | None = None,
@@ -179,7 +179,7 @@ def simulate_cycle(
     gravity:
         Gravitational acceleration ``(gx, gy)`` [m/s^2]; default ``(0, +9.81)`` (+y away from
         the base, docs/thesis_account.md).
-    settle_time:
+    hold_time:
         Hold window after ``t_f`` [s].
     damping_ratio:
         Modal damping ratio of every elastic mode at the pick pose
@@ -203,7 +203,7 @@ def simulate_cycle(
     ------
     InputError
         ``payload`` < 0, ``simulation.settle_band`` <= 0, ``simulation.damping_ratio`` outside
-        [0, 1), ``simulation.settle_time`` < 0, ``simulation.dt`` <= 0, malformed ``trajectory``.
+        [0, 1), ``simulation.hold_time`` < 0, ``simulation.dt`` <= 0, malformed ``trajectory``.
     ReachError
         The trajectory leaves the workspace or passes through a singularity.
     """
@@ -218,7 +218,7 @@ def simulate_cycle(
             progress(float(x))
 
     report(0.0)
-    des = desired_motion(traj, settle_time=settle_time, dt=dt)
+    des = desired_motion(traj, hold_time=hold_time, dt=dt)
     t = des["t"]
     rig = rigid_motion(robot, t, des["X"], des["V"], des["A"]) if rigid is None else _held(rigid, t)
     qa, qda, qdda, qp0 = rig["q_a"], rig["qd_a"], rig["qdd_a"], rig["q_p"]
@@ -258,6 +258,6 @@ def simulate_cycle(
         t=t, q_a=qa, qd_a=qda, qdd_a=qdda, q_e=sol.q_e, qd_e=sol.qd_e, qdd_e=sol.qdd_e, q_p=qp_act, tau=sol.tau,
         X_desired=des["X"], V_desired=des["V"], A_desired=des["A"], X_actual=X_act, V_actual=V_act,
         A_actual=A_act, position_error=X_act - des["X"], velocity_error=V_act - des["V"],
-        accel_error=A_act - des["A"], X_static=X_static, cycle_time=des["t_f"], settle_time=des["n_hold"] * des["h"],
+        accel_error=A_act - des["A"], X_static=X_static, cycle_time=des["t_f"], hold_time=des["n_hold"] * des["h"],
         i_f=des["i_f"], uniform=des["uniform"], metrics=metrics, info=info,
     )

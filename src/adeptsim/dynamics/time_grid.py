@@ -31,12 +31,12 @@ import numpy as np
 from adeptsim.checks import number
 from adeptsim.errors import InputError
 
-__all__ = ["desired_motion", "distinct_runs", "DEFAULT_DT", "DEFAULT_SETTLE_TIME", "JUMP_TOL"]
+__all__ = ["desired_motion", "distinct_runs", "DEFAULT_DT", "DEFAULT_HOLD_TIME", "JUMP_TOL"]
 
 #: Default integration step [s] (converged, see the module docstring).
 DEFAULT_DT = 5e-5
 #: Default hold window after t_f [s].
-DEFAULT_SETTLE_TIME = 0.2
+DEFAULT_HOLD_TIME = 0.2
 #: Relative size (of the peak acceleration) of a jump recognised at a sample.
 JUMP_TOL = 1e-2
 
@@ -112,7 +112,7 @@ def _one_sided(t, V, A):
     return Am, Ap, sorted(set(jumps))
 
 
-def desired_motion(traj, *, settle_time: float = DEFAULT_SETTLE_TIME, dt: float | None = None) -> dict:
+def desired_motion(traj, *, hold_time: float = DEFAULT_HOLD_TIME, dt: float | None = None) -> dict:
     """Desired motion on the integration grid (module docstring, *Time grid*).
 
     Returns a dict with ``t (n,)``, ``X``, ``V``, ``A`` ``(n, 2)``, ``i_f`` (node of ``t_f``,
@@ -120,7 +120,7 @@ def desired_motion(traj, *, settle_time: float = DEFAULT_SETTLE_TIME, dt: float 
     """
     ts, Xs, Vs, As = _traj_arrays(traj)
     step = number(DEFAULT_DT if dt is None else dt, "dt", "s")
-    settle = number(settle_time, "settle_time", "s", strict=False)
+    settle = number(hold_time, "hold_time", "s", strict=False)
     peakV = max(float(np.max(np.linalg.norm(Vs, axis=1))), 1e-300)
     if np.linalg.norm(Vs[-1]) > 1e-6 * peakV:
         raise InputError("trajectory", f"does not end at rest (|V(t_f)| = {np.linalg.norm(Vs[-1]):.3g} m/s)")

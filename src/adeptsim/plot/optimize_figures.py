@@ -90,7 +90,7 @@ def draw_pareto(case, res, refs):
         if above:
             ax.text(0.01, 0.99, f"{above} trials above {top:.0f} N m not shown", transform=ax.transAxes,
                     va="top", fontsize=7, color="0.4")
-    window = case.simulation.settle_time
+    window = case.simulation.hold_time
     ax.set_xlabel(f"total time t_f + settling time [s]  (not settled in the {1e3 * window:g} ms window: "
                   f"t_f + {window:g} s)", fontsize=9)
     ax.set_ylabel("peak actuator torque [N m]")

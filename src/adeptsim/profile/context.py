@@ -32,7 +32,7 @@ class LawContext:
     (:class:`~adeptsim.robot.Robot`); payload [kg]; gravity ``(2,)`` [m/s^2]; motors or None;
     frequencies : callable ``positions (n, 2) [m] -> (n, n_e) [Hz]`` (lowest first) of the
     modal model with the payload; n_modes : number of modes the model has; damping_ratio,
-    settle_band [m], settle_time [s], sample_rate [Hz]: the simulation that judges a law designed
+    settle_band [m], hold_time [s], sample_rate [Hz]: the simulation that judges a law designed
     on the elastic model (``elastic_optimal``); progress : optional ``progress(fraction)`` of a
     law that takes a while to design."""
 
@@ -46,7 +46,7 @@ class LawContext:
     n_modes: int = 0
     damping_ratio: float = 0.0
     settle_band: float = 1e-5
-    settle_time: float = 0.2
+    hold_time: float = 0.2
     sample_rate: float = 20000.0
     progress: Callable[[float], None] | None = None
 

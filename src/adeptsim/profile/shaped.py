@@ -371,7 +371,7 @@ def _shape_law(base: Law, shapers: Sequence[Shaper], *, duration: float, fit: st
                position_of_s: Callable[[np.ndarray], np.ndarray] | None = None,
                space: str = "path", names: Sequence[str] = ()) -> ShapedLaw:
     """:func:`shape_law` for the modes in the given order."""
-    damp = [np.sqrt(1.0 - sh.damping**2) for sh in shapers]
+    damp = [np.sqrt(1.0 - sh.damping_ratio**2) for sh in shapers]
     span = sum(sh.phase_span for sh in shapers)
     if callable(frequencies):
         if position_of_s is None:

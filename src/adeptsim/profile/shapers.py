@@ -71,7 +71,7 @@ from adeptsim.errors import InputError
 from .registry import SHAPERS, register_shaper
 
 __all__ = ["Shaper", "ZV", "ZVD", "MZV", "EI", "TwoHumpEI", "get_shaper", "sensitivity", "damped_design", "V_TOL",
-           "MAX_DAMPING", "SHAPERS"]
+           "SHAPERS"]
 
 #: Tolerable residual vibration of the EI shapers (5 %).
 V_TOL = 0.05
@@ -81,14 +81,20 @@ class Shaper:
     """An impulse sequence: ``amplitudes`` (sum 1) at ``phases`` [rad] of the damped mode."""
 
     name: ClassVar[str] = ""
+    #: Largest design damping ratio of the shaper (inclusive), None for any ``zeta < 1``: the
+    #: table the case schema checks ``profile.shaper.damping_ratio`` against.
+    max_damping_ratio: ClassVar[float | None] = None
     amplitudes: np.ndarray
     phases: np.ndarray
 
-    def __init__(self, damping: float = 0.0):
-        z = float(damping)
-        if not (0.0 <= z < 1.0):
-            raise InputError("profile.shaper.damping", f"damping = {damping!r}; allowed: 0 <= zeta < 1")
-        self.damping = z
+    def __init__(self, damping_ratio: float = 0.0):
+        z = float(damping_ratio)
+        top = self.max_damping_ratio
+        if not (0.0 <= z < 1.0 and (top is None or z <= top)):
+            allowed = "0 <= zeta < 1" if top is None else f"0 <= zeta <= {top} (Klipper's table); use zv, zvd or mzv"
+            raise InputError("damping_ratio", f"damping_ratio = {damping_ratio!r}: the {self.name} shaper is designed "
+                             f"for {allowed}")
+        self.damping_ratio = z
         a, th = self._sequence(z)
         a = np.asarray(a, dtype=float)
         self.amplitudes = a / a.sum()
@@ -108,11 +114,11 @@ class Shaper:
 
     def duration(self, frequency_hz: float) -> float:
         """Duration [s] at a constant natural frequency ``frequency_hz`` [Hz]."""
-        wd = 2 * math.pi * frequency_hz * math.sqrt(1.0 - self.damping**2)
+        wd = 2 * math.pi * frequency_hz * math.sqrt(1.0 - self.damping_ratio**2)
         return self.phase_span / wd
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}(damping={self.damping!r})"
+        return f"{type(self).__name__}(damping_ratio={self.damping_ratio!r})"
 
 
 @register_shaper("zv")
@@ -215,8 +221,6 @@ def _hump2_undamped():
     return np.array([a1, 0.5 - a1, 0.5 - a1, math.pi, 2 * math.pi, 3 * math.pi, r_a, 2.0 - r_a, r_l, 2.0 - r_l])
 
 
-#: Largest design damping of the damped EI designs (Klipper's ``max_damping_ratio``).
-MAX_DAMPING = {"ei": 0.4, "2hump_ei": 0.3}
 _DESIGNS = {"ei": (_ei_equations, _ei_unpack, _ei_undamped),
             "2hump_ei": (_hump2_equations, _hump2_unpack, _hump2_undamped)}
 
@@ -232,17 +236,18 @@ def damped_design(kind: str, zeta: float):
 
     equations, unpack, undamped = _DESIGNS[kind]
     z = float(zeta)
-    if not (0.0 <= z <= MAX_DAMPING[kind]):
-        raise InputError("profile.shaper.damping", f"damping = {zeta!r}: the damped {kind} shaper is designed "
-                         f"for 0 <= zeta <= {MAX_DAMPING[kind]} (Klipper's table); use zv, zvd or mzv")
+    top = SHAPERS[kind].max_damping_ratio
+    if not (0.0 <= z <= top):
+        raise InputError("damping_ratio", f"damping_ratio = {zeta!r}: the damped {kind} shaper is designed "
+                         f"for 0 <= zeta <= {top} (Klipper's table); use zv, zvd or mzv")
     x = undamped()
     for zk in np.linspace(0.0, z, max(1, math.ceil(z / 0.02)) + 1)[1:]:
         x = root(equations, x, args=(float(zk),), method="hybr", tol=1e-14).x
     A, tau, ratios = (tuple(float(v) for v in part) for part in unpack(x))
     ok = (max(abs(f) for f in equations(x, z)) < 1e-10 and min(A) > 0 and all(np.diff(tau) > 0)
           and all(np.diff(ratios) > 0))
-    if not ok:  # pragma: no cover - within MAX_DAMPING the continuation converges
-        raise InputError("profile.shaper.damping", f"no damped {kind} shaper found for damping = {zeta!r}")
+    if not ok:  # pragma: no cover - within max_damping_ratio the continuation converges
+        raise InputError("damping_ratio", f"no damped {kind} shaper found for damping_ratio = {zeta!r}")
     return A, tau, ratios
 
 
@@ -264,6 +269,8 @@ class EI(_DampedEI):
     """Extra-insensitive shaper (Singhose, Seering and Singer 1994), ``V_tol = 5 %``: V = V_tol
     with dV/dr = 0 at the design frequency, V = 0 on either side (module doc)."""
 
+    max_damping_ratio = 0.4  # Klipper's max_damping_ratio of its EI
+
     def _undamped(self):
         v = V_TOL
         return [0.25 * (1 + v), 0.5 * (1 - v), 0.25 * (1 + v)], [0.0, math.pi, 2 * math.pi]
@@ -274,24 +281,26 @@ class TwoHumpEI(_DampedEI):
     """Two-hump extra-insensitive shaper (Singhose et al. 1997), ``V_tol = 5 %``: four impulses,
     V = 0 at the design frequency between two humps of height V_tol (module doc)."""
 
+    max_damping_ratio = 0.3  # Klipper's max_damping_ratio of its 2-hump EI
+
     def _undamped(self):
         a1 = _hump2_a1()
         return [a1, 0.5 - a1, 0.5 - a1, a1], [0.0, math.pi, 2 * math.pi, 3 * math.pi]
 
 
-def get_shaper(name: str, damping: float = 0.0) -> Shaper:
+def get_shaper(name: str, damping_ratio: float = 0.0) -> Shaper:
     """The shaper registered as ``name``; :class:`InputError` on ``profile.shaper.type``."""
     if name not in SHAPERS:
-        raise InputError("profile.shaper.type", f"unknown shaper {name!r}; allowed: {', '.join(SHAPERS)}")
-    return SHAPERS[name](damping)
+        raise InputError("type", f"unknown shaper {name!r}; allowed: {', '.join(SHAPERS)}")
+    return SHAPERS[name](damping_ratio)
 
 
 def sensitivity(shaper: Shaper, ratio, zeta: float = 0.0) -> np.ndarray:
     """Residual vibration ``V(r, zeta)`` of the module doc (Singer and Seering 1990, eqs. 2-4):
-    ``shaper`` (designed for ``shaper.damping``) applied to a mode of natural frequency
+    ``shaper`` (designed for ``shaper.damping_ratio``) applied to a mode of natural frequency
     ``ratio * f_design`` and damping ratio ``zeta``, relative to a single unit impulse."""
     r = np.atleast_1d(np.asarray(ratio, dtype=float))[:, None]
-    th = shaper.phases[None, :] / math.sqrt(1.0 - shaper.damping**2)  # omega_n t_i
+    th = shaper.phases[None, :] / math.sqrt(1.0 - shaper.damping_ratio**2)  # omega_n t_i
     wn_t = r * th
     decay = np.exp(zeta * wn_t - zeta * wn_t[:, -1:])
     wd_t = wn_t * math.sqrt(1.0 - zeta * zeta)

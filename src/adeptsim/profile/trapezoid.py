@@ -9,7 +9,10 @@ from adeptsim.errors import InputError
 from .base import MotionLaw
 from .registry import register_law
 
-__all__ = ["Trapezoid"]
+__all__ = ["Trapezoid", "DEFAULT_ACCEL_FRACTION"]
+
+#: Default acceleration fraction tau of the trapezoid (a quarter of t_f accelerating).
+DEFAULT_ACCEL_FRACTION = 0.25
 
 
 @register_law("trapezoid")
@@ -34,7 +37,7 @@ class Trapezoid(MotionLaw):
 
     parameters = ("accel_fraction",)
 
-    def __init__(self, accel_fraction: float = 0.25):
+    def __init__(self, accel_fraction: float = DEFAULT_ACCEL_FRACTION):
         try:
             tau = float(accel_fraction)
         except (TypeError, ValueError):

@@ -54,8 +54,8 @@ class Row:
     @property
     def window_s(self) -> float:
         """The hold after t_f in which the settling time is looked for [s]."""
-        v = self.entry.art.attrs.get("settle_time_s")
-        return float(v) if v is not None else float(self.entry.case["simulation"]["settle_time"])
+        v = self.entry.art.attrs.get("hold_time_s")
+        return float(v) if v is not None else float(self.entry.case["simulation"]["hold_time"])
 
     @property
     def total_s(self) -> float | None:
@@ -91,7 +91,7 @@ def _motors(e: Entry) -> dict | None:
 
 def _sim_settings(e: Entry) -> tuple:
     s = e.case["simulation"]
-    return float(s["settle_time"]), float(s["damping_ratio"]), float(s["settle_band"])
+    return float(s["hold_time"]), float(s["damping_ratio"]), float(s["settle_band"])
 
 
 def _blend_note(e: Entry) -> str:

@@ -31,7 +31,7 @@ LAWS = {"poly7": ["profile.law=poly7"],
 #: (label, shaper type or None, space)
 VARIANTS = (("none", None, None), ("zv", "zv", "task"), ("zvd", "zvd", "task"), ("mzv", "mzv", "task"),
             ("ei", "ei", "task"), ("2hump_ei", "2hump_ei", "task"), ("zvd (path space)", "zvd", "path"))
-DAMPED = ["simulation.damping_ratio=0.01", "simulation.settle_band=2e-5", "simulation.settle_time=1.0"]
+DAMPED = ["simulation.damping_ratio=0.01", "simulation.settle_band=2e-5", "simulation.hold_time=1.0"]
 RATIOS = (0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3)
 
 

@@ -484,7 +484,7 @@ def table_residual(idx: Index, tid: str, study: str) -> Table:
               _block("residual velocity", "m/s", paths, vel, ref["velocity"]),
               _block("residual acceleration", "m/s^2", paths, acc, ref["acceleration"])]
     notes = ["Ours: the largest norm of (actual - place point), of the actual velocity and of the actual "
-             "acceleration over the settle window after t_f (simulation.settle_time), no damping. The thesis "
+             "acceleration over the settle window after t_f (simulation.hold_time), no damping. The thesis "
              "does not define its residual norms.",
              "Known defects of the printed tables: Table 4.9 repeats most of Table 4.5's clothoid and polar "
              "columns; Table 4.5 repeats cells internally and its polar positions exceed the maximum "

@@ -29,18 +29,22 @@ applying the ``--set`` overrides is :mod:`adeptsim.spec.loading` (re-exported he
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 import math
 import typing
+import warnings
 from typing import Annotated, Any, Literal
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from ..canonical import digest
+from ..errors import RenamedKeyWarning
 from ..path.base import BLENDS
-from ..profile.registry import law_names, shaper_names
+from ..profile.registry import SHAPERS, law_names, shaper_names
+from ..profile.trapezoid import DEFAULT_ACCEL_FRACTION
 from ..robot import Link, Robot
 from .optimize import OptimizeSpec
 from .space import check_space
@@ -54,7 +58,7 @@ MIN_SAMPLES = 100
 """Fewest time samples per cycle (``profile.cycle_time x sampling.rate``): the spectra and the
 settling analysis need a resolved cycle."""
 MAX_SAMPLES = 500_000
-"""Most time samples of a run, ``(profile.cycle_time + simulation.settle_time) x sampling.rate``
+"""Most time samples of a run, ``(profile.cycle_time + simulation.hold_time) x sampling.rate``
 (each is a Newmark step of ``simulate``; 500 000 hold a 25 s cycle at 20 kHz)."""
 
 _ROBOT = Robot()  # the defaults of Table 2.2 (adeptsim.robot holds them)
@@ -234,11 +238,22 @@ class ShaperSpec(_Model):
     frequency: Literal["auto"] | tuple[Annotated[float, Field(gt=0, le=1e5)], ...] = Field(
         "auto", description="'auto': the modal model's frequencies along the trajectory with the payload "
         "(a time-varying shaper); or one frequency per mode [Hz]")
-    damping: float = Field(0.0, ge=0, lt=1, description="damping ratio the shaper is designed for")
+    damping_ratio: float = Field(0.0, ge=0, lt=1, description="damping ratio the shaper is designed for, below "
+                                 "the shaper's largest (ei: 0.4, 2hump_ei: 0.3; Klipper's table)")
     space: Literal["path", "task"] = Field(
         "task", description="task (default): shape the task-space X(t), which the modes respond to linearly "
         "(corners cut by path_deviation_m); path: shape the path coordinate s(t) (stays on the path, but "
         "leaves the centripetal excitation unshaped)")
+
+    @field_validator("damping_ratio")
+    @classmethod
+    def _within_the_shapers_table(cls, z: float, info) -> float:
+        kind = info.data.get("type")
+        top = SHAPERS[kind].max_damping_ratio if kind in SHAPERS else None
+        if top is not None and z > top:
+            raise ValueError(f"damping_ratio = {z:g}: the {kind} shaper is designed for damping ratios up to "
+                             f"{top} (Klipper's table); use zv, zvd or mzv above")
+        return z
 
     @model_validator(mode="after")
     def _consistent(self) -> "ShaperSpec":
@@ -259,7 +274,8 @@ class ProfileSpec(_Model):
                               "(with a shaper: the total, shaper included; jerk_limited: the minimum duration; "
                               "time_optimal: not used, the cycle time is an output)")
     accel_fraction: float | None = Field(
-        None, gt=0, le=0.5, description="tau in (0, 0.5]: acceleration fraction (trapezoid only; default 0.25)"
+        None, gt=0, le=0.5, description="tau in (0, 0.5]: acceleration fraction (trapezoid only; default "
+        f"{DEFAULT_ACCEL_FRACTION})"
     )
     max_speed: float | None = Field(None, gt=0, le=100.0, description="jerk_limited: speed limit along the path [m/s]")
     max_accel: float | None = Field(None, gt=0, le=1e4, description="jerk_limited: acceleration limit along the path [m/s^2]")
@@ -294,8 +310,6 @@ class ProfileSpec(_Model):
 
     @property
     def law_params(self) -> dict[str, Any]:
-        if self.law == "trapezoid":
-            return {"accel_fraction": 0.25 if self.accel_fraction is None else self.accel_fraction}
         return {k: getattr(self, k) for k in _LAW_KEYS if getattr(self, k) is not None}
 
 
@@ -316,9 +330,41 @@ class IkSpec(_Model):
 class SimulationSpec(_Model):
     """Settings of the ``simulate`` stage (chapter 4)."""
 
-    settle_time: float = Field(0.2, ge=0, le=60.0, description="time the actuators hold still after t_f [s], at most 60 s")
+    hold_time: float = Field(0.2, ge=0, le=60.0, description="time the actuators hold still after t_f [s], at most 60 s")
     damping_ratio: float = Field(0.0, ge=0, lt=1, description="modal damping ratio of the elastic modes")
     settle_band: float = Field(10e-6, gt=0, le=1.0, description="end-effector error band for the settling time [m], at most 1 m")
+
+
+#: Case keys renamed, old dotted key -> new: the old name is accepted for one release with a
+#: warning (:class:`~adeptsim.errors.RenamedKeyWarning`), given alone.
+RENAMED_KEYS = {
+    "simulation.settle_time": "simulation.hold_time",
+    "profile.shaper.damping": "profile.shaper.damping_ratio",
+}
+
+
+def _renamed(data: dict) -> dict:
+    """``data`` with every old key of :data:`RENAMED_KEYS` moved to its new name, with a warning;
+    both names given is an error."""
+    out = data
+    for old, new in RENAMED_KEYS.items():
+        *parents, leaf = old.split(".")
+        node = out
+        for p in parents:
+            node = node.get(p) if isinstance(node, dict) else None
+        if not isinstance(node, dict) or leaf not in node:
+            continue
+        new_leaf = new.split(".")[-1]
+        if new_leaf in node:
+            raise ValueError(f"{old} is the old name of {new}; give only {new}")
+        out = copy.deepcopy(out) if out is data else out
+        node = out
+        for p in parents:
+            node = node[p]
+        node[new_leaf] = node.pop(leaf)
+        warnings.warn(RenamedKeyWarning(f"the case key {old} is now {new}; the old name is accepted in this "
+                                        "release only"), stacklevel=2)
+    return out
 
 
 class Case(_Model):
@@ -344,6 +390,11 @@ class Case(_Model):
             raise ValueError(f"'{name}' is not a folder name; a case name is one path component "
                              "of letters, digits and . _ + - that is not '.' or '..'")
         return name
+
+    @model_validator(mode="before")
+    @classmethod
+    def _old_key_names(cls, data: Any) -> Any:
+        return _renamed(data) if isinstance(data, dict) else data
 
     @field_validator("optimize")
     @classmethod
@@ -377,10 +428,10 @@ class Case(_Model):
                 f"sampling.rate x profile.cycle_time = {rate:g} Hz x {t_f:g} s = {n_cycle:.3g} samples per "
                 f"cycle; at least {MIN_SAMPLES} are needed: raise sampling.rate to >= {math.ceil(MIN_SAMPLES / t_f):g} Hz"
                 " or profile.cycle_time")
-        t_run = t_f + self.simulation.settle_time
+        t_run = t_f + self.simulation.hold_time
         if t_run * rate > MAX_SAMPLES:
             raise ValueError(
-                f"(profile.cycle_time + simulation.settle_time) x sampling.rate = {t_run:g} s x {rate:g} Hz = "
+                f"(profile.cycle_time + simulation.hold_time) x sampling.rate = {t_run:g} s x {rate:g} Hz = "
                 f"{t_run * rate:.3g} time samples; at most {MAX_SAMPLES} are allowed: lower sampling.rate "
                 f"(<= {math.floor(MAX_SAMPLES / t_run):g} Hz for these times) or the times")
         return self

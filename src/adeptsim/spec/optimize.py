@@ -68,7 +68,7 @@ class ConstraintsSpec(_Model):
     max_joint_rate_rad_s: float | None = Field(None, gt=0, description="peak actuated joint speed [rad/s]")
     min_transmission: float | None = Field(
         None, gt=0, lt=1, description="smallest transmission index (inverse condition number of dX/dq_a) along the path")
-    settled: bool = Field(False, description="the end effector must settle into the band within simulation.settle_time")
+    settled: bool = Field(False, description="the end effector must settle into the band within simulation.hold_time")
 
 
 class OptimizeSpec(_Model):

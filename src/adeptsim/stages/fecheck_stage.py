@@ -143,7 +143,7 @@ def _nonlinear_amm(case: Case, profile, sim) -> dict:
 
     s = case.simulation
     res = simulate_cycle(case.robot.to_core(), _Traj(profile), payload=case.payload, gravity=case.gravity,
-                         settle_time=s.settle_time, damping_ratio=s.damping_ratio, settle_band=s.settle_band,
+                         hold_time=s.hold_time, damping_ratio=s.damping_ratio, settle_band=s.settle_band,
                          nonlinear=True)
     if not (res.t.shape == sim["sim/t"].shape and np.allclose(res.t, sim["sim/t"], rtol=0, atol=1e-12)
             and np.allclose(res.q_a, sim["sim/q_a"], rtol=0, atol=1e-12)):

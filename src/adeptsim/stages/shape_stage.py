@@ -72,7 +72,7 @@ def run_case(case: Case, *, robot=None, damping_ratio: float | None = None, prog
     prof = profile_summary(case, law, path, traj)
     sim_robot = case.robot.to_core() if robot is None else robot
     sim = case.simulation
-    res = simulate_cycle(sim_robot, traj, payload=case.payload, gravity=case.gravity, settle_time=sim.settle_time,
+    res = simulate_cycle(sim_robot, traj, payload=case.payload, gravity=case.gravity, hold_time=sim.hold_time,
                          damping_ratio=sim.damping_ratio if damping_ratio is None else damping_ratio,
                          settle_band=sim.settle_band, progress=progress)
     m = res.metrics

@@ -127,7 +127,7 @@ def run_simulate(case: Case, upstream: dict, *, direct: bool = False, torques: P
     ds["spectrum/f"] = Quantity(f, "Hz")
     ds["spectrum/psd_q_e"] = Quantity(P, "m^2/Hz", "Welch PSD of q_e summed over the coordinates")
     attrs = {"formulation": m["formulation"], "cycle_time_s": res.cycle_time, "i_f": int(res.i_f),
-             "settle_time_s": res.settle_time}
+             "hold_time_s": res.hold_time}
     if direct:
         tau = res.tau if torques is None else on_case_grid(torques, res.t, log)
         try:

@@ -9,7 +9,7 @@ stages it reuses from the cache), so no subprocess is started per trial.  Metric
     ``t_f + t_s``: the cycle time plus the settling time, after ``t_f``, of the end effector
     into ``simulation.settle_band`` about its static equilibrium at the place point, with the
     case's modal damping.  A trajectory that has not settled by the end of the settle window
-    is charged the whole window (``t_f + simulation.settle_time``) and is infeasible under
+    is charged the whole window (``t_f + simulation.hold_time``) and is infeasible under
     ``settled: true``.  Settling counts because a pick-and-place robot can only release the
     part once the tool stands still: a shorter ``t_f`` that rings for longer is not faster.
 ``max_torque``
@@ -75,7 +75,7 @@ def design_metrics(data: dict) -> dict[str, float]:
     t_f = float(prof.get("cycle_time_s") or case.profile.cycle_time)
     t_s = sim.get("settling_time_s")
     settled = t_s is not None and math.isfinite(float(t_s))
-    window = float(case.simulation.settle_time)
+    window = float(case.simulation.hold_time)
     tau = [float(v) for v in sim["max_torque_nm"]]
     return {
         "total_time": t_f + (float(t_s) if settled else window),

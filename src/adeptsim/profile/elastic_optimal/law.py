@@ -61,7 +61,7 @@ class ElasticOptimal(MotionLaw):
     path : :class:`~adeptsim.path.CyclePath`; robot : :class:`~adeptsim.robot.Robot`;
     payload [kg]; gravity ``(2,)`` [m/s^2]; max_torque, max_speed ``(2,)`` [N m, rad/s];
     max_accel ``(2,)`` [rad/s^2] or None; damping_ratio of the elastic modes; settle_band [m],
-    settle_time [s], sample_rate [Hz] of the full simulation that judges the law;
+    hold_time [s], sample_rate [Hz] of the full simulation that judges the law;
     objective : ``time`` | ``torque`` | ``energy``; cycle_time [s] (the fixed ``t_f`` of
     ``torque`` and ``energy``); max_jerk [m/s^3] along the path or None; intervals, modes and
     vibration_weight of the transcription.
@@ -76,7 +76,7 @@ class ElasticOptimal(MotionLaw):
         p = dict(params)
         return cls(**context.under_motors("elastic_optimal"),
                    damping_ratio=context.damping_ratio, settle_band=context.settle_band,
-                   settle_time=context.settle_time, sample_rate=context.sample_rate,
+                   hold_time=context.hold_time, sample_rate=context.sample_rate,
                    cycle_time=context.cycle_time, objective=p.get("objective") or "time",
                    max_jerk=p.get("max_jerk"), intervals=p.get("ocp_intervals") or DEFAULT_INTERVALS,
                    modes=p.get("ocp_modes") or DEFAULT_MODES,
@@ -84,7 +84,7 @@ class ElasticOptimal(MotionLaw):
                    else p["vibration_weight"], progress=context.progress)
 
     def __init__(self, path, robot, *, payload: float, gravity, max_torque, max_speed, max_accel=None,
-                 damping_ratio: float = 0.0, settle_band: float = 1e-5, settle_time: float = 0.2,
+                 damping_ratio: float = 0.0, settle_band: float = 1e-5, hold_time: float = 0.2,
                  sample_rate: float = 20000.0, cycle_time: float | None = None, objective: str = "time",
                  max_jerk: float | None = None, intervals: int = DEFAULT_INTERVALS, modes: int = DEFAULT_MODES,
                  vibration_weight: float = 0.0, progress=None):
@@ -150,7 +150,7 @@ class ElasticOptimal(MotionLaw):
                                  "profile.ocp_intervals") from None
             self._set_pieces(sol)
             self.solution = sol
-            full = self._judge(robot, path, payload, gravity, damping_ratio, settle_band, settle_time, sample_rate)
+            full = self._judge(robot, path, payload, gravity, damping_ratio, settle_band, hold_time, sample_rate)
             ratio = float(np.max(np.asarray(full["max_torque_nm"]) / tau_max))
             self.solves.append({"limit_factor": factor, "status": sol.status, "iterations": sol.iterations,
                                 "solve_time_s": sol.solve_time_s, "t_f_s": sol.t_f, "full_ratio": ratio})
@@ -207,13 +207,13 @@ class ElasticOptimal(MotionLaw):
         self.breakpoints = eta[1:-1]
         self.__dict__.pop("_derivative_cache", None)
 
-    def _judge(self, robot, path, payload, gravity, damping_ratio, settle_band, settle_time, sample_rate) -> dict:
+    def _judge(self, robot, path, payload, gravity, damping_ratio, settle_band, hold_time, sample_rate) -> dict:
         """The full linearised elastic simulation of the current law (``adeptsim simulate``)."""
         from adeptsim.dynamics.simulate import simulate_cycle
         from adeptsim.trajectory import sample_trajectory
 
         traj = sample_trajectory(path, self, self.duration, sample_rate)
-        res = simulate_cycle(robot, traj, payload=payload, gravity=gravity, settle_time=settle_time,
+        res = simulate_cycle(robot, traj, payload=payload, gravity=gravity, hold_time=hold_time,
                              damping_ratio=damping_ratio, settle_band=settle_band)
         m = dict(res.metrics)
         m["residual_at_t_f_m"] = float(np.linalg.norm(res.X_actual[res.i_f] - res.X_static))
