@@ -71,7 +71,7 @@ def run(overrides: list[str]) -> dict:
     t_sim = time.perf_counter()
     traj = sample_trajectory(path, law, law.duration, case.sampling.rate)
     res = simulate_cycle(case.robot.to_core(), traj, payload=case.payload, gravity=case.gravity,
-                         settle_time=sim.settle_time, damping_ratio=sim.damping_ratio, settle_band=sim.settle_band)
+                         hold_time=sim.hold_time, damping_ratio=sim.damping_ratio, settle_band=sim.settle_band)
     sim_s = time.perf_counter() - t_sim
     m = res.metrics
     d = law.design

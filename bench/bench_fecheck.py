@@ -71,7 +71,7 @@ def _simulate(name, overrides, *, nonlinear=False, dt=None):
     traj = sample_trajectory(build_path(case.path), build_law(case), case.profile.cycle_time, case.sampling.rate)
     sim = case.simulation
     res = simulate_cycle(case.robot.to_core(), traj, payload=case.payload, gravity=case.gravity,
-                         settle_time=sim.settle_time, damping_ratio=sim.damping_ratio, settle_band=sim.settle_band,
+                         hold_time=sim.hold_time, damping_ratio=sim.damping_ratio, settle_band=sim.settle_band,
                          nonlinear=nonlinear, dt=dt)
     return case, res
 

@@ -77,12 +77,12 @@ def simulate_json(case_file: Path) -> dict:
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
-def reproduction(best: dict, sim: dict, settle_time: float) -> dict:
+def reproduction(best: dict, sim: dict, hold_time: float) -> dict:
     """Checks that ``adeptsim simulate best.yaml --json`` gives the study's numbers to the digit."""
     m = best["metrics"]
     t_s = sim["settling_time_s"]
     t_f = sim.get("cycle_time_s", m["cycle_time"])  # the law's own t_f (elastic_optimal) or the case's
-    total = t_f + (t_s if t_s is not None else settle_time)
+    total = t_f + (t_s if t_s is not None else hold_time)
     return {"simulate best.yaml: same t_f": t_f == m["cycle_time"],
             "simulate best.yaml: same total time": total == m["total_time"],
             "simulate best.yaml: same peak torque": max(sim["max_torque_nm"]) == m["max_torque"],
@@ -186,7 +186,7 @@ def elastic(args, report: dict) -> bool:
                                                  and best["metrics"]["total_time"] <= start_total),
         f"peak torque <= {lim:g} N m": sim is not None and max(sim["max_torque_nm"]) <= lim,
         "settled": sim is not None and sim["settling_time_s"] is not None,
-        **(reproduction(best, sim, case.simulation.settle_time) if sim is not None else {}),
+        **(reproduction(best, sim, case.simulation.hold_time) if sim is not None else {}),
     }
     report["elastic"] = {"wall_s": wall, "n_trials": s["n_trials"], "n_feasible": s["n_feasible"],
                          "n_pruned": s["n_pruned"], "best": best, "start": start, "checks": checks}

@@ -58,7 +58,7 @@ def _simulate(case, traj, **kw):
     from adeptsim.dynamics.simulate import simulate_cycle
 
     return simulate_cycle(case.robot.to_core(), traj, payload=case.payload, gravity=case.gravity,
-                          settle_time=case.simulation.settle_time, damping_ratio=case.simulation.damping_ratio,
+                          hold_time=case.simulation.hold_time, damping_ratio=case.simulation.damping_ratio,
                           settle_band=case.simulation.settle_band, **kw)
 
 

@@ -22,7 +22,7 @@ path:
 # t_f of 0.261 s at 50 against 0.250 s at 150), so the study would find slower designs.
 profile: {law: elastic_optimal, cycle_time: 0.43}
 sampling: {rate: 20000.0}
-simulation: {settle_time: 0.2, damping_ratio: 0.01, settle_band: 2.0e-5}
+simulation: {hold_time: 0.2, damping_ratio: 0.01, settle_band: 2.0e-5}
 optimize:
   space:
     path.blend.type: [lame, clothoid, polar]

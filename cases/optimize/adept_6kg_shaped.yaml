@@ -14,7 +14,7 @@ path:
   blend: {type: lame, d: 0.025, e: 0.025, degree: 3}
 profile: {law: poly7, cycle_time: 0.43}
 sampling: {rate: 20000.0}
-simulation: {settle_time: 0.2, damping_ratio: 0.01, settle_band: 2.0e-5}
+simulation: {hold_time: 0.2, damping_ratio: 0.01, settle_band: 2.0e-5}
 optimize:
   space:
     path.blend.d: {low: 0.015, high: 0.025}
