@@ -77,7 +77,7 @@ def test_dgm_default_assembly_round_trip_vectorised(mode):
     rng = np.random.default_rng(1)
     X = np.column_stack([rng.uniform(-0.5, 0.5, 5000), rng.uniform(0.05, 0.6, 5000)])
     X = X[[reachable(*p, robot) for p in X]]
-    from adeptsim.kinematics import _igm_unchecked
+    from adeptsim.kinematics.geometry import _igm_unchecked
 
     q, _ = _igm_unchecked(robot, X)
     m = singularity_measures(robot, q)
