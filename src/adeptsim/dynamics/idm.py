@@ -41,7 +41,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from adeptsim.dynamics.closed_loop import ReducedTerms, _arr, reduced_dynamics
+from adeptsim.dynamics.closed_loop import ReducedTerms, reduced_dynamics
+from adeptsim.dynamics.closure import _arr
 from adeptsim.dynamics.integrators import _newmark as _engine
 from adeptsim.dynamics.time_grid import distinct_runs
 from adeptsim.errors import InputError

@@ -14,7 +14,7 @@ and
    the torques (eq. 2.50), :func:`~adeptsim.dynamics.idm.inverse_dynamics` (linearised LTV
    model by default, full nonlinear terms with ``nonlinear=True``);
 5. computes the actual end-effector motion of the deformed mechanism
-   (:func:`~adeptsim.dynamics.closed_loop.end_effector_motion`) and the metrics
+   (:func:`~adeptsim.dynamics.end_effector.end_effector_motion`) and the metrics
    (:mod:`~adeptsim.dynamics.metrics`; definitions in ``docs/metrics.md``).
 """
 
@@ -27,7 +27,7 @@ import numpy as np
 
 from adeptsim import kinematics
 from adeptsim.checks import finite_vector, fraction, number
-from adeptsim.dynamics import closed_loop, idm
+from adeptsim.dynamics import closed_loop, end_effector, idm
 from adeptsim.dynamics.metrics import PSD_FLOOR_HZ, PSD_MAX_PEAKS, PSD_PROMINENCE, compute_metrics, psd_peaks
 from adeptsim.dynamics.time_grid import DEFAULT_DT, DEFAULT_SETTLE_TIME, JUMP_TOL, desired_motion, distinct_runs
 from adeptsim.errors import ClosureError, ReachError
@@ -211,7 +211,7 @@ def simulate_cycle(
         nonlinear=nonlinear, progress=None if progress is None else (lambda x: report(0.05 + 0.85 * x)),
     )
     try:
-        X_act, V_act, A_act, qp_act = closed_loop.end_effector_motion(
+        X_act, V_act, A_act, qp_act = end_effector.end_effector_motion(
             mech, qa, sol.q_e, sol.q_p, qda, sol.qd_e, qdda, sol.qdd_e)
     except ClosureError as exc:
         k = getattr(exc, "index", None)
@@ -222,7 +222,7 @@ def simulate_cycle(
     i_end = t.size - 1
     qe_f, qp_f = idm.static_equilibrium(mech, qa[i_end:], qp0[i_end:], tool_mass=m, gravity=g, nonlinear=nonlinear)
     rest_a, rest_e = np.zeros((1, N_A)), np.zeros((1, mech.n_e))
-    X_static = closed_loop.end_effector_motion(mech, qa[i_end:], qe_f, qp_f, rest_a, rest_e, rest_a, rest_e)[0][0]
+    X_static = end_effector.end_effector_motion(mech, qa[i_end:], qe_f, qp_f, rest_a, rest_e, rest_a, rest_e)[0][0]
     report(0.95)
     metrics = compute_metrics(t, sol.tau, sol.q_e, des["X"], des["V"], des["A"], X_act, V_act, A_act,
                               X_static, des["i_f"], band, des["uniform"], des["h"])
