@@ -6,6 +6,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from adeptsim.errors import InputError, ReachError
+from adeptsim.model import assembly as ma
 from adeptsim.model import mechanism as mm
 from adeptsim.model.modal import reachable
 from adeptsim.robot import Link, Robot
@@ -117,7 +118,7 @@ def _kinetic_energy_direct(qa, qe, qp, qd, tool_mass):
 
 def test_inertia_matrix_gives_the_kinetic_energy_of_the_links():
     qa, qe, qp = _deformed(3, scale=5e-3)
-    M = mm.inertia_matrix(MECH, qa, qe, qp, tool_mass=0.7)
+    M = ma.inertia_matrix(MECH, qa, qe, qp, tool_mass=0.7)
     assert M.shape == (3, 22, 22)
     for k in range(3):
         qd = RNG.standard_normal(22)
@@ -127,33 +128,33 @@ def test_inertia_matrix_gives_the_kinetic_energy_of_the_links():
 
 def test_frequency_mass_matrix_equals_eq_2_104():
     qa, qe, qp = _deformed()
-    M = mm.inertia_matrix(MECH, qa, qe, qp, tool_mass=2.0)
+    M = ma.inertia_matrix(MECH, qa, qe, qp, tool_mass=2.0)
     _, Je = mm.dependent_jacobians(MECH, qa, qe, qp)
     e, p = MECH.e_slice, MECH.p_slice
     Mee, Mep, Mpe, Mpp = M[:, e, e], M[:, e, p], M[:, p, e], M[:, p, p]
     JeT = np.swapaxes(Je, 1, 2)
     ref = Mee + JeT @ Mpe + Mep @ Je + JeT @ Mpp @ Je  # eq. 2.104
-    np.testing.assert_allclose(mm.frequency_mass_matrix(MECH, qa, qe, qp, tool_mass=2.0), ref, atol=1e-13)
+    np.testing.assert_allclose(ma.frequency_mass_matrix(MECH, qa, qe, qp, tool_mass=2.0), ref, atol=1e-13)
 
 
 def test_inertia_gradient_matches_finite_differences():
     qa, qe, qp = _deformed(2, scale=3e-3)
-    dM = mm.inertia_gradient(MECH, qa, qe, qp)
+    dM = ma.inertia_gradient(MECH, qa, qe, qp)
     h = 1e-6
     q = np.concatenate([qa, qe, qp], axis=1)
     for k in range(22):
         dq = np.zeros(22)
         dq[k] = h
         qp_, qm_ = q + dq, q - dq
-        fd = (mm.inertia_matrix(MECH, qp_[:, :2], qp_[:, 2:14], qp_[:, 14:])
-              - mm.inertia_matrix(MECH, qm_[:, :2], qm_[:, 2:14], qm_[:, 14:])) / (2 * h)
+        fd = (ma.inertia_matrix(MECH, qp_[:, :2], qp_[:, 2:14], qp_[:, 14:])
+              - ma.inertia_matrix(MECH, qm_[:, :2], qm_[:, 2:14], qm_[:, 14:])) / (2 * h)
         np.testing.assert_allclose(dM[:, k], fd, atol=1e-8, err_msg=f"coordinate {k}")
 
 
 def test_gravity_forces_are_minus_the_potential_gradient():
     qa, qe, qp = _deformed(2, scale=3e-3)
     g = np.array([0.3, 9.81])
-    Q = mm.gravity_forces(MECH, qa, qe, qp, g, tool_mass=1.5)
+    Q = ma.gravity_forces(MECH, qa, qe, qp, g, tool_mass=1.5)
     # V_g = -sum m g.(r_A + R c) - m_tool g.X, r_A of the proximal links fixed
     def V(q):
         qa_, qe_, qp_ = q[:, :2], q[:, 2:14], q[:, 14:]
@@ -186,13 +187,13 @@ def test_m_freq_and_k_are_spd(x, y, tool):
     qa, qp = mm.rigid_configuration(ROBOT, X)
     A, _, _ = mm.closure_jacobians(MECH, qa, None, qp)
     assume(mm.parallel_measure(A)[0] > 1e-3)
-    Mf = mm.frequency_mass_matrix(MECH, qa, None, qp, tool)[0]
+    Mf = ma.frequency_mass_matrix(MECH, qa, None, qp, tool)[0]
     np.testing.assert_allclose(Mf, Mf.T, atol=1e-14)
     assert np.linalg.eigvalsh(Mf).min() > 0
-    K = mm.stiffness_matrix(MECH)
+    K = ma.stiffness_matrix(MECH)
     np.testing.assert_allclose(K, K.T, rtol=0, atol=1e-12 * np.abs(K).max())
     assert np.linalg.eigvalsh(K).min() > 0
-    M = mm.inertia_matrix(MECH, qa, None, qp, tool)[0]
+    M = ma.inertia_matrix(MECH, qa, None, qp, tool)[0]
     np.testing.assert_allclose(M, M.T, atol=1e-14)
     assert np.linalg.eigvalsh(M).min() >= -1e-12  # semi-definite: massless X without a tool
 
@@ -213,10 +214,10 @@ def test_type_ii_singularity_raises():
 def test_bad_inputs():
     qa, qp = mm.rigid_configuration(ROBOT, POINTS[:2])
     with pytest.raises(InputError):
-        mm.inertia_matrix(MECH, qa, np.zeros((2, 5)), qp)
+        ma.inertia_matrix(MECH, qa, np.zeros((2, 5)), qp)
     with pytest.raises(InputError):
-        mm.inertia_matrix(MECH, qa, None, qp[:1])
+        ma.inertia_matrix(MECH, qa, None, qp[:1])
     with pytest.raises(InputError):
-        mm.inertia_matrix(MECH, qa, None, qp, tool_mass=-1.0)
+        ma.inertia_matrix(MECH, qa, None, qp, tool_mass=-1.0)
     with pytest.raises(ReachError):
         mm.rigid_configuration(ROBOT, [[2.0, 0.0]])

@@ -12,7 +12,7 @@ The open-loop Lagrange equations of the assembled links (eqs. 2.23-2.37) in the 
     M(q) qdd + c(q, qd) + K_tot q - Q_g(q) = Gamma + Psi_q^T lambda
 
 with ``c = Mdot qd - 1/2 d(qd^T M qd)/dq`` the Coriolis/centrifugal vector (eqs. 2.26-2.28),
-``Q_g`` the gravity forces (eqs. 2.30-2.33, :func:`~adeptsim.model.mechanism.gravity_forces`),
+``Q_g`` the gravity forces (eqs. 2.30-2.33, :func:`~adeptsim.model.assembly.gravity_forces`),
 ``K_tot`` acting on ``q_e`` only and ``Gamma = (tau, 0, 0)`` (section 2.1.7: the elastic and
 passive coordinates are not actuated).  The loop closure ``Psi(q) = 0`` (eqs. 2.86-2.89) gives
 ``A qd_p + B qd_e + C qd_a = 0`` (eq. 2.92), hence the velocity transformation::
@@ -36,7 +36,7 @@ footnote 5).  ``M*_ee`` at rest equals ``M_freq`` of eq. 2.104 (used by the moda
 
 Link-level evaluation
 ---------------------
-``c`` is never formed from the ``N^3`` gradient of :func:`~adeptsim.model.mechanism.inertia_gradient`
+``c`` is never formed from the ``N^3`` gradient of :func:`~adeptsim.model.assembly.inertia_gradient`
 (used only in the tests).  Each link's rotated matrix ``M_R,j = R_j M_j(q_e) R_j^T`` depends
 on its frame angle ``theta_j`` and its own ``q_e`` only, so with ``w = R_j^T qd_j`` (base
 velocity in the floating frame) and ``Shat = blockdiag(S, 0)``, ``S = [[0, -1], [1, 0]]``::
@@ -153,7 +153,7 @@ class _Config:
 
 def _gravity(mech, q_a, q_e, q_p, J, gravity, tool_mass) -> np.ndarray:
     """``-T^T Q_g`` ``(n, n_i)``: the gravity part of ``H*`` (eqs. 2.30-2.33 reduced with eq.
-    2.44's ``T``), from the per-link terms of :func:`adeptsim.model.mechanism.gravity_forces`
+    2.44's ``T``), from the per-link terms of :func:`adeptsim.model.assembly.gravity_forces`
     (``Q = -dV_g/dq``, ``V_g = -sum_j m_j g.(r_A,j + R_j c_j(q_e)) - m_tool g.X``) written with
     the frame angles' cosines and sines."""
     n, ni = q_a.shape[0], N_A + mech.n_e

@@ -32,6 +32,7 @@ import numpy as np
 import scipy.linalg
 
 from adeptsim.errors import InputError, ReachError
+from adeptsim.model import assembly
 from adeptsim.model import mechanism as mech_mod
 from adeptsim.model.mechanism import DEFAULT_SINGULAR_TOL, Mechanism, build_mechanism
 from adeptsim.robot import Robot
@@ -172,7 +173,7 @@ def modal_matrices(robot: Robot, X, tool_mass: float = 0.0, *, singular_tol: flo
     Xa, single = _points(X)
     mech = build_mechanism(robot)
     _, _, qa, qp, J_e = _configurations(mech, Xa, "raise", singular_tol)
-    Mf = mech_mod.frequency_mass_matrix(mech, qa, None, qp, tool_mass, J_e=J_e)
+    Mf = assembly.frequency_mass_matrix(mech, qa, None, qp, tool_mass, J_e=J_e)
     return (Mf[0] if single else Mf), mech.stiffness
 
 
@@ -192,7 +193,7 @@ def _modal(robot, X, tool_mass, n, unreachable, singular_tol, vectors):
         ok, idx, qa, qp, J_e = _configurations(mech, Xa[sl], unreachable, singular_tol, offset=s)
         if idx.size == 0:
             continue
-        Mf = mech_mod.frequency_mass_matrix(mech, qa, None, qp, tool_mass, J_e=J_e)
+        Mf = assembly.frequency_mass_matrix(mech, qa, None, qp, tool_mass, J_e=J_e)
         fk, Uk = red.solve(Mf, k, vectors)
         f[s + idx] = fk
         if vectors:
@@ -292,7 +293,7 @@ def static_deflection(
     Jx = J_e[:, 6:8, :]
     tau = np.einsum("nai,na->ni", Jx, F)
     if gravity is not None:
-        Q = mech_mod.gravity_forces(mech, qa, None, qp, gravity, tool_mass)
+        Q = assembly.gravity_forces(mech, qa, None, qp, gravity, tool_mass)
         tau += Q[:, mech.e_slice] + np.einsum("npi,np->ni", J_e, Q[:, mech.p_slice])
     else:
         mech_mod._tool(tool_mass)  # validate
