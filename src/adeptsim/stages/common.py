@@ -92,7 +92,7 @@ def build_law(case: Case, path=None, *, context: LawContext | None = None, shape
     # into RATIO_WINDOW; the factors are in its `design`.
     from ..dynamics.rigid import rigid_inverse_dynamics
     from ..kinematics import igm, joint_motion
-    from ..profile.time_optimal import fit_limit_factors
+    from ..profile.retiming import fit_limit_factors
     from ..trajectory import evaluate_trajectory, sample_trajectory
 
     mot = ctx.motors
