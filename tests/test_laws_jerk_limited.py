@@ -48,7 +48,7 @@ def test_jerk_time_auto_is_one_period_of_mode_1():
 def test_needs_its_limits():
     with pytest.raises(InputError) as exc:
         _law("profile.max_speed=2.0", "profile.max_accel=30")
-    assert exc.value.field == "profile.max_jerk"
+    assert exc.value.field == "max_jerk"
 
 
 def _jerk_phases(law):

@@ -48,7 +48,7 @@ def test_speed_limit_binds():
 def test_infeasible_limits_are_refused():
     with pytest.raises(InputError) as exc:
         _law("robot.motors={max_torque: [1, 1], max_speed: [50, 50]}")
-    assert exc.value.field == "robot.motors.max_torque" and "no trajectory" in str(exc.value)
+    assert exc.value.field == "motors.max_torque" and "no trajectory" in str(exc.value)
 
 
 def test_needs_motors():

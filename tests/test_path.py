@@ -92,7 +92,7 @@ def test_clothoid_ray_ratio_limit():
     assert near.theta0 < 1e-5 and near.length / MM == pytest.approx(57.04, abs=0.01)
     with pytest.raises(InputError) as exc:
         ClothoidBlend(d, above)
-    assert exc.value.field == "path.blend.e"
+    assert exc.value.field == "e"
 
 
 def test_lame_length_against_quad():
@@ -303,23 +303,23 @@ def test_arc_length_parameterisation(path: CyclePath, n):
 # ---- bad inputs ----------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("kwargs, field", [
-    (dict(blend="polar", d=0.025, e=0.02), "path.blend.e"),
-    (dict(blend="clothoid", d=0.025, e=0.045), "path.blend.e"),
-    (dict(blend="clothoid", d=0.025, e=0.012), "path.blend.e"),
-    (dict(blend="lame", d=0.03), "path.blend.d"),
-    (dict(blend="clothoid", d=0.03), "path.blend.d"),
-    (dict(blend="lame", e=0.18), "path.blend.e"),
-    (dict(blend="lame", d=0.0), "path.blend.d"),
-    (dict(blend="lame", e=-0.01), "path.blend.e"),
-    (dict(blend="lame", d=float("nan")), "path.blend.d"),
-    (dict(lift=0.0), "path.lift"),
-    (dict(lift=-0.02), "path.lift"),
-    (dict(traverse=0.0), "path.traverse"),
-    (dict(traverse=float("inf")), "path.traverse"),
-    (dict(pick=(0.0, float("nan"))), "path.pick"),
-    (dict(pick=(0.0,)), "path.pick"),
-    (dict(blend="bezier"), "path.blend.type"),
-    (dict(blend="lame", degree=1.5), "path.blend.degree"),
+    (dict(blend="polar", d=0.025, e=0.02), "e"),
+    (dict(blend="clothoid", d=0.025, e=0.045), "e"),
+    (dict(blend="clothoid", d=0.025, e=0.012), "e"),
+    (dict(blend="lame", d=0.03), "d"),
+    (dict(blend="clothoid", d=0.03), "d"),
+    (dict(blend="lame", e=0.18), "e"),
+    (dict(blend="lame", d=0.0), "d"),
+    (dict(blend="lame", e=-0.01), "e"),
+    (dict(blend="lame", d=float("nan")), "d"),
+    (dict(lift=0.0), "lift"),
+    (dict(lift=-0.02), "lift"),
+    (dict(traverse=0.0), "traverse"),
+    (dict(traverse=float("inf")), "traverse"),
+    (dict(pick=(0.0, float("nan"))), "pick"),
+    (dict(pick=(0.0,)), "pick"),
+    (dict(blend="bezier"), "blend"),
+    (dict(blend="lame", degree=1.5), "degree"),
 ])
 def test_bad_inputs(kwargs, field):
     with pytest.raises(InputError) as exc:

@@ -141,15 +141,15 @@ def test_rate_integrates_to_one(law):
 def test_bad_accel_fraction(tau):
     with pytest.raises(InputError) as exc:
         get_law("trapezoid", accel_fraction=tau)
-    assert exc.value.field == "profile.accel_fraction"
+    assert exc.value.field == "accel_fraction"
     assert "(0, 0.5]" in exc.value.message or "0 < tau <= 0.5" in exc.value.message
 
 
 @pytest.mark.parametrize("name, params, field", [
-    ("cubic", {}, "profile.law"),
-    ("poly7", {"accel_fraction": 0.25}, "profile.accel_fraction"),
-    ("bangbang", {"accel_fraction": 0.25}, "profile.accel_fraction"),
-    ("trapezoid", {"tau": 0.25}, "profile.tau"),
+    ("cubic", {}, "law"),
+    ("poly7", {"accel_fraction": 0.25}, "accel_fraction"),
+    ("bangbang", {"accel_fraction": 0.25}, "accel_fraction"),
+    ("trapezoid", {"tau": 0.25}, "tau"),
 ])
 def test_bad_law(name, params, field):
     with pytest.raises(InputError) as exc:

@@ -186,7 +186,7 @@ def test_damped_ei_beyond_klippers_range_is_refused():
     for name, z in (("ei", 0.45), ("2hump_ei", 0.35)):
         with pytest.raises(InputError) as exc:
             get_shaper(name, z)
-        assert exc.value.field == "profile.shaper.damping"
+        assert exc.value.field == "damping_ratio"
 
 
 # --- the default shaping space --------------------------------------------------------------

@@ -20,7 +20,7 @@ def test_registry_has_the_standard_set():
     assert set(SHAPERS) == {"zv", "zvd", "mzv", "ei", "2hump_ei"}
     with pytest.raises(InputError) as exc:
         get_shaper("zvdd")
-    assert exc.value.field == "profile.shaper.type"
+    assert exc.value.field == "shaper"
 
 
 @pytest.mark.parametrize("name", ["zv", "zvd", "mzv", "ei", "2hump_ei"])
@@ -120,7 +120,7 @@ def test_sampled_trajectory_carries_the_shaped_law_with_jumps_at_nodes():
 def test_shaper_longer_than_the_cycle_is_refused():
     with pytest.raises(InputError) as exc:
         shape_law(Poly7(), [get_shaper("2hump_ei")], duration=0.05, fit="total", frequencies=[10.0])
-    assert exc.value.field == "profile.shaper"
+    assert exc.value.field == "shapers"
 
 
 @pytest.mark.parametrize("base", [Poly7(), Trapezoid(0.25)])

@@ -200,11 +200,11 @@ def test_bad_cycle_time(t_f):
     for call in (lambda: sample_trajectory(path, law, t_f, 1000.0), lambda: trajectory_peaks(path, law, t_f)):
         with pytest.raises(InputError) as exc:
             call()
-        assert exc.value.field == "profile.cycle_time"
+        assert exc.value.field == "cycle_time"
 
 
 @pytest.mark.parametrize("rate", [0.0, -10.0, float("nan"), 1.0])
 def test_bad_rate(rate):
     with pytest.raises(InputError) as exc:
         sample_trajectory(chapter3_path("lame"), get_law("poly7"), 0.3, rate)
-    assert exc.value.field == "sampling.rate"
+    assert exc.value.field == "rate"

@@ -27,10 +27,11 @@ from typing import Any, Callable
 
 from .artifacts import (Artifact, memory_artifact, peek_attrs, peek_case_yaml, read_artifact, restamp_case,
                         write_artifact)
-from .errors import ArtifactError
+from .errors import ArtifactError, InputError
 from .pipeline import (STAGES, STORE, case_folder, cached_stages, identity, in_store, option_key, sections_of,
                        store_path, upstream_of, view_name)
 from .spec import Case
+from .stages.keys import case_error
 
 
 @dataclass
@@ -119,7 +120,13 @@ def _compute(stage: str, case: Case, options: dict, ctx: Context, dest: Path | N
     fn = STAGES[stage].run
     if ctx.log is not None and "log" not in run_options and "log" in inspect.signature(fn).parameters:
         run_options = {**run_options, "log": ctx.log}
-    result = fn(case, upstream, **options, **run_options)
+    try:
+        result = fn(case, upstream, **options, **run_options)
+    except InputError as exc:  # the core names its own parameter: name the case key instead
+        mapped = case_error(stage, exc)
+        if mapped is exc:
+            raise
+        raise mapped from exc
     prov = dict(stage=stage, case_yaml=case.to_yaml(), case_hash=case.full_hash(),
                 input_hash=identity(stage, case, options), options=option_key(stage, case, options),
                 upstream={u: a.input_hash for u, a in upstream.items()})

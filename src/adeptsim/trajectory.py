@@ -68,9 +68,9 @@ def _check_cycle_time(cycle_time) -> float:
     try:
         t_f = float(cycle_time)
     except (TypeError, ValueError):
-        raise InputError("profile.cycle_time", f"cycle_time = {cycle_time!r} is not a number") from None
+        raise InputError("cycle_time", f"cycle_time = {cycle_time!r} is not a number") from None
     if not np.isfinite(t_f) or t_f <= 0.0:
-        raise InputError("profile.cycle_time", f"cycle_time = {t_f:g} s; a finite positive cycle time t_f [s] is required")
+        raise InputError("cycle_time", f"cycle_time = {t_f:g} s; a finite positive cycle time t_f [s] is required")
     return t_f
 
 
@@ -115,18 +115,18 @@ def sample_trajectory(path, law, cycle_time: float, rate: float) -> Trajectory:
     ``t_f`` is added as the last node (the trajectory ends at rest).  Laws with ``jump_nodes``
     (shaped, jerk-limited, time-optimal) also get a node at every breakpoint (:func:`jump_grid`).
 
-    Raises :class:`~adeptsim.errors.InputError` on ``profile.cycle_time`` or ``sampling.rate``.
+    Raises :class:`~adeptsim.errors.InputError` on ``cycle_time`` or ``rate``.
     """
     t_f = _check_cycle_time(cycle_time)
     try:
         rate = float(rate)
     except (TypeError, ValueError):
-        raise InputError("sampling.rate", f"rate = {rate!r} is not a number") from None
+        raise InputError("rate", f"rate = {rate!r} is not a number") from None
     if not np.isfinite(rate) or rate <= 0.0:
-        raise InputError("sampling.rate", f"rate = {rate:g} Hz; a finite positive sampling rate [Hz] is required")
+        raise InputError("rate", f"rate = {rate:g} Hz; a finite positive sampling rate [Hz] is required")
     n = int(round(t_f * rate)) + 1
     if n < 2:
-        raise InputError("sampling.rate", f"rate = {rate:g} Hz gives fewer than 2 samples in t_f = {t_f:g} s")
+        raise InputError("rate", f"rate = {rate:g} Hz gives fewer than 2 samples in t_f = {t_f:g} s")
     t = np.arange(n) / rate  # uniform grid
     h_s = 1.0 / rate
     if getattr(law, "jump_nodes", False):

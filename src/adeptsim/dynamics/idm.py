@@ -111,7 +111,7 @@ def modal_damping(mech: Mechanism, M_ee: np.ndarray, damping_ratio: float) -> np
     """
     z = float(damping_ratio)
     if not 0.0 <= z < 1.0:
-        raise InputError("simulation.damping_ratio", f"must be in [0, 1), got {damping_ratio!r}")
+        raise InputError("damping_ratio", f"must be in [0, 1), got {damping_ratio!r}")
     ne = mech.n_e
     if z == 0.0:
         return np.zeros((ne, ne))

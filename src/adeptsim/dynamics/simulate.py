@@ -178,8 +178,8 @@ def simulate_cycle(
     Raises
     ------
     InputError
-        ``payload`` < 0, ``simulation.settle_band`` <= 0, ``simulation.damping_ratio`` outside
-        [0, 1), ``simulation.settle_time`` < 0, ``simulation.dt`` <= 0, malformed ``trajectory``.
+        ``payload`` < 0, ``settle_band`` <= 0, ``damping_ratio`` outside [0, 1),
+        ``settle_time`` < 0, ``dt`` <= 0, malformed ``trajectory`` (the parameter at fault).
     ReachError
         The trajectory leaves the workspace or passes through a singularity.
     """

@@ -36,7 +36,7 @@ _LEG_NAMES = ("left", "right")
 def _eps(robot: Robot) -> tuple[int, int]:
     eps = tuple(int(e) for e in robot.working_mode)
     if len(eps) != 2 or any(e not in (-1, 1) for e in eps):
-        raise InputError("robot.working_mode", f"must be two signs (+1 or -1), got {robot.working_mode}")
+        raise InputError("working_mode", f"must be two signs (+1 or -1), got {robot.working_mode}")
     return eps  # type: ignore[return-value]
 
 

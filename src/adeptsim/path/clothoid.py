@@ -106,20 +106,20 @@ class ClothoidBlend(Blend):
     """
 
     def __init__(self, d: float, e: float):
-        d = _check_ray("path.blend.d", "d", d)
-        e = _check_ray("path.blend.e", "e", e)
+        d = _check_ray("d", "d", d)
+        e = _check_ray("e", "e", e)
         self.d, self.e = d, e
         e_min, e_max = admissible_e(d)
         if e >= e_max:
             raise InputError(
-                "path.blend.e",
+                "e",
                 f"e = {e:.4f} m exceeds the clothoid ray-length ratio limit (e/d < k* = "
                 f"C(pi/2)/S(pi/2) = {ray_ratio_limit():.6f}, eq. 3.12); the largest admissible e "
                 f"for d = {d:.4g} m is {math.floor(e_max * 1e5) / 1e5:.5f} m (supremum {e_max:.7f} m)",
             )
         if e <= e_min:
             raise InputError(
-                "path.blend.e",
+                "e",
                 f"e = {e:.4f} m is below the clothoid ray-length ratio limit (d/e < k* = "
                 f"{ray_ratio_limit():.6f}, eq. 3.12); the smallest admissible e for d = {d:.4g} m "
                 f"is {math.ceil(e_min * 1e5) / 1e5:.5f} m (infimum {e_min:.7f} m)",
@@ -129,7 +129,7 @@ class ClothoidBlend(Blend):
         else:
             if not _f(0.0, d, e) < 0.0 < _f(ALPHA, d, e):  # only within rounding of the limit
                 raise InputError(
-                    "path.blend.e",
+                    "e",
                     f"e = {e:.7f} m is within rounding of the clothoid ray-length ratio limit "
                     f"for d = {d:.4g} m (admissible: {e_min:.7f} m < e < {e_max:.7f} m); no pair exists",
                 )

@@ -154,29 +154,29 @@ def build_cycle(pick=(-0.175, 0.325), lift: float = 0.025, traverse: float = 0.3
     Raises
     ------
     InputError
-        with field ``path.pick``, ``path.lift``, ``path.traverse``, ``path.blend.type``,
-        ``path.blend.d``, ``path.blend.e`` or ``path.blend.degree``.
+        with field ``pick``, ``lift``, ``traverse``, ``blend``, ``d``, ``e`` or ``degree``
+        (the parameter at fault).
     """
     try:
-        x0, y0 = (_finite("path.pick", v, "pick coordinate") for v in pick)
+        x0, y0 = (_finite("pick", v, "pick coordinate") for v in pick)
     except (TypeError, ValueError):
-        raise InputError("path.pick", f"pick = {pick!r}; a point (x, y) [m] is required") from None
-    h = _finite("path.lift", lift, "lift")
-    L = _finite("path.traverse", traverse, "traverse")
+        raise InputError("pick", f"pick = {pick!r}; a point (x, y) [m] is required") from None
+    h = _finite("lift", lift, "lift")
+    L = _finite("traverse", traverse, "traverse")
     if h <= 0.0:
-        raise InputError("path.lift", f"lift = {h:g} m; a positive lift height h [m] is required")
+        raise InputError("lift", f"lift = {h:g} m; a positive lift height h [m] is required")
     if L <= 0.0:
-        raise InputError("path.traverse", f"traverse = {L:g} m; a positive traverse length L [m] is required")
+        raise InputError("traverse", f"traverse = {L:g} m; a positive traverse length L [m] is required")
     if blend not in BLENDS:
-        raise InputError("path.blend.type", f"unknown blend {blend!r}; allowed: {', '.join(sorted(BLENDS))}")
+        raise InputError("blend", f"unknown blend {blend!r}; allowed: {', '.join(sorted(BLENDS))}")
     cls = BLENDS[blend]
     if blend != "sharp":
-        d = _check_ray("path.blend.d", "d", d)
-        e = _check_ray("path.blend.e", "e", e)
+        d = _check_ray("d", "d", d)
+        e = _check_ray("e", "e", e)
         if d > h:
-            raise InputError("path.blend.d", f"d = {d:g} m exceeds lift = {h:g} m; allowed: 0 < d <= lift")
+            raise InputError("d", f"d = {d:g} m exceeds lift = {h:g} m; allowed: 0 < d <= lift")
         if 2.0 * e > L:
-            raise InputError("path.blend.e", f"e = {e:g} m: 2 e exceeds traverse = {L:g} m; allowed: 0 < e <= traverse/2")
+            raise InputError("e", f"e = {e:g} m: 2 e exceeds traverse = {L:g} m; allowed: 0 < e <= traverse/2")
     options = {"degree": degree}
     first = cls(d, e, **{k: options[k] for k in cls.parameters})
     second = MirroredBlend(first)

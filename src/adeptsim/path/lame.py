@@ -54,14 +54,14 @@ class LameBlend(PhiBlend):
     parameters = ("degree",)
 
     def __init__(self, d: float, e: float, degree: float = 3.0):
-        self.d = _check_ray("path.blend.d", "d", d)
-        self.e = _check_ray("path.blend.e", "e", e)
+        self.d = _check_ray("d", "d", d)
+        self.e = _check_ray("e", "e", e)
         try:
             m = float(degree)
         except (TypeError, ValueError):
-            raise InputError("path.blend.degree", f"degree = {degree!r} is not a number; a degree m >= 2 is required") from None
+            raise InputError("degree", f"degree = {degree!r} is not a number; a degree m >= 2 is required") from None
         if not np.isfinite(m) or m < 2.0:
-            raise InputError("path.blend.degree", f"degree = {m:g}; the Lame degree m must be finite and >= 2")
+            raise InputError("degree", f"degree = {m:g}; the Lame degree m must be finite and >= 2")
         self.degree = m
         # |r'| has terms sin^m, cos^m: not smooth at the ends unless m is an integer.
         self._graded_ends = not m.is_integer()

@@ -35,15 +35,15 @@ class PolarBlend(PhiBlend):
     The curve bulges beyond the quarter circle of radius R by ``R pi^2/128`` at ``phi = pi/4``.
 
     Unsymmetric rays have no counterpart in eq. (3.18): ``d != e`` raises
-    :class:`~adeptsim.errors.InputError` on ``path.blend.e``.
+    :class:`~adeptsim.errors.InputError` on ``e``.
     """
 
     def __init__(self, d: float, e: float):
-        d = _check_ray("path.blend.d", "d", d)
-        e = _check_ray("path.blend.e", "e", e)
+        d = _check_ray("d", "d", d)
+        e = _check_ray("e", "e", e)
         if abs(d - e) > 1e-12 * max(d, e):
             raise InputError(
-                "path.blend.e",
+                "e",
                 f"e = {e:.4g} m differs from d = {d:.4g} m; the polar polynomial (eq. 3.18) is "
                 "symmetric and needs e = d",
             )

@@ -86,13 +86,13 @@ class Law(ABC):
 
 
 def positive_param(field: str, value) -> float:
-    """``profile.<field>`` as a finite positive float, or :class:`InputError` naming the key."""
+    """The law parameter ``field`` as a finite positive float, or :class:`InputError` on ``field``."""
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise InputError(f"profile.{field}", f"{field} = {value!r} is not a number") from None
+        raise InputError(field, f"{field} = {value!r} is not a number") from None
     if not (np.isfinite(x) and x > 0):
-        raise InputError(f"profile.{field}", f"{field} = {value!r}; a finite positive value is required")
+        raise InputError(field, f"{field} = {value!r}; a finite positive value is required")
     return x
 
 
@@ -209,14 +209,14 @@ class MotionLaw(Law):
 def get_law(name: str, **params) -> Law:
     """Build the motion law registered as ``name`` (:data:`LAWS`) with its parameters.
 
-    Raises :class:`~adeptsim.errors.InputError` on ``profile.law`` for an unknown name and on
-    ``profile.<param>`` for a parameter the law does not take (or a bad value).
+    Raises :class:`~adeptsim.errors.InputError` on ``law`` for an unknown name and on the
+    parameter's name for a parameter the law does not take (or a bad value).
     """
     if name not in LAWS:
-        raise InputError("profile.law", f"unknown motion law {name!r}; allowed: {', '.join(sorted(LAWS))}")
+        raise InputError("law", f"unknown motion law {name!r}; allowed: {', '.join(sorted(LAWS))}")
     cls = LAWS[name]
     for key in params:
         if key not in cls.parameters:
             takes = ", ".join(cls.parameters) if cls.parameters else "no parameters"
-            raise InputError(f"profile.{key}", f"law {name!r} does not take {key!r} (it takes {takes})")
+            raise InputError(key, f"law {name!r} does not take {key!r} (it takes {takes})")
     return cls(**params)

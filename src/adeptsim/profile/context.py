@@ -57,7 +57,7 @@ class LawContext:
         from adeptsim.errors import InputError
 
         if self.motors is None:
-            raise InputError("robot.motors", f"law '{law}' needs robot.motors "
+            raise InputError("motors", f"law '{law}' needs robot.motors "
                              "{max_torque: [l, r] N m, max_speed: [l, r] rad/s, max_accel: optional}")
         m = self.motors
         return dict(path=self.path, robot=self.robot, payload=self.payload, gravity=self.gravity,

@@ -55,7 +55,7 @@ class JerkLimited(MotionLaw):
         p = dict(params)
         if p.get("jerk_time") == "auto":
             if context.frequencies is None:
-                raise InputError("profile.jerk_time", "jerk_time: auto needs the modal model of the robot")
+                raise InputError("jerk_time", "jerk_time: auto needs the modal model of the robot")
             f1 = float(np.asarray(context.frequencies(np.atleast_2d(context.position_of_s([0.0]))))[0, 0])
             p["jerk_time"] = 1.0 / f1
         return cls(context.path.length, context.cycle_time, **p)
@@ -63,11 +63,11 @@ class JerkLimited(MotionLaw):
     def __init__(self, length: float, cycle_time: float, max_speed=None, max_accel=None, max_jerk=None,
                  jerk_time=None):
         if max_speed is None or max_accel is None:
-            raise InputError("profile.max_speed" if max_speed is None else "profile.max_accel",
+            raise InputError("max_speed" if max_speed is None else "max_accel",
                              "law 'jerk_limited' needs max_speed [m/s] and max_accel [m/s^2] along the path")
         self.max_speed, self.max_accel = positive_param("max_speed", max_speed), positive_param("max_accel", max_accel)
         if (max_jerk is None) == (jerk_time is None):
-            raise InputError("profile.max_jerk", "law 'jerk_limited' needs exactly one of max_jerk [m/s^3] "
+            raise InputError("max_jerk", "law 'jerk_limited' needs exactly one of max_jerk [m/s^3] "
                              "and jerk_time [s] (or jerk_time: auto)")
         self.jerk_time = None if jerk_time is None else positive_param("jerk_time", jerk_time)
         L, t_min = float(length), float(cycle_time)
@@ -103,7 +103,7 @@ class JerkLimited(MotionLaw):
         traj = Trajectory(1)
         res = Ruckig(1).calculate(inp, traj)
         if res not in (Result.Working, Result.Finished):
-            raise InputError("profile.max_speed", f"Ruckig found no profile for these limits ({res})")
+            raise InputError("max_speed", f"Ruckig found no profile for these limits ({res})")
         return traj
 
     @staticmethod
@@ -126,6 +126,6 @@ class JerkLimited(MotionLaw):
         while g(lo) <= 0.0:
             lo *= 0.5
             if lo < 1e-12 * j_acc:  # pragma: no cover - the ramp grows without bound as j -> 0
-                raise InputError("profile.jerk_time", f"no jerk limit gives ramps of jerk_time = {T:g} s")
+                raise InputError("jerk_time", f"no jerk limit gives ramps of jerk_time = {T:g} s")
         j = brentq(g, lo, j_acc, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
         return j, self._plan(L, t_min, j)

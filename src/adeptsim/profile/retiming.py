@@ -127,7 +127,7 @@ def fit_limit_factors(evaluate, start, *, window=RATIO_WINDOW, steps: int = FACT
             break
         f = nxt
     if not feasible:
-        raise InputError("robot.motors", f"the {what} could not be brought within the motor limits "
+        raise InputError("motors", f"the {what} could not be brought within the motor limits "
                          f"(peak / limit {np.round(r, 4).tolist()} at the last attempt)")
     _, fs, r, res = min(feasible, key=lambda x: x[0])
     return fs, r, res

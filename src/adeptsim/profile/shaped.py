@@ -95,7 +95,7 @@ class Phase:
         t = np.asarray(t, dtype=float)
         w = np.asarray(omega, dtype=float)
         if np.any(~np.isfinite(w)) or np.any(w <= 0):
-            raise InputError("profile.shaper.frequency", "the frequency of a shaped mode must be finite and > 0")
+            raise InputError("frequencies", "the frequency of a shaped mode must be finite and > 0")
         self.t0, self.t1 = float(t[0]), float(t[-1])
         self.w0, self.w1 = float(w[0]), float(w[-1])
         self.spline = CubicSpline(t, w, bc_type="clamped")
@@ -398,7 +398,7 @@ def _shape_law(base: Law, shapers: Sequence[Shaper], *, duration: float, fit: st
             last = copies[-1][1]
             Tb = float(_compose([T], last)[0][0])
             if Tb <= 0.2 * T:
-                raise InputError("profile.shaper", f"the shaper lasts {T - max(Tb, 0.0):.4g} s, longer than "
+                raise InputError("shapers", f"the shaper lasts {T - max(Tb, 0.0):.4g} s, longer than "
                                  f"the cycle time allows (t_f = {T:g} s); shorten it (fewer modes, a ZV shaper) "
                                  "or lengthen profile.cycle_time")
             law = ShapedLaw(base, Tb, T, copies, space=space, shaper_names=names)

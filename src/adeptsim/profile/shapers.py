@@ -87,7 +87,7 @@ class Shaper:
     def __init__(self, damping: float = 0.0):
         z = float(damping)
         if not (0.0 <= z < 1.0):
-            raise InputError("profile.shaper.damping", f"damping = {damping!r}; allowed: 0 <= zeta < 1")
+            raise InputError("damping_ratio", f"damping = {damping!r}; allowed: 0 <= zeta < 1")
         self.damping = z
         a, th = self._sequence(z)
         a = np.asarray(a, dtype=float)
@@ -233,7 +233,7 @@ def damped_design(kind: str, zeta: float):
     equations, unpack, undamped = _DESIGNS[kind]
     z = float(zeta)
     if not (0.0 <= z <= MAX_DAMPING[kind]):
-        raise InputError("profile.shaper.damping", f"damping = {zeta!r}: the damped {kind} shaper is designed "
+        raise InputError("damping_ratio", f"damping = {zeta!r}: the damped {kind} shaper is designed "
                          f"for 0 <= zeta <= {MAX_DAMPING[kind]} (Klipper's table); use zv, zvd or mzv")
     x = undamped()
     for zk in np.linspace(0.0, z, max(1, math.ceil(z / 0.02)) + 1)[1:]:
@@ -242,7 +242,7 @@ def damped_design(kind: str, zeta: float):
     ok = (max(abs(f) for f in equations(x, z)) < 1e-10 and min(A) > 0 and all(np.diff(tau) > 0)
           and all(np.diff(ratios) > 0))
     if not ok:  # pragma: no cover - within MAX_DAMPING the continuation converges
-        raise InputError("profile.shaper.damping", f"no damped {kind} shaper found for damping = {zeta!r}")
+        raise InputError("damping_ratio", f"no damped {kind} shaper found for damping = {zeta!r}")
     return A, tau, ratios
 
 
@@ -280,9 +280,10 @@ class TwoHumpEI(_DampedEI):
 
 
 def get_shaper(name: str, damping: float = 0.0) -> Shaper:
-    """The shaper registered as ``name``; :class:`InputError` on ``profile.shaper.type``."""
+    """The shaper registered as ``name``; :class:`InputError` on ``shaper`` (an unknown name) or
+    ``damping_ratio`` (a design damping outside the shaper's range)."""
     if name not in SHAPERS:
-        raise InputError("profile.shaper.type", f"unknown shaper {name!r}; allowed: {', '.join(SHAPERS)}")
+        raise InputError("shaper", f"unknown shaper {name!r}; allowed: {', '.join(SHAPERS)}")
     return SHAPERS[name](damping)
 
 

@@ -134,7 +134,7 @@ class TimeOptimal(MotionLaw):
         acc_max = None if max_accel is None else np.asarray(max_accel, dtype=float).reshape(2)
         for key, val in (("max_torque", tau_max), ("max_speed", w_max), ("max_accel", acc_max)):
             if val is not None and not np.all(np.isfinite(val) & (val > 0)):
-                raise InputError(f"robot.motors.{key}",
+                raise InputError(f"motors.{key}",
                                  f"{key} = {val.tolist()}; two finite positive values are required")
         self.max_torque, self.max_speed, self.max_accel = tau_max, w_max, acc_max
         self.max_jerk = None if max_jerk is None else positive_param("max_jerk", max_jerk)
@@ -154,7 +154,7 @@ class TimeOptimal(MotionLaw):
         static = np.max(np.abs(c) / tau_max, axis=1)
         if np.max(static) > 1.0:
             k = int(np.argmax(static))
-            raise InputError("robot.motors.max_torque",
+            raise InputError("motors.max_torque",
                              f"max_torque = {tau_max.tolist()} N m cannot even hold the robot still: the static "
                              f"torque at s = {s[k]:.3g} of the path is {np.abs(c[k]).round(3).tolist()} N m; "
                              "no trajectory meets these motor limits")
@@ -192,7 +192,7 @@ class TimeOptimal(MotionLaw):
             algo = toppra.algorithm.TOPPRA([_Limits()], dummy, gridpoints=s, solver_wrapper="seidel")
             _, sd, _ = algo.compute_parameterization(0.0, 0.0)
             if sd is None or not np.all(np.isfinite(sd)):
-                raise InputError("robot.motors", f"no trajectory of this path meets the motor limits "
+                raise InputError("motors", f"no trajectory of this path meets the motor limits "
                                  f"(max_torque = {tau_f.tolist()} N m, max_speed = {w_f.tolist()} rad/s"
                                  + (f", max_accel = {acc_f.tolist()} rad/s^2" if acc_f is not None else "") + ")")
             return np.asarray(sd, dtype=float)

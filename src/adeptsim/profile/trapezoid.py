@@ -38,10 +38,10 @@ class Trapezoid(MotionLaw):
         try:
             tau = float(accel_fraction)
         except (TypeError, ValueError):
-            raise InputError("profile.accel_fraction",
+            raise InputError("accel_fraction",
                              f"accel_fraction = {accel_fraction!r} is not a number; allowed: 0 < tau <= 0.5") from None
         if not (0.0 < tau <= 0.5):
-            raise InputError("profile.accel_fraction", f"accel_fraction = {tau:g} is outside (0, 0.5]; "
+            raise InputError("accel_fraction", f"accel_fraction = {tau:g} is outside (0, 0.5]; "
                              "tau is the fraction of t_f spent accelerating (and again decelerating)")
         self.accel_fraction = tau
         kv = 1.0 / (1.0 - tau)

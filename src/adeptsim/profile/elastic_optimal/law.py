@@ -91,7 +91,7 @@ class ElasticOptimal(MotionLaw):
         from ..time_optimal import TimeOptimal
 
         if objective not in OBJECTIVES:
-            raise InputError("profile.objective", f"objective = {objective!r}; allowed: {', '.join(OBJECTIVES)}")
+            raise InputError("objective", f"objective = {objective!r}; allowed: {', '.join(OBJECTIVES)}")
         tau_max = np.asarray(max_torque, dtype=float).reshape(2)
         self.objective = objective
         self.max_torque = tau_max
@@ -107,7 +107,7 @@ class ElasticOptimal(MotionLaw):
         self.rigid_grid = (rigid.grid_s, rigid.grid_sd)
         n_e = _n_e(robot)
         if not 1 <= self.ocp_modes <= n_e:
-            raise InputError("profile.ocp_modes", f"ocp_modes = {modes}: the elastic model of this robot has "
+            raise InputError("ocp_modes", f"ocp_modes = {modes}: the elastic model of this robot has "
                              f"{n_e} modes; allowed: 1..{n_e}")
         model = path_model(path, robot, payload=payload, gravity=gravity, damping_ratio=damping_ratio,
                            n_modes=self.ocp_modes)
@@ -123,7 +123,7 @@ class ElasticOptimal(MotionLaw):
             guess = {"t_f": t0, "s": s, "s_dot": s1 / t0, "s_ddot": s2 / t0**2}
         else:
             if cycle_time is None or cycle_time < self.rigid_bound:
-                raise InputError("profile.cycle_time", f"cycle_time = {cycle_time} s is shorter than the fastest "
+                raise InputError("cycle_time", f"cycle_time = {cycle_time} s is shorter than the fastest "
                                  f"rigid cycle under these motor limits ({self.rigid_bound:.4g} s); objective "
                                  f"{objective!r} needs a cycle time of at least that")
             from ..poly7 import Poly7
@@ -145,7 +145,7 @@ class ElasticOptimal(MotionLaw):
             except OcpFailure as exc:
                 if best is not None:
                     break
-                raise InputError("profile.law", f"elastic_optimal: the optimal control problem was not solved "
+                raise InputError("law", f"elastic_optimal: the optimal control problem was not solved "
                                  f"({exc}); check robot.motors and simulation.settle_band, or raise "
                                  "profile.ocp_intervals") from None
             self._set_pieces(sol)
@@ -166,11 +166,11 @@ class ElasticOptimal(MotionLaw):
                      "eta_dot": sol.eta_dot, "jerk": sol.jerk}
         _, sol, full, ratio, factor = best
         if ratio > 1.0:
-            raise InputError("robot.motors.max_torque", f"elastic_optimal: no law found whose elastic peak torque "
+            raise InputError("motors.max_torque", f"elastic_optimal: no law found whose elastic peak torque "
                              f"meets max_torque = {tau_max.tolist()} N m in the full model (best: "
                              f"{np.round(full['max_torque_nm'], 3).tolist()} N m); raise profile.ocp_intervals")
         if full["settling_time_s"] != 0.0:
-            raise InputError("simulation.settle_band", f"settle_band = {settle_band:g} m is below what the designed "
+            raise InputError("settle_band", f"settle_band = {settle_band:g} m is below what the designed "
                              f"law reaches in the full model: its end effector is "
                              f"{full['residual_at_t_f_m']:.3g} m from the static equilibrium after t_f; allowed: a "
                              "band above that (or raise profile.ocp_intervals / profile.ocp_modes)")
@@ -254,7 +254,7 @@ def _check_resolved(frequencies_hz, h: float, n_intervals: int) -> None:
     if bad.size:
         k = int(bad[0])
         need = int(np.ceil(n_intervals * wh[-1] / MAX_OMEGA_H))
-        raise InputError("profile.ocp_modes", f"ocp_modes = {len(wh)}: mode {k + 1} ({frequencies_hz[k]:.4g} Hz) "
+        raise InputError("ocp_modes", f"ocp_modes = {len(wh)}: mode {k + 1} ({frequencies_hz[k]:.4g} Hz) "
                          f"is too fast for {n_intervals} intervals (omega h = {wh[k]:.3g} > {MAX_OMEGA_H:g}); "
                          f"allowed: ocp_modes <= {k}, or ocp_intervals >= {need}")
 
