@@ -167,7 +167,7 @@ def test_errors_already_on_a_case_key_or_an_option_are_left_alone():
 def test_a_stage_run_reports_the_case_key(tmp_path):
     """Through the store, as the CLI and the studies run a stage: a clothoid whose e the spec
     accepts but the core refuses is reported on ``path.blend.e``, and nothing is written."""
-    from adeptsim.pipeline import run_stage
+    from adeptsim.store import run_stage
     from adeptsim.spec import load_case
 
     case = load_case(CASE, ["path.blend.type=clothoid", "path.blend.e=0.05"])
