@@ -41,7 +41,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from adeptsim.dynamics.closed_loop import ReducedTerms, _arr, reduced_dynamics
+from adeptsim.dynamics.closed_loop import ReducedTerms, reduced_dynamics
+from adeptsim.dynamics.closure import _arr
 from adeptsim.dynamics.integrators import _newmark as _engine
 from adeptsim.dynamics.time_grid import distinct_runs
 from adeptsim.errors import InputError
@@ -110,7 +111,7 @@ def modal_damping(mech: Mechanism, M_ee: np.ndarray, damping_ratio: float) -> np
     """
     z = float(damping_ratio)
     if not 0.0 <= z < 1.0:
-        raise InputError("simulation.damping_ratio", f"must be in [0, 1), got {damping_ratio!r}")
+        raise InputError("damping_ratio", f"must be in [0, 1), got {damping_ratio!r}")
     ne = mech.n_e
     if z == 0.0:
         return np.zeros((ne, ne))

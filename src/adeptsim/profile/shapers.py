@@ -289,9 +289,10 @@ class TwoHumpEI(_DampedEI):
 
 
 def get_shaper(name: str, damping_ratio: float = 0.0) -> Shaper:
-    """The shaper registered as ``name``; :class:`InputError` on ``profile.shaper.type``."""
+    """The shaper registered as ``name``; :class:`InputError` on ``shaper`` (an unknown name) or
+    ``damping_ratio`` (a design damping outside the shaper's range)."""
     if name not in SHAPERS:
-        raise InputError("type", f"unknown shaper {name!r}; allowed: {', '.join(SHAPERS)}")
+        raise InputError("shaper", f"unknown shaper {name!r}; allowed: {', '.join(SHAPERS)}")
     return SHAPERS[name](damping_ratio)
 
 
