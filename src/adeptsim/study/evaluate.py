@@ -30,7 +30,7 @@ from ..canonical import jsonable
 from ..errors import AdeptError, ArtifactError, InputError, os_error_message
 from ..spec.loading import format_validation_error
 
-__all__ = ["evaluate", "evaluate_many", "clear_cache", "resolve_case", "stage_options"]
+__all__ = ["evaluate", "evaluate_many", "clear_cache", "resolve_case"]
 
 #: Memory budget of the cache of results [bytes] (a set-2 simulation is about 10 MB).
 CACHE_BYTES = 512 * 2**20

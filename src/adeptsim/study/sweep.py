@@ -238,9 +238,8 @@ def found_row(sweep: Sweep, case: SweepCase, case_id: str, out_root: Path, resol
     run on its own with ``adeptsim STAGE BASE --set ...``) is not evaluated again.  None
     otherwise (no artefact, another identity, a case that does not validate).  ``resolved``:
     ``(case, base)`` as :func:`~adeptsim.study.evaluate.resolve_case` gives them, if known."""
-    from .. import pipeline
     from ..artifacts import peek_result
-    from .evaluate import resolve_case, stage_options
+    from .evaluate import resolve_case
 
     try:
         c, base = resolved or resolve_case(sweep.base_data, list(case.overrides))
