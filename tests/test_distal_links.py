@@ -23,7 +23,7 @@ import pytest
 from adeptsim.model import mechanism as mm
 from adeptsim.model import modal
 from adeptsim.model.links import distal_model, link_model
-from adeptsim.model.shapes import PinnedModes
+from adeptsim.model.shape_functions import PinnedModes
 from adeptsim.robot import Link, Robot
 from adeptsim.spec import load_case
 
@@ -105,7 +105,7 @@ def test_mass_matrix_gradient_of_the_axial_bending_link_matches_finite_differenc
     v = rng.standard_normal(3 + lk.n_e)
     x, w = np.polynomial.legendre.leggauss(64)
     x, w = 0.5 * (x + 1), 0.5 * w
-    from adeptsim.model.shapes import AxialModes
+    from adeptsim.model.shape_functions import AxialModes
     Px, Py = AxialModes(lk.n_axial).values(x), PinnedModes(lk.n_bending).values(x)
     p = np.stack([L2 * x + Px @ q[:lk.n_axial], Py @ q[lk.n_axial:]], -1)
     vel = v[None, :2] + v[2] * np.stack([-p[:, 1], p[:, 0]], -1)

@@ -5,7 +5,7 @@ import pytest
 from scipy.integrate import quad
 
 from adeptsim.model.links import distal_model, link_model, proximal_model
-from adeptsim.model.shapes import TABLE_2_1, AxialModes, BendingModes
+from adeptsim.model.shape_functions import TABLE_2_1, AxialModes, BendingModes
 from adeptsim.robot import Robot
 
 # module-scoped fixtures: the module's tests run on one xdist worker (make test: --dist loadgroup)

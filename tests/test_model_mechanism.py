@@ -84,7 +84,7 @@ def _kinetic_energy_direct(qa, qe, qp, qd, tool_mass):
     """1/2 sum_j m_j int |r_dot|^2 dxi from point positions (finite-difference velocities)."""
     x, w = np.polynomial.legendre.leggauss(40)
     x, w = 0.5 * (x + 1), 0.5 * w
-    from adeptsim.model.shapes import AxialModes, BendingModes
+    from adeptsim.model.shape_functions import AxialModes, BendingModes
 
     bend = BendingModes(ROBOT.proximal.modes)(x)
     ax = AxialModes(ROBOT.distal.modes)(x)

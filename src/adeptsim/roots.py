@@ -4,7 +4,7 @@
 simulation; the core needs only bracketed roots of smooth scalar functions (the clamped-free
 mode eigenvalues, the time at which the path parameter reaches a path breakpoint), for which
 bisection to the same tolerance as :func:`scipy.optimize.brentq` is exact enough and cheap
-(about 50 evaluations).  ``tests/test_model_shapes.py`` checks it against brentq.
+(about 50 evaluations).  ``tests/test_model_shape_functions.py`` checks it against brentq.
 """
 
 from __future__ import annotations

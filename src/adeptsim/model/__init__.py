@@ -2,7 +2,7 @@
 
 Layers, each a set of plain functions of configuration (no hidden state):
 
-* :mod:`~adeptsim.model.shapes`: shape functions (eqs. 2.4, 2.5, Table 2.1; pinned-pinned
+* :mod:`~adeptsim.model.shape_functions`: shape functions (eqs. 2.4, 2.5, Table 2.1; pinned-pinned
   bending of the distal links, ``docs/distal_bending.md``);
 * :mod:`~adeptsim.model.links`: one link's mass matrix ``M_j(q_e)``, its gradient and its
   stiffness, integrated from the shape functions (eqs. 2.9-2.19);
@@ -38,7 +38,7 @@ from adeptsim.model.mechanism import (
     solve_passive,
 )
 from adeptsim.model.modal import ModalResult, frequencies, modal_matrices, mode_shapes, reachable, static_deflection
-from adeptsim.model.shapes import AxialModes, BendingModes, PinnedModes, clamped_free_coefficients, clamped_free_roots
+from adeptsim.model.shape_functions import AxialModes, BendingModes, PinnedModes, clamped_free_coefficients, clamped_free_roots
 
 __all__ = [
     "AxialModes", "BendingModes", "PinnedModes", "clamped_free_roots", "clamped_free_coefficients",

@@ -49,7 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from adeptsim.errors import InputError
-from adeptsim.model.shapes import AxialModes, BendingModes, PinnedModes
+from adeptsim.model.shape_functions import AxialModes, BendingModes, PinnedModes
 from adeptsim.robot import Link, Robot
 
 __all__ = [

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from adeptsim.errors import InputError
-from adeptsim.model.shapes import (
+from adeptsim.model.shape_functions import (
     TABLE_2_1,
     AxialModes,
     BendingModes,
