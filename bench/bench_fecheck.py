@@ -1,7 +1,7 @@
 """The AMM without and with distal bending against the Exudyn FE model (issue 14).
 
 For sets 1 and 2 with the 7th-degree law and the 1/8 trapezoid, the cycle is simulated with
-``robot.distal.bending_modes`` 0 (the thesis's model) and 2, in the default linearised
+``robot.distal.n_bending_modes`` 0 (the thesis's model) and 2, in the default linearised
 formulation and (with 2 distal bending modes) in the nonlinear one (``simulate
 --nonlinear``), and the actuated angles q_a(t) (the same for all: the rigid inverse
 kinematics of the desired trajectory) are replayed once in the FE model
@@ -114,7 +114,7 @@ def run_main(a, results):
         per, sims = {}, {}
         for key, (nb, nl) in MODELS.items():
             t0 = time.process_time()
-            case, sims[key] = _simulate(name, extra + [f"robot.distal.bending_modes={nb}"], nonlinear=nl)
+            case, sims[key] = _simulate(name, extra + [f"robot.distal.n_bending_modes={nb}"], nonlinear=nl)
             per[f"{key}_amm_cpu_s"] = time.process_time() - t0
             if key == "bending_2":
                 case2 = case
@@ -141,7 +141,7 @@ def run_main(a, results):
 def run_convergence(a, results):
     for run in ("set1-poly7", "set2-trap8"):
         name, extra = RUNS[run]
-        case, res = _simulate(name, extra + ["robot.distal.bending_modes=2"])
+        case, res = _simulate(name, extra + ["robot.distal.n_bending_modes=2"])
         h0 = _step(res)
         conv = results["convergence"].setdefault(run, {})
         for ne, f in ((2, 1), (4, 1), (8, 1), (4, 2), (4, 4)):
@@ -158,7 +158,7 @@ def run_diagnose(a, results):
     """Set 2 / 1/8 trapezoid: which model is not converged or not solving the same problem."""
     run = "set2-trap8"
     name, extra = RUNS[run]
-    case, res = _simulate(name, extra + ["robot.distal.bending_modes=2"])
+    case, res = _simulate(name, extra + ["robot.distal.n_bending_modes=2"])
     h0 = _step(res)
     fe = {}
     for label, factor in (("FE", 1.0), ("FE, proximal links axially rigid", RIGID_AXIAL)):
@@ -172,8 +172,8 @@ def run_diagnose(a, results):
             if nl and f != 1.0:
                 continue
             t0 = time.process_time()
-            _, r = _simulate(name, extra + [f"robot.proximal.modes={p}", f"robot.distal.modes={na}",
-                                            f"robot.distal.bending_modes={nb}"], nonlinear=nl, dt=h0 * f)
+            _, r = _simulate(name, extra + [f"robot.proximal.n_modes={p}", f"robot.distal.n_modes={na}",
+                                            f"robot.distal.n_bending_modes={nb}"], nonlinear=nl, dt=h0 * f)
             m = _own_metrics(r.t, r.tau, r.X_actual, r.X_static, r.i_f)
             row = {"proximal_modes": p, "distal_axial_modes": na, "distal_bending_modes": nb, "dt_s": h0 * f,
                    "formulation": "nonlinear" if nl else "linearised", "amm": m, "cpu_s": time.process_time() - t0}
@@ -195,7 +195,7 @@ def run_points(a, results):
     from adeptsim.stages.modal_stage import run_modal
 
     pts = [list(map(float, p)) for p in load_reference()["table_2_3"]["points"]]
-    case = load_case(CASES / "ch2.yaml", ["robot.distal.bending_modes=2"])
+    case = load_case(CASES / "ch2.yaml", ["robot.distal.n_bending_modes=2"])
     amm = np.asarray(run_modal(case, {}, points=pts, tool_mass=0.0, n_modes=4).json["frequencies_hz"])
     fe = run_fecheck(case, {}, points=pts, tool_mass=0.0, n_elements=8).json["points"]
     f_fe = np.array([r["fe_frequencies_hz"][:4] for r in fe])

@@ -4,7 +4,7 @@ Run: ``.venv/bin/python bench/convergence.py > /tmp/conv.md`` and paste into
 ``docs/convergence.md``.  The same number of modes ``n`` is used on every link (``n`` bending
 modes on each proximal link, ``n`` axial modes on each distal link, ``n_e = 4 n``).
 
-``--distal``: instead, the first four frequencies with ``robot.distal.bending_modes`` = 0..6
+``--distal``: instead, the first four frequencies with ``robot.distal.n_bending_modes`` = 0..6
 (3 proximal bending and 3 distal axial modes) and with 8 / 8 / 4 modes (the AMM converged),
 next to the FE model of ``adeptsim fecheck`` with 8 and 16 ANCF elements per link, and with 16
 and its proximal links made axially rigid as the AMM's (``proximal_axial_factor`` 100), when

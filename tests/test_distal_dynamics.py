@@ -38,7 +38,7 @@ class _Rest:
         self.acceleration = np.zeros_like(self.position)
 
 
-def _case(overrides=("robot.distal.bending_modes=2",)):
+def _case(overrides=("robot.distal.n_bending_modes=2",)):
     return load_case(CASES / "set1.yaml", list(overrides))
 
 
@@ -52,7 +52,7 @@ def test_free_vibration_with_distal_bending_conserves_energy_and_rings_at_a_moda
     rig = rigid_motion(robot, rest.t[:1], rest.position[:1], rest.velocity[:1], rest.acceleration[:1])
     qe0, _ = idm.static_equilibrium(mech, rig["q_a"], rig["q_p"], tool_mass=m, gravity=np.array(case.gravity))
     s = mech.e_slices["12"]
-    nb = robot.distal.bending_modes
+    nb = robot.distal.n_bending_modes
     assert abs(qe0[0, s.stop - nb]) > 0     # gravity bends the distal link: the modes are excited
     res = simulate_cycle(robot, rest, payload=m, gravity=(0.0, 0.0), hold_time=0.0, dt=1.0 / rate,
                          initial_q_e=qe0[0])
@@ -76,7 +76,7 @@ def test_a_stiff_robot_with_distal_bending_needs_the_torques_of_the_rigid_model(
     case = _case()
     traj = sample_trajectory(build_path(case.path), build_law(case), case.profile.cycle_time, case.sampling.rate)
     stiff = dataclasses.replace(case.robot.to_core(), youngs_modulus=case.robot.youngs_modulus * 1e4)
-    assert stiff.distal.bending_modes == 2
+    assert stiff.distal.n_bending_modes == 2
     res = simulate_cycle(stiff, traj, payload=case.payload, gravity=case.gravity)
     assert res.q_e.shape[1] == mm.build_mechanism(stiff).n_e == 2 * 3 + 2 * (3 + 2)
     cyc = slice(0, res.i_f + 1)

@@ -7,7 +7,7 @@ Every check is against an independent value:
 * the mechanism: the distal bending amplitudes under gravity are those of a simply supported
   beam loaded by the weight component across the link, at any pose; bending does not move the
   pins (closure and end effector);
-* with ``bending_modes = 0`` the link and mechanism are the thesis's, bit for bit;
+* with ``n_bending_modes = 0`` the link and mechanism are the thesis's, bit for bit;
 * dynamics with the new coordinates: energy conservation in free vibration, the periodogram
   peak at the modal frequency, and the rigid limit against the independent rigid IDM.
 """
@@ -34,7 +34,7 @@ AREA, INERTIA = np.pi * D2**2 / 4, np.pi * D2**4 / 64
 
 
 def _bending_robot(nb: int, **kw) -> Robot:
-    return dataclasses.replace(ROBOT, distal=Link(L2, D2, ROBOT.distal.modes, nb), **kw)
+    return dataclasses.replace(ROBOT, distal=Link(L2, D2, ROBOT.distal.n_modes, nb), **kw)
 
 
 # ----------------------------------------------------------------------------- shapes
@@ -83,7 +83,7 @@ def test_self_weight_midspan_deflection_is_that_of_a_simply_supported_beam():
 
 def test_no_bending_modes_is_the_thesis_link_bit_for_bit():
     a = distal_model(ROBOT)
-    b = link_model(L2, D2, RHO, E, n_axial=ROBOT.distal.modes)
+    b = link_model(L2, D2, RHO, E, n_axial=ROBOT.distal.n_modes)
     for f in ("phi_int", "xi_phi_int", "gram", "skew", "tip", "stiffness"):
         assert np.array_equal(getattr(a, f), getattr(b, f)), f
     assert a.n_bending == 0
@@ -129,7 +129,7 @@ def test_distal_bending_under_gravity_is_the_simply_supported_deflection_at_any_
     for name, col in (("12", 2), ("22", 5)):
         th = qp[0, col]
         q_across = RHO * AREA * (-np.sin(th) * g[0] + np.cos(th) * g[1])   # weight across the link [N/m]
-        qb = q_e[mech.e_slices[name]][ROBOT.distal.modes:]
+        qb = q_e[mech.e_slices[name]][ROBOT.distal.n_modes:]
         w_mid = float(fam.values(0.5)[0] @ qb)
         exact = 5 * q_across * L2**4 / (384 * E * INERTIA)
         assert abs(w_mid - exact) < 2e-3 * abs(exact), (name, w_mid, exact)
@@ -141,14 +141,14 @@ def test_bending_does_not_move_the_pins():
     qa, qp = mm.rigid_configuration(robot, np.array([[0.3, 0.25]]))
     q_e = np.zeros((1, mech.n_e))
     for name in ("12", "22"):
-        q_e[0, mech.e_slices[name]][ROBOT.distal.modes:] = 0.0
+        q_e[0, mech.e_slices[name]][ROBOT.distal.n_modes:] = 0.0
         s = mech.e_slices[name]
-        q_e[0, s.start + ROBOT.distal.modes: s.stop] = 1e-3
+        q_e[0, s.start + ROBOT.distal.n_modes: s.stop] = 1e-3
     np.testing.assert_allclose(mm.closure_residual(mech, qa, q_e, qp), 0.0, atol=1e-15)
     _, B, _ = mm.closure_jacobians(mech, qa, q_e, qp)
     for name in ("12", "22"):
         s = mech.e_slices[name]
-        assert np.all(B[:, :, s.start + ROBOT.distal.modes: s.stop] == 0.0)
+        assert np.all(B[:, :, s.start + ROBOT.distal.n_modes: s.stop] == 0.0)
 
 
 def test_no_bending_modes_keeps_the_thesis_frequencies_bit_for_bit_and_bending_adds_modes():
@@ -168,10 +168,10 @@ def test_no_bending_modes_keeps_the_thesis_frequencies_bit_for_bit_and_bending_a
 
 def test_spec_maps_bending_modes_and_refuses_them_on_the_proximal_link():
     from adeptsim.errors import InputError
-    case = load_case(CASES / "set1.yaml", ["robot.distal.bending_modes=2"])
-    assert case.robot.to_core().distal.bending_modes == 2
-    assert load_case(CASES / "set1.yaml").robot.to_core().distal.bending_modes == 0
+    case = load_case(CASES / "set1.yaml", ["robot.distal.n_bending_modes=2"])
+    assert case.robot.to_core().distal.n_bending_modes == 2
+    assert load_case(CASES / "set1.yaml").robot.to_core().distal.n_bending_modes == 0
     with pytest.raises(InputError):
-        load_case(CASES / "set1.yaml", ["robot.proximal.bending_modes=1"])
+        load_case(CASES / "set1.yaml", ["robot.proximal.n_bending_modes=1"])
     with pytest.raises(InputError):
-        load_case(CASES / "set1.yaml", ["robot.distal.bending_modes=-1"])
+        load_case(CASES / "set1.yaml", ["robot.distal.n_bending_modes=-1"])

@@ -38,7 +38,7 @@ CASES = Path(__file__).resolve().parents[1] / "cases" / "thesis"
 
 
 def _robot(nb: int):
-    return load_case(CASES / "ch2.yaml", [f"robot.distal.bending_modes={nb}"]).robot.to_core()
+    return load_case(CASES / "ch2.yaml", [f"robot.distal.n_bending_modes={nb}"]).robot.to_core()
 
 
 def test_fe_link_alone_has_the_pinned_pinned_beam_frequencies():
@@ -95,7 +95,7 @@ def _run(args):
 
 def test_fecheck_point_cli_prints_fe_and_amm_frequencies(tmp_path):
     res = _run(["fecheck", str(CASES / "ch2.yaml"), "--point", "0.4,0.2", "--elements", "4", "--json",
-                "--set", "robot.distal.bending_modes=2", "-o", str(tmp_path / "fc.h5")])
+                "--set", "robot.distal.n_bending_modes=2", "-o", str(tmp_path / "fc.h5")])
     assert res.exit_code == 0, res.output
     out = json.loads(res.stdout.strip().splitlines()[-1])
     row = out["points"][0]
@@ -123,7 +123,7 @@ def test_fecheck_bad_options_exit_2():
 
 
 def test_short_cycle_replayed_in_fe_gives_the_amm_torques(tmp_path):
-    sets = ["robot.distal.bending_modes=2", "profile.cycle_time=0.12", "simulation.hold_time=0.03",
+    sets = ["robot.distal.n_bending_modes=2", "profile.cycle_time=0.12", "simulation.hold_time=0.03",
             "sampling.rate=10000.0"]
     args = ["fecheck", str(CASES / "set1.yaml"), "--elements", "3", "--json", "-o", str(tmp_path / "fe.h5")]
     for s in sets:
@@ -144,7 +144,7 @@ def test_short_cycle_replayed_in_fe_gives_the_amm_torques(tmp_path):
 def test_short_cycle_replayed_against_the_nonlinear_amm(tmp_path):
     """--nonlinear: the same FE replay against the nonlinear AMM (same q_a(t), so the same FE
     side); slow tier, since it replays the FE model a second time."""
-    sets = ["robot.distal.bending_modes=2", "profile.cycle_time=0.12", "simulation.hold_time=0.03",
+    sets = ["robot.distal.n_bending_modes=2", "profile.cycle_time=0.12", "simulation.hold_time=0.03",
             "sampling.rate=10000.0"]
     args = ["fecheck", str(CASES / "set1.yaml"), "--elements", "3", "--json", "-o", str(tmp_path / "fe.h5")]
     for s in sets:
@@ -191,7 +191,7 @@ def test_modal_four_frequencies_against_fecheck_point_at_the_table_2_3_points(tm
     against ``fecheck --point`` at the six Table 2.3 points, first four frequencies within 2 %."""
     pts = load_reference()["table_2_3"]["points"]
     pargs = [a for X, Y in pts for a in ("--point", f"{X},{Y}")]
-    common = [str(CASES / "ch2.yaml"), "--set", "robot.distal.bending_modes=2", "--json", *pargs]
+    common = [str(CASES / "ch2.yaml"), "--set", "robot.distal.n_bending_modes=2", "--json", *pargs]
     amm = np.array(_json(_run(["modal", *common, "--frequencies", "4", "-o", str(tmp_path / "m.h5")]))["frequencies_hz"])
     fe_out = _json(_run(["fecheck", *common, "--elements", "8", "-o", str(tmp_path / "fe.h5")]))
     fe = np.array([row["fe_frequencies_hz"][:4] for row in fe_out["points"]])
@@ -235,7 +235,7 @@ def test_issue_cycles_replayed_in_fe_within_the_bounds(run):
     from adeptsim.trajectory import sample_trajectory
 
     name, extra = ISSUE_RUNS[run]
-    case = load_case(CASES / f"{name}.yaml", extra + ["robot.distal.bending_modes=2"])
+    case = load_case(CASES / f"{name}.yaml", extra + ["robot.distal.n_bending_modes=2"])
     traj = sample_trajectory(build_path(case.path), build_law(case), case.profile.cycle_time, case.sampling.rate)
     sims = {nl: simulate_cycle(case.robot.to_core(), traj, payload=case.payload, gravity=case.gravity,
                                hold_time=case.simulation.hold_time, nonlinear=nl) for nl in (False, True)}

@@ -86,8 +86,8 @@ def _kinetic_energy_direct(qa, qe, qp, qd, tool_mass):
     x, w = 0.5 * (x + 1), 0.5 * w
     from adeptsim.model.shape_functions import AxialModes, BendingModes
 
-    bend = BendingModes(ROBOT.proximal.modes)(x)
-    ax = AxialModes(ROBOT.distal.modes)(x)
+    bend = BendingModes(ROBOT.proximal.n_modes)(x)
+    ax = AxialModes(ROBOT.distal.n_modes)(x)
     a = ROBOT.base_offset
     l1, l2 = ROBOT.proximal.length, ROBOT.distal.length
 

@@ -2,8 +2,8 @@
 name: set2
 robot:
   base_offset: 0.1
-  proximal: {length: 0.24, diameter: 0.035, modes: 3}
-  distal: {length: 0.38079, diameter: 0.035, modes: 3}
+  proximal: {length: 0.24, diameter: 0.035, n_modes: 3}
+  distal: {length: 0.38079, diameter: 0.035, n_modes: 3}
   density: 2710.0
   youngs_modulus: 70.0e9
   working_mode: [1, -1]

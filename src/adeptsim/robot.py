@@ -16,14 +16,14 @@ import math
 class Link:
     """A uniform circular link.  length [m], diameter [m], number of assumed modes.
 
-    ``bending_modes``: pinned-pinned bending modes of a distal link (beyond the thesis,
+    ``n_bending_modes``: pinned-pinned bending modes of a distal link (beyond the thesis,
     ``docs/distal_bending.md``); 0, the thesis's rigid-in-bending distal link, by default.
     """
 
     length: float
     diameter: float
-    modes: int = 3
-    bending_modes: int = 0
+    n_modes: int = 3
+    n_bending_modes: int = 0
 
     @property
     def area(self) -> float:

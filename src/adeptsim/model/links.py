@@ -288,19 +288,19 @@ def _from_link(robot: Robot, link: Link, **kw) -> LinkModel:
 
 
 def proximal_model(robot: Robot, *, n_quad: int = DEFAULT_QUADRATURE) -> LinkModel:
-    """Proximal (actuated) link in pure bending, ``robot.proximal.modes`` modes (eqs. 2.10, 2.16)."""
-    return _from_link(robot, robot.proximal, n_bending=robot.proximal.modes, n_quad=n_quad)
+    """Proximal (actuated) link in pure bending, ``robot.proximal.n_modes`` modes (eqs. 2.10, 2.16)."""
+    return _from_link(robot, robot.proximal, n_bending=robot.proximal.n_modes, n_quad=n_quad)
 
 
 def distal_model(robot: Robot, *, n_quad: int = DEFAULT_QUADRATURE) -> LinkModel:
-    """Distal (pin-connected) link: ``robot.distal.modes`` axial modes (eqs. 2.12, 2.18) and
-    ``robot.distal.bending_modes`` pinned-pinned bending modes (:class:`PinnedModes`).
+    """Distal (pin-connected) link: ``robot.distal.n_modes`` axial modes (eqs. 2.12, 2.18) and
+    ``robot.distal.n_bending_modes`` pinned-pinned bending modes (:class:`PinnedModes`).
 
-    With ``bending_modes = 0`` (the default) this is the thesis's model, rigid in bending.
+    With ``n_bending_modes = 0`` (the default) this is the thesis's model, rigid in bending.
     Otherwise ``q_e = (q_ex, q_ey)`` and the mass matrix is the general one of the module
     docstring (eq. 2.14 completed), the stiffness ``blockdiag(EA/l int Phi_x'^T Phi_x',
     EI/l^3 int Phi_y''^T Phi_y'')`` (eq. 2.19 with both families); see ``docs/distal_bending.md``.
     """
-    nb = int(getattr(robot.distal, "bending_modes", 0))
+    nb = int(getattr(robot.distal, "n_bending_modes", 0))
     bending = PinnedModes(nb) if nb else None
-    return _from_link(robot, robot.distal, n_axial=robot.distal.modes, bending=bending, n_quad=n_quad)
+    return _from_link(robot, robot.distal, n_axial=robot.distal.n_modes, bending=bending, n_quad=n_quad)

@@ -12,10 +12,10 @@ of the two proximal links, is ``q = (q_a, q_e, q_p)`` of size ``N = 2 + n_e + 8`
     proximal links, absolute from +x (as :func:`adeptsim.kinematics.igm`).
 ``q_e`` (``n_e = 2 n1 + 2 n2``, 12 by default)
     Elastic amplitudes, leg by leg and link by link (the column order of eq. 2.94):
-    ``(q_e11 [n1], q_e12 [n2], q_e21 [n1], q_e22 [n2])``, with ``n1 = robot.proximal.modes``
-    bending modes (eq. 2.4) on each proximal link and ``n2 = robot.distal.modes`` axial modes
+    ``(q_e11 [n1], q_e12 [n2], q_e21 [n1], q_e22 [n2])``, with ``n1 = robot.proximal.n_modes``
+    bending modes (eq. 2.4) on each proximal link and ``n2 = robot.distal.n_modes`` axial modes
     (eq. 2.5) on each distal link [m], followed on each distal link by
-    ``robot.distal.bending_modes`` pinned-pinned bending modes (0 in the thesis; see
+    ``robot.distal.n_bending_modes`` pinned-pinned bending modes (0 in the thesis; see
     ``docs/distal_bending.md``).  :attr:`Mechanism.e_slices` gives the slices.
 ``q_p`` (8)
     Passive (dependent) coordinates ``(x12, y12, q12, x22, y22, q22, x, y)``: base position

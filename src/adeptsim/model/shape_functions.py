@@ -23,7 +23,7 @@ Two families, both functions of the dimensionless abscissa ``xi = x / l`` in ``[
       phi_k(xi) = sin((2k - 1) pi xi / 2),   int_0^1 phi_k^2 dxi = 1/2.
 
 * :class:`PinnedModes`: pinned-pinned (simply supported) bending modes of the distal links, an
-  extension beyond the thesis (``robot.distal.bending_modes``, see ``docs/distal_bending.md``)::
+  extension beyond the thesis (``robot.distal.n_bending_modes``, see ``docs/distal_bending.md``)::
 
       phi_k(xi) = sin(k pi xi),   int_0^1 phi_k^2 dxi = 1/2.
 

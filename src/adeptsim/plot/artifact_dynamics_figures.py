@@ -19,7 +19,7 @@ def _elastic_blocks(art: Artifact) -> list[tuple[str, int]]:
     q_e11 (left proximal), q_e12 (left distal), q_e21 (right proximal), q_e22 (right distal)."""
     c = L.case_of(art)
     n = art["sim/q_e"].shape[1]
-    n_p = int(c.get("robot", {}).get("proximal", {}).get("modes", n // 4))
+    n_p = int(c.get("robot", {}).get("proximal", {}).get("n_modes", n // 4))
     n_d = n // 2 - n_p
     starts = (0, n_p, n_p + n_d, 2 * n_p + n_d)
     names = ("left proximal $q_{e11,1}$", "left distal $q_{e12,1}$", "right proximal $q_{e21,1}$",

@@ -139,9 +139,9 @@ class LinkSpec(_Model):
 
     length: float = Field(ge=1e-3, le=MAX_LENGTH, description="link length l_i [m], 1 mm to 10 m")
     diameter: float = Field(ge=1e-4, le=1.0, description="diameter D_i of the circular section [m], 0.1 mm to 1 m")
-    modes: int = Field(_default(Link, "modes"), ge=1, le=8, description="number of assumed modes on this link")
-    bending_modes: int = Field(
-        _default(Link, "bending_modes"), ge=0, le=8,
+    n_modes: int = Field(_default(Link, "n_modes"), ge=1, le=8, description="number of assumed modes on this link")
+    n_bending_modes: int = Field(
+        _default(Link, "n_bending_modes"), ge=0, le=8,
         description="distal link only: pinned-pinned bending modes next to the axial ones "
         "(0 = the thesis's rigid-in-bending distal link; docs/distal_bending.md)",
     )
@@ -178,17 +178,17 @@ class RobotSpec(_Model):
 
     @model_validator(mode="after")
     def _proximal_bending(self):
-        if self.proximal.bending_modes:
-            raise ValueError("proximal.bending_modes: must be 0 (the proximal links already bend: "
-                             "their `modes` are bending modes); bending_modes is for the distal links")
+        if self.proximal.n_bending_modes:
+            raise ValueError("proximal.n_bending_modes: must be 0 (the proximal links already bend: "
+                             "their `modes` are bending modes); n_bending_modes is for the distal links")
         return self
 
     def to_core(self) -> Robot:
         return Robot(
             base_offset=self.base_offset,
-            proximal=Link(self.proximal.length, self.proximal.diameter, self.proximal.modes),
-            distal=Link(self.distal.length, self.distal.diameter, self.distal.modes,
-                        self.distal.bending_modes),
+            proximal=Link(self.proximal.length, self.proximal.diameter, self.proximal.n_modes),
+            distal=Link(self.distal.length, self.distal.diameter, self.distal.n_modes,
+                        self.distal.n_bending_modes),
             density=self.density,
             youngs_modulus=self.youngs_modulus,
             working_mode=tuple(int(e) for e in self.working_mode),
@@ -340,6 +340,10 @@ class SimulationSpec(_Model):
 RENAMED_KEYS = {
     "simulation.settle_time": "simulation.hold_time",
     "profile.shaper.damping": "profile.shaper.damping_ratio",
+    "robot.proximal.modes": "robot.proximal.n_modes",
+    "robot.distal.modes": "robot.distal.n_modes",
+    "robot.proximal.bending_modes": "robot.proximal.n_bending_modes",
+    "robot.distal.bending_modes": "robot.distal.n_bending_modes",
 }
 
 

@@ -93,7 +93,7 @@ def _points(case: Case, pts, n_elements: int, tool_mass) -> StageResult:
           "points/fe_frequencies": Quantity(f_fe, "Hz", "(npts, k) FE, lowest first"),
           "points/amm_frequencies": Quantity(f_amm, "Hz", "(npts, k) AMM, lowest first; NaN beyond n_e")}
     out = {"mode": "points", "n_elements": n_elements, "tool_mass_kg": m,
-           "distal_bending_modes": robot.distal.bending_modes, "points": rows,
+           "distal_bending_modes": robot.distal.n_bending_modes, "points": rows,
            "max_abs_rel_diff_first4": float(np.nanmax(np.abs(f_amm[:, :4] / f_fe[:, :4] - 1)))}
     return StageResult(datasets=ds, summary={"tool_mass": Quantity(m, "kg")}, json=out)
 
@@ -170,7 +170,7 @@ def _replay(case: Case, sim, n_elements: int, dt, progress, profile=None) -> Sta
     rep = replay(robot, t, q_a, qd_a, X_pick=X_des[0], X_place=X_des[i_f],
                  payload=case.payload, gravity=case.gravity, n_elements=n_elements, dt=dt, progress=progress)
     out = {"mode": "replay", "n_elements": n_elements, "dt_s": rep.dt,
-           "distal_bending_modes": robot.distal.bending_modes, "amm_formulation": str(formulation)}
+           "distal_bending_modes": robot.distal.n_bending_modes, "amm_formulation": str(formulation)}
     out.update(compare(sim, rep, i_f))
     ds = {
         "replay/t": Quantity(t, "s"),

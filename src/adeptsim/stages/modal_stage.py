@@ -75,7 +75,7 @@ def modal_key(case: Case, o: dict) -> dict:
     n_e = int(build_mechanism(case.robot.to_core()).n_e)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= n_e:
         raise InputError("--frequencies", f"an integer from 1 to {n_e} (the model's elastic coordinates: "
-                         f"robot.proximal.modes, robot.distal.modes, robot.distal.bending_modes), got {n!r}")
+                         f"robot.proximal.n_modes, robot.distal.n_modes, robot.distal.n_bending_modes), got {n!r}")
     key["n_modes"] = int(n)
     return key
 
