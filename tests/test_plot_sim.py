@@ -1,4 +1,4 @@
-"""Chapter-4 simulation figures (adeptsim.plot.sim_figures): every figure function renders a
+"""Chapter-4 simulation figures (adeptsim.plot.sim): every figure function renders a
 PNG from quickly computed ``simulate`` artefacts, with units on every axis, a legend and a
 title naming the thesis figure; SIM_FIGURES covers figures 4.3-4.8 and 4.10-4.18; the report
 picks each set's runs out of an index and embeds the figures next to their tables."""
@@ -73,7 +73,7 @@ def _small(sims) -> list:
 def _save(fig, out: Path) -> Path:
     """Save a figure drawn by a figure function's ``.draw`` as the function itself would (the
     tests inspect that same figure instead of drawing it a second time)."""
-    from adeptsim.plot.figures import _save as save
+    from adeptsim.plot.common import save
 
     return save(fig, out)
 
@@ -118,7 +118,7 @@ def _check_keys(fig, laws: int, paths: int) -> None:
 
 # ----------------------------------------------------------------------------- figure functions
 def test_task_space_and_position(sims, tmp_path):
-    from adeptsim.plot.sim_figures import fig_sim_position, fig_sim_task_space
+    from adeptsim.plot.sim.motion import fig_sim_position, fig_sim_task_space
 
     arts = _small(sims)
     out = fig_sim_task_space(arts, tmp_path / "ts.png")
@@ -137,7 +137,8 @@ def test_task_space_and_position(sims, tmp_path):
 
 
 def test_torques_and_elastic(sims, tmp_path):
-    from adeptsim.plot.sim_figures import fig_sim_elastic, fig_sim_torques
+    from adeptsim.plot.sim.elastic import fig_sim_elastic
+    from adeptsim.plot.sim.torques import fig_sim_torques
 
     arts = _small(sims)
     fig = fig_sim_torques.draw(arts)
@@ -156,7 +157,8 @@ def test_torques_and_elastic(sims, tmp_path):
 
 
 def test_spectra_and_error_norms(sims, tmp_path):
-    from adeptsim.plot.sim_figures import fig_sim_error_norms, fig_sim_spectra
+    from adeptsim.plot.sim.error_norms import fig_sim_error_norms
+    from adeptsim.plot.sim.spectra import fig_sim_spectra
 
     arts = _small(sims)
     _check_png(fig_sim_spectra(arts, tmp_path / "psd.png", modal=sims["along"]))
@@ -175,7 +177,7 @@ def test_spectra_and_error_norms(sims, tmp_path):
 
 
 def test_blends_compare(sims, tmp_path):
-    from adeptsim.plot.sim_figures import fig_sim_blends_compare
+    from adeptsim.plot.sim.blends import fig_sim_blends_compare
 
     arts = sims["set4"]
     _check_png(fig_sim_blends_compare(arts, tmp_path / "ext.png"))
@@ -191,7 +193,9 @@ def test_blends_compare(sims, tmp_path):
 
 
 def test_wrong_input_is_refused(sims, tmp_path):
-    from adeptsim.plot.sim_figures import fig_sim_elastic, fig_sim_spectra, fig_sim_task_space
+    from adeptsim.plot.sim.elastic import fig_sim_elastic
+    from adeptsim.plot.sim.motion import fig_sim_task_space
+    from adeptsim.plot.sim.spectra import fig_sim_spectra
 
     with pytest.raises(ValueError, match="expected a 'simulate' artefact"):
         fig_sim_task_space([sims["along"]], tmp_path / "x.png")
@@ -206,11 +210,10 @@ def test_wrong_input_is_refused(sims, tmp_path):
 
 # ----------------------------------------------------------------------------- registry
 def test_registry_covers_the_simulation_figures(sims, tmp_path):
-    from adeptsim.plot import FIGURES
-    from adeptsim.plot.sim_figures import SIM_FIGURE_INPUTS, SIM_FIGURES
+    from adeptsim.plot.registry import FIGURES, SIM_FIGURE_INPUTS, SIM_FIGURES
 
     assert set(SIM_FIGURES) == SIM_IDS == set(SIM_FIGURE_INPUTS)
-    assert not set(SIM_FIGURES) & set(FIGURES)  # 4.2 and 4.9 stay in figures.py
+    assert not set(SIM_FIGURES) & set(FIGURES)  # 4.2 and 4.9 are in FIGURES (modal_figures.py)
     assert all(callable(f) and callable(f.draw) for f in SIM_FIGURES.values())
     arts = sims["all12"][:2]  # any simulate runs: the preset names the thesis figure
     for fid in sorted(SIM_IDS - {"fig_4_18"}):
@@ -275,7 +278,7 @@ def test_report_embeds_the_set1_figures(sims, tmp_path):
         head = sec.split("\n", 1)[0].split(":")[0]
         for fid in re.findall(r"!\[(fig_\d_\d+)\]\(figures/\1\.png\)", sec):
             where[fid] = head
-    # each figure sits in the section of the table that lists it (tables.py), all in set 1's tables
+    # each figure sits in the section of the table that lists it (report/tables/), all in set 1's tables
     owner = {fid: f"Table {t.id}" for t in build_tables(build_index([sims["root"] / "set1"])) for fid in t.figures}
     assert set(where) == set1_ids, where
     assert all(where[fid] == owner[fid] for fid in where), (where, owner)

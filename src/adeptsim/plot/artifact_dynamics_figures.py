@@ -8,16 +8,15 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..artifacts import Artifact
-from . import _labels as L
+from . import style as S
 from .artifact_figures import _SIDES, _describe, _length_unit, _mark_tf, _plain_log_ticks, figure_for
-from .figures import _suptitle
 
 
 # ----------------------------------------------------------------------------- simulate
 def _elastic_blocks(art: Artifact) -> list[tuple[str, int]]:
     """(label, column of the first mode) of each link's block of ``sim/q_e``: the order is
     q_e11 (left proximal), q_e12 (left distal), q_e21 (right proximal), q_e22 (right distal)."""
-    c = L.case_of(art)
+    c = S.case_of(art)
     n = art["sim/q_e"].shape[1]
     n_p = int(c.get("robot", {}).get("proximal", {}).get("modes", n // 4))
     n_d = n // 2 - n_p
@@ -30,7 +29,7 @@ def _elastic_blocks(art: Artifact) -> list[tuple[str, int]]:
 @figure_for("simulate")
 def _draw_simulate(art: Artifact) -> Figure:
     t = art["sim/t"]
-    tf = float(art.attrs.get("cycle_time_s", L.case_of(art)["profile"]["cycle_time"]))
+    tf = float(art.attrs.get("cycle_time_s", S.case_of(art)["profile"]["cycle_time"]))
     t_end = float(t[-1])
     fig = Figure(figsize=(9.0, 11.0), layout="constrained")
     gs = fig.add_gridspec(4, 1, height_ratios=[1.0, 1.0, 1.0, 0.9])
@@ -57,7 +56,7 @@ def _draw_simulate(art: Artifact) -> Figure:
         Ed = art["direct/X"] - art["sim/X_desired"]
         ax_err.plot(t, np.hypot(Ed[:, 0], Ed[:, 1]) * scale, color="tab:red", lw=1.0, ls="--",
                     label="norm, direct model")
-    band = L.case_of(art).get("simulation", {}).get("settle_band")
+    band = S.case_of(art).get("simulation", {}).get("settle_band")
     settle = art.json.get("settling_time_s")
     if band is not None:
         ax_err.axhline(float(band) * scale, color="tab:purple", lw=0.8, ls=":",
@@ -102,8 +101,8 @@ def _draw_simulate(art: Artifact) -> Figure:
     form = art.attrs.get("formulation", "")
     if "direct/X" in art.datasets:
         form += ", with the direct model"
-    c = L.case_of(art)
-    _suptitle(fig, f"Simulated cycle ({form}): {_describe(art)}, payload {float(c.get('payload', 0.0)):g} kg, "
+    c = S.case_of(art)
+    S.suptitle(fig, f"Simulated cycle ({form}): {_describe(art)}, payload {float(c.get('payload', 0.0)):g} kg, "
                    f"hold {t_end - tf:.3g} s")
     return fig
 
@@ -135,7 +134,7 @@ def _draw_shape(art: Artifact) -> Figure:
     ax_u.set_xlabel("frequency ratio r = f / f$_{design}$ [–] (Young's modulus × r²)")
     ax_u.set_title("(b) residual vibration of the unshaped base law", loc="left")
     ax_u.legend(loc="best", fontsize=7)
-    _suptitle(fig, f"Input-shaper sensitivity ({art.attrs.get('space', art.json.get('space', ''))} space): "
+    S.suptitle(fig, f"Input-shaper sensitivity ({art.attrs.get('space', art.json.get('space', ''))} space): "
                    f"{_describe(art)}")
     return fig
 
@@ -160,8 +159,8 @@ def _draw_fecheck(art: Artifact) -> Figure:
         ax.set_title(f"X = ({P[i][0]:.3g}, {P[i][1]:.3g}) m")
     axs[0].set_ylabel("natural frequency [Hz] (log scale)")
     axs[0].legend(loc="upper left", fontsize=7.5)
-    _suptitle(fig, f"Finite elements against assumed modes, tool mass {float(art.summary['tool_mass']):g} kg: case "
-                   f"{L.case_of(art).get('name', '?')} (modes sorted by frequency, each model's own)")
+    S.suptitle(fig, f"Finite elements against assumed modes, tool mass {float(art.summary['tool_mass']):g} kg: case "
+                   f"{S.case_of(art).get('name', '?')} (modes sorted by frequency, each model's own)")
     return fig
 
 
@@ -189,5 +188,5 @@ def _draw_fecheck_replay(art: Artifact) -> Figure:
     for ax in (ax_tau, ax_err):
         _mark_tf(ax, tf, t_end, label=ax is ax_tau)
         ax.legend(loc="upper right", fontsize=7, ncols=2)
-    _suptitle(fig, f"Finite-element replay of a simulated cycle: {_describe(art)}")
+    S.suptitle(fig, f"Finite-element replay of a simulated cycle: {_describe(art)}")
     return fig

@@ -2,9 +2,10 @@
 
 :func:`draw_artifact` dispatches on the artefact's stage and returns a
 :class:`~matplotlib.figure.Figure`; :func:`plot_artifact` writes it to PNG.  The thesis-figure
-functions of :mod:`.figures` are reused where they already draw a stage's result (the blended
-cycle, the frequency maps, the frequencies along the cycle); the other stages get a figure
-here.  Every panel has axes with units; times are seconds, lengths mm or µm as they read best.
+functions of :mod:`.path_figures` and :mod:`.modal_figures` are reused where they already draw
+a stage's result (the blended cycle, the frequency maps, the frequencies along the cycle); the
+other stages get a figure here.  Every panel has axes with units; times are seconds, lengths mm
+or µm as they read best.
 
 The figures of the dynamic stages (simulate, shape, fecheck) live in
 :mod:`.artifact_dynamics_figures`.  A stage added later registers its own figure with
@@ -22,16 +23,16 @@ from matplotlib.figure import Figure
 
 from ..artifacts import Artifact, read_artifact
 from ..errors import ArtifactError
-from . import _labels as L
-from .figures import _draw_map, _robot_marks, _save, _styled, _suptitle, fig_blends, fig_frequencies_along
+from . import style as S
+from .common import save
+from .modal_figures import draw_map, fig_frequencies_along, robot_marks
+from .path_figures import fig_blends
 
 DrawFn = Callable[[Artifact], Figure]
 #: stage name -> function drawing one artefact of that stage.
 ARTIFACT_FIGURES: dict[str, DrawFn] = {}
 
 _SIDES = ("left", "right")
-_TF_LINE = {"color": "k", "ls": (0, (5, 2)), "lw": 0.9, "zorder": 4}
-_HOLD_SPAN = {"color": "0.5", "alpha": 0.10, "lw": 0, "zorder": 0}
 
 
 def _plain_log_ticks(ax) -> None:
@@ -47,17 +48,17 @@ def figure_for(stage: str) -> Callable[[DrawFn], DrawFn]:
     """Register ``draw(artifact) -> Figure`` as the figure of ``stage``'s artefacts."""
 
     def deco(fn: DrawFn) -> DrawFn:
-        ARTIFACT_FIGURES[stage] = _styled(fn)
+        ARTIFACT_FIGURES[stage] = S.styled(fn)
         return fn
 
     return deco
 
 
 def _describe(art: Artifact) -> str:
-    c = L.case_of(art)
+    c = S.case_of(art)
     parts = [f"case {c.get('name', '?')}"]
     if "path" in c:
-        parts.append(L.blend_label(c))
+        parts.append(S.blend_label(c))
     if "profile" in c and art.stage != "path":
         # a law that sets its own duration (time_optimal, elastic_optimal, ...) reports it in the
         # profile and simulate JSON; an artefact without it (fecheck) does not quote the case's
@@ -67,8 +68,8 @@ def _describe(art: Artifact) -> str:
             prof["law"] == "elastic_optimal" and prof.get("objective") in (None, "time"))
         if t_f is None and not own:
             t_f = prof["cycle_time"]
-        parts.append(f"{L.law_label(c)}, $t_f$ = {float(t_f):.4g} s" if t_f is not None
-                     else f"{L.law_label(c)}, $t_f$ set by the law")
+        parts.append(f"{S.law_label(c)}, $t_f$ = {float(t_f):.4g} s" if t_f is not None
+                     else f"{S.law_label(c)}, $t_f$ set by the law")
     return ", ".join(parts)
 
 
@@ -79,9 +80,9 @@ def _length_unit(values) -> tuple[float, str]:
 
 
 def _mark_tf(ax, tf: float, t_end: float, label: bool = True) -> None:
-    ax.axvline(tf, **_TF_LINE, label="$t_f$ (end of the motion)" if label else None)
+    ax.axvline(tf, **S.TF_LINE, label="$t_f$ (end of the motion)" if label else None)
     if t_end > tf:
-        ax.axvspan(tf, t_end, **_HOLD_SPAN, label="hold at the place point" if label else None)
+        ax.axvspan(tf, t_end, **S.HOLD_SPAN_ONE_RUN, label="hold at the place point" if label else None)
 
 
 # ----------------------------------------------------------------------------- path
@@ -122,7 +123,7 @@ def _draw_profile(art: Artifact) -> Figure:
     ax_a.set_xlabel("time t [s]")
     ax_a.set_xlim(float(t[0]), float(t[-1]))
     designed = _DESIGNED_ON.get(str(art.attrs.get("design_model", "")))
-    _suptitle(fig, f"Task-space trajectory: {_describe(art)}" + (f"\n({designed})" if designed else ""))
+    S.suptitle(fig, f"Task-space trajectory: {_describe(art)}" + (f"\n({designed})" if designed else ""))
     return fig
 
 
@@ -177,7 +178,7 @@ def _draw_optimal_design(art: Artifact) -> Figure:
     h2, l2 = ax_j.get_legend_handles_labels()
     ax_a.legend(h1 + h2, l1 + l2, loc="upper left", bbox_to_anchor=(1.08, 1.0), fontsize="small")
     ax_a.set_title("(c) path acceleration and jerk", loc="left")
-    _suptitle(fig, f"Elastic-optimal law ({js.get('objective', 'time')}): {_describe(art)}")
+    S.suptitle(fig, f"Elastic-optimal law ({js.get('objective', 'time')}): {_describe(art)}")
     return fig
 
 
@@ -205,7 +206,7 @@ def _draw_ik(art: Artifact) -> Figure:
     axs[-1].set_xlim(float(t[0]), float(t[-1]))
     j = art.json
     rates = ", ".join(f"{v:.4g}" for v in j.get("max_joint_rate_rad_s", []))
-    _suptitle(fig, f"Rigid inverse kinematics: {_describe(art)}; peak actuated rates {rates} rad/s, "
+    S.suptitle(fig, f"Rigid inverse kinematics: {_describe(art)}; peak actuated rates {rates} rad/s, "
                    f"min transmission {float(j.get('min_transmission', np.nan)):.3g}")
     return fig
 
@@ -221,7 +222,7 @@ def _draw_workspace(art: Artifact) -> Figure:
                              ("transmission index", "serial conditioning", "parallel conditioning")):
         F = np.where(R, np.asarray(art[f"workspace/{key}"], dtype=float), np.nan)
         cs = ax.pcolormesh(x, y, F, shading="nearest", vmin=0.0, vmax=1.0)
-        _robot_marks(ax, L.case_of(art), legend=ax is axs[0])
+        robot_marks(ax, S.case_of(art), legend=ax is axs[0])
         ax.set_aspect("equal")
         ax.grid(False)
         ax.set_xlabel("x [m]")
@@ -230,8 +231,8 @@ def _draw_workspace(art: Artifact) -> Figure:
     axs[0].legend(loc="lower left", fontsize=7)
     cb = fig.colorbar(cs, ax=axs, shrink=0.85, aspect=30)
     cb.set_label("index [–] (0: singular, 1: best); white: out of reach")
-    _suptitle(fig, f"Workspace map ({int(R.sum())} of {R.size} grid points reachable): case "
-                   f"{L.case_of(art).get('name', '?')}")
+    S.suptitle(fig, f"Workspace map ({int(R.sum())} of {R.size} grid points reachable): case "
+                   f"{S.case_of(art).get('name', '?')}")
     return fig
 
 
@@ -251,12 +252,12 @@ def _draw_modal_grid(art: Artifact) -> Figure:
     fig = Figure(figsize=(4.6 * nk, 4.4), layout="constrained")
     axs = np.atleast_1d(fig.subplots(1, nk))
     for k, ax in enumerate(axs):
-        _draw_map(fig, ax, art, k, colorbar="horizontal", legend=k == 0)
+        draw_map(fig, ax, art, k, colorbar="horizontal", legend=k == 0)
         ax.set_title(f"$f_{k + 1}$")
     axs[0].legend(loc="lower left", fontsize=7)
     m = float(art.summary["tool_mass"])
-    _suptitle(fig, f"Natural frequencies over the workspace, tool mass {m:g} kg: case "
-                   f"{L.case_of(art).get('name', '?')} (white: out of reach or within the singularity margin)")
+    S.suptitle(fig, f"Natural frequencies over the workspace, tool mass {m:g} kg: case "
+                   f"{S.case_of(art).get('name', '?')} (white: out of reach or within the singularity margin)")
     return fig
 
 
@@ -299,8 +300,8 @@ def _draw_modal_points(art: Artifact) -> Figure:
         ftxt = f" under F = ({load[0]:g}, {load[1]:g}) N" if load is not None else ""
         axd.set_title(f"(b) end-effector deflection{ftxt}", loc="left")
         axd.legend(loc="best")
-    _suptitle(fig, f"Natural frequencies at {n} point{'s' if n != 1 else ''}, tool mass "
-                   f"{float(art.summary['tool_mass']):g} kg: case {L.case_of(art).get('name', '?')}")
+    S.suptitle(fig, f"Natural frequencies at {n} point{'s' if n != 1 else ''}, tool mass "
+                   f"{float(art.summary['tool_mass']):g} kg: case {S.case_of(art).get('name', '?')}")
     return fig
 
 
@@ -323,7 +324,7 @@ def plot_artifact(artifact: Artifact | str | Path, out: str | Path) -> Path:
     out = Path(out)
     tmp = out.with_name(f".{out.stem}.tmp-{os.getpid()}.png")
     try:
-        _save(fig, tmp)
+        save(fig, tmp)
         os.replace(tmp, out)
     finally:
         if tmp.exists():

@@ -14,9 +14,8 @@ from pathlib import Path
 from typing import Callable
 
 from ..report.index import PROFILES, Index
-from ..report.tables import SET_PATHS
-from .figures import FIGURES
-from .sim_figures import SIM_FIGURES
+from ..report.tables.simulation import SET_PATHS
+from .registry import FIGURES, SIM_FIGURES
 
 #: Chapter-4 figure id -> (simulation set, which runs): "all" = the set's paths x 4 laws,
 #: "poly7" = the 7th-degree polynomial on each of the set's paths (figure 4.18, section 4.4).

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ._labels import LAW_NAMES
+from .style import LAW_NAMES
 
 #: Unit of a ``--json`` metric from the suffix of its name (the JSON keys carry their unit).
 _SUFFIX_UNITS = (("_rad_s2", "rad/s²"), ("_rad_s", "rad/s"), ("_m_s2", "m/s²"), ("_m_s", "m/s"),

@@ -10,7 +10,8 @@ from typing import Callable
 from .. import __version__
 from .index import Index, build_index
 from .render import summary_md, table_csv, table_md, write_atomic
-from .tables import ALL_TABLES, Table
+from .tables import ALL_TABLES
+from .tables.base import Table
 
 
 def build_tables(idx: Index) -> list[Table]:

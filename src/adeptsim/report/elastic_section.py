@@ -24,7 +24,7 @@ from typing import Callable
 
 from .index import Entry, Index
 from .render import write_atomic
-from .tables import SET_TITLES
+from .tables.simulation import SET_TITLES
 
 __all__ = ["TITLE", "CSV_NAME", "SETS", "Row", "collect", "elastic_section", "row_cells"]
 

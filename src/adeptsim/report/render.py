@@ -7,7 +7,7 @@ import io
 import math
 from pathlib import Path
 
-from .tables import Cell, Table
+from .tables.base import Cell, Table
 
 
 def _num(v: float | None) -> str:
