@@ -1,6 +1,6 @@
 """The ``elastic_optimal`` law: solve time, IPOPT iterations and what the full model says.
 
-Each run builds the law of a case (:func:`adeptsim.stages.common.build_law`: the optimal
+Each run builds the law of a case (:func:`adeptsim.binding.build_law`: the optimal
 control problem solved by IPOPT, then judged by the full elastic simulation, re-solved if the
 full model's peak torque misses the limit) and prints, per run:
 
@@ -58,8 +58,8 @@ VARIANTS = {
 
 def run(overrides: list[str]) -> dict:
     from adeptsim.dynamics.simulate import simulate_cycle
-    from adeptsim.spec_loading import load_case
-    from adeptsim.stages.common import build_law, build_path
+    from adeptsim.spec.loading import load_case
+    from adeptsim.binding import build_law, build_path
     from adeptsim.trajectory import sample_trajectory
 
     case = load_case(BASE, LAW + overrides)
@@ -71,7 +71,7 @@ def run(overrides: list[str]) -> dict:
     t_sim = time.perf_counter()
     traj = sample_trajectory(path, law, law.duration, case.sampling.rate)
     res = simulate_cycle(case.robot.to_core(), traj, payload=case.payload, gravity=case.gravity,
-                         settle_time=sim.settle_time, damping_ratio=sim.damping_ratio, settle_band=sim.settle_band)
+                         hold_time=sim.hold_time, damping_ratio=sim.damping_ratio, settle_band=sim.settle_band)
     sim_s = time.perf_counter() - t_sim
     m = res.metrics
     d = law.design

@@ -53,7 +53,7 @@ LAWS = tuple(_LAWS.values())
 
 def _prepare(name: str, overrides: list[str]):
     from adeptsim.spec import load_case
-    from adeptsim.stages.common import build_law, build_path
+    from adeptsim.binding import build_law, build_path
     from adeptsim.trajectory import sample_trajectory
 
     case = load_case(CASES / f"{name}.yaml", overrides)
@@ -65,7 +65,7 @@ def _simulate(case, traj, **kw):
     from adeptsim.dynamics.simulate import simulate_cycle
 
     return simulate_cycle(case.robot.to_core(), traj, payload=case.payload, gravity=case.gravity,
-                          settle_time=case.simulation.settle_time, damping_ratio=case.simulation.damping_ratio,
+                          hold_time=case.simulation.hold_time, damping_ratio=case.simulation.damping_ratio,
                           settle_band=case.simulation.settle_band, **kw)
 
 
@@ -154,7 +154,7 @@ def closed_loop(repeat: int) -> None:
 
     def run_track():
         return track(robot, traj, ctl, loop, payload=case.payload, gravity=case.gravity,
-                     settle_time=sim.settle_time, damping_ratio=sim.damping_ratio, settle_band=sim.settle_band,
+                     hold_time=sim.hold_time, damping_ratio=sim.damping_ratio, settle_band=sim.settle_band,
                      reference=res, feedforward="elastic")
 
     def run_idm():

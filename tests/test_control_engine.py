@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from adeptsim.binding import build_law, build_path
 from adeptsim.control import make_controller
 from adeptsim.control.gains import joint_inertia
 from adeptsim.control.loop import ServoLoop, servo
@@ -26,7 +27,6 @@ from adeptsim.dynamics import closed_loop, ddm, stepping
 from adeptsim.dynamics.simulate import simulate_cycle
 from adeptsim.model import mechanism as mm
 from adeptsim.spec import load_case
-from adeptsim.stages.common import build_law, build_path
 from adeptsim.trajectory import sample_trajectory
 
 CASES = Path(__file__).resolve().parents[1] / "cases" / "thesis"

@@ -18,12 +18,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from adeptsim.binding import build_law, build_path
 from adeptsim.control import ServoLoop, linear, make_controller, track
 from adeptsim.control.track import pose_step_response
 from adeptsim.dynamics.simulate import rigid_motion, simulate_cycle
 from adeptsim.model import modal
 from adeptsim.spec import load_case
-from adeptsim.stages.common import build_law, build_path
 from adeptsim.trajectory import sample_trajectory
 
 CASES = Path(__file__).resolve().parents[1] / "cases" / "thesis"

@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from adeptsim.binding import build_law, build_path
 from adeptsim.control import ServoLoop, make_controller, servo_nodes, track
 from adeptsim.control.gains import joint_inertia
 from adeptsim.dynamics.simulate import simulate_cycle
 from adeptsim.errors import InputError
 from adeptsim.spec import load_case
-from adeptsim.stages.common import build_law, build_path
 from adeptsim.trajectory import sample_trajectory
 
 CASES = Path(__file__).resolve().parents[1] / "cases" / "thesis"

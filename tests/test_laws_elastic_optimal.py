@@ -19,7 +19,7 @@ from adeptsim.dynamics.simulate import rigid_motion, simulate_cycle
 from adeptsim.model.mechanism import build_mechanism
 from adeptsim.profile.elastic_optimal.coefficients import path_model
 from adeptsim.spec import load_case
-from adeptsim.stages.common import build_law, build_path
+from adeptsim.binding import build_law, build_path
 from adeptsim.trajectory import sample_trajectory
 
 pytestmark = pytest.mark.xdist_group("elastic_optimal")
@@ -33,7 +33,7 @@ def _simulate(case, law):
     tr = sample_trajectory(path, law, law.duration, case.sampling.rate)
     sim = case.simulation
     res = simulate_cycle(case.robot.to_core(), tr, payload=case.payload, gravity=case.gravity,
-                         settle_time=sim.settle_time, damping_ratio=sim.damping_ratio, settle_band=sim.settle_band)
+                         hold_time=sim.hold_time, damping_ratio=sim.damping_ratio, settle_band=sim.settle_band)
     return tr, res
 
 

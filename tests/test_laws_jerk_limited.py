@@ -10,7 +10,7 @@ import pytest
 from adeptsim.errors import InputError
 from adeptsim.model.modal import frequencies
 from adeptsim.spec import load_case
-from adeptsim.stages.common import build_law, build_path
+from adeptsim.binding import build_law, build_path
 
 SET2 = "cases/thesis/set2.yaml"
 
@@ -48,7 +48,7 @@ def test_jerk_time_auto_is_one_period_of_mode_1():
 def test_needs_its_limits():
     with pytest.raises(InputError) as exc:
         _law("profile.max_speed=2.0", "profile.max_accel=30")
-    assert exc.value.field == "profile.max_jerk"
+    assert exc.value.field == "max_jerk"
 
 
 def _jerk_phases(law):

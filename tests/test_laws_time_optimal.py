@@ -10,7 +10,7 @@ from adeptsim.dynamics.rigid import rigid_inverse_dynamics
 from adeptsim.errors import InputError
 from adeptsim.kinematics import joint_trajectory
 from adeptsim.spec import load_case
-from adeptsim.stages.common import build_law, build_path, cycle_time_of
+from adeptsim.binding import build_law, build_path, cycle_time_of
 from adeptsim.trajectory import sample_trajectory
 
 SET2 = "cases/thesis/set2.yaml"
@@ -48,7 +48,7 @@ def test_speed_limit_binds():
 def test_infeasible_limits_are_refused():
     with pytest.raises(InputError) as exc:
         _law("robot.motors={max_torque: [1, 1], max_speed: [50, 50]}")
-    assert exc.value.field == "robot.motors.max_torque" and "no trajectory" in str(exc.value)
+    assert exc.value.field == "motors.max_torque" and "no trajectory" in str(exc.value)
 
 
 def test_needs_motors():

@@ -16,7 +16,16 @@ from adeptsim.errors import InputError
 from adeptsim.spec import Case, load_case
 from adeptsim.study import optimize as opt
 from adeptsim.study.optimize_results import THESIS_LAWS, THESIS_PATHS, front, thesis_designs
-from adeptsim.study.optimize_space import check_space, overrides_of, resolve_key, sample
+from adeptsim.spec.space import check_space as _check_space, resolve_key as _resolve_key
+from adeptsim.study.optimize_space import overrides_of, sample
+
+
+def check_space(space):
+    return _check_space(space, Case)
+
+
+def resolve_key(key):
+    return _resolve_key(key, Case)
 
 CASE = str(Path(__file__).resolve().parents[1] / "cases" / "optimize" / "adept_6kg.yaml")
 
@@ -192,7 +201,7 @@ def test_total_time_charges_the_settling_time():
         m = opt.design_metrics(data)
         # by hand: cycle 0.43 s + settling 0.05 s; the larger of the fake torques
         assert m["total_time"] == pytest.approx(0.48) and m["settled"] == 1.0 and m["max_torque"] == 12.0
-        fake.ts = None  # not settled within simulation.settle_time = 0.2 s: 0.43 + 0.2 s
+        fake.ts = None  # not settled within simulation.hold_time = 0.2 s: 0.43 + 0.2 s
         m = opt.design_metrics(data)
         assert m["total_time"] == pytest.approx(0.63) and m["settled"] == 0.0 and math.isnan(m["settling_time"])
     finally:

@@ -74,10 +74,10 @@ def test_sweep_equals_one_by_one_records_failures_and_resumes(workdir, runner):
     """Three simulate cases (one a bad combination of values) on 2 local workers, then each
     case with `adeptsim simulate --set ... --json`: the same numbers; the failed case is a row
     with its message; exit 1; a second run evaluates nothing again."""
-    short = {"simulation.settle_time": 0.02}
+    short = {"simulation.hold_time": 0.02}
     base = yaml.safe_load(Path("cases/thesis/set1.yaml").read_text())
     base.update(name="sw")
-    base.setdefault("simulation", {})["settle_time"] = short["simulation.settle_time"]
+    base.setdefault("simulation", {})["hold_time"] = short["simulation.hold_time"]
     Path("base.yaml").write_text(yaml.safe_dump(base))
     p = sweep_file({"base": "base.yaml", "stage": "simulate",
                     "zip": {"payload": [0.1, 3.0, 0.1], "profile.accel_fraction": [None, None, 0.2]}})
@@ -125,7 +125,7 @@ def test_a_dead_workers_case_is_run_again(workdir):
     worker and the row is ok.  A case that leaves the workspace fails on its worker and
     is recorded with its message."""
     from adeptsim.study.sweep import run_sweep
-    from adeptsim.study.sweep_spec import load_sweep
+    from adeptsim.study.sweep import read_sweep as load_sweep
 
     import test_sweep_helpers
 
@@ -150,7 +150,7 @@ def test_a_case_that_always_kills_its_worker_fails_alone_not_its_batch(workdir):
     # would otherwise take the whole 'distributed' section with it when it ends)
 
     from adeptsim.study.sweep import run_sweep
-    from adeptsim.study.sweep_spec import load_sweep
+    from adeptsim.study.sweep import read_sweep as load_sweep
 
     import test_sweep_helpers
 

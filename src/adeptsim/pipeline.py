@@ -1,9 +1,10 @@
-"""Stage registry, artefact identity and the store that chains stages (layout in ``docs/artifacts.md``).
+"""Artefact identity and the layout of the output folder (``docs/artifacts.md``).
 
-A stage is a plain function ``run(case, upstream, **options) -> StageResult`` plus the case
-sections it reads, the upstream stages it reads and a function that names the options which
-change its result.  The **identity** of a stage's artefact is the hash of everything it reads:
-its case sections, its result-changing options and the identities of its upstream artefacts.
+A stage (:mod:`adeptsim.stages.registry`) is a plain function ``run(case, upstream, **options)
+-> StageResult`` plus the case sections it reads, the upstream stages it reads and a function
+that names the options which change its result.  The **identity** of a stage's artefact is
+the hash of everything it reads: its case sections, its result-changing options and the
+identities of its upstream artefacts.
 Equal identities are one artefact: it is computed once, kept in the content-addressed store
 ``<root>/.store/<stage>/<identity>.h5`` and shown in the case folder ``<root>/<case>/`` under a
 readable name (a hard link, or a copy whose ``case_yaml`` names the case that asked for it).
@@ -13,104 +14,15 @@ read reuses that stage's artefact.  Adding a stage is one module and one ``regis
 
 from __future__ import annotations
 
-import hashlib
-import json
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
 
-from .artifacts import SCHEMA_VERSION, StageResult, jsonable
+from .artifacts import SCHEMA_VERSION
+from .canonical import digest, jsonable
 from .spec import Case
+from .stages.registry import RUN_OPTIONS, STAGES, Stage  # noqa: F401  (the registry this module reads)
 
-StageFn = Callable[..., StageResult]
 #: Folder of the content-addressed store under the output root.
 STORE = ".store"
-
-
-@dataclass(frozen=True)
-class Stage:
-    name: str
-    #: the case sections (dotted keys) it reads, or ``case -> sections`` when that depends on the case
-    sections: tuple[str, ...] | Callable[[Case], tuple[str, ...]]
-    upstream: tuple[str, ...]
-    run: StageFn
-    #: ``(case, options) -> dict``: the resolved options that change the result (its identity).
-    key: Callable[[Case, dict], dict] | None = None
-    #: option name -> extra upstream stages it makes the stage read (``modal --along`` reads ``ik``).
-    option_upstream: dict[str, tuple[str, ...]] = field(default_factory=dict)
-    #: ``key dict -> str``: readable suffix of the artefact's name in the case folder.
-    variant: Callable[[dict], str] | None = None
-
-
-class _StageRegistry(dict):
-    """The stage registry, filled on first use so that a command imports only the stages it
-    runs (a lean start): looking up ``name`` imports ``adeptsim.stages.<name>_stage``, which
-    registers itself; listing or testing membership imports every stage module."""
-
-    def _load_all(self) -> None:
-        from . import stages
-
-        stages.load_all()
-
-    def __missing__(self, name: str) -> Stage:
-        import importlib
-
-        module = f"{__package__}.stages.{name}_stage"
-        try:
-            importlib.import_module(module)
-        except ModuleNotFoundError as exc:
-            if exc.name != module:
-                raise
-        if not dict.__contains__(self, name):
-            self._load_all()
-        if not dict.__contains__(self, name):
-            raise KeyError(name)
-        return dict.get(self, name)
-
-    def __contains__(self, name: object) -> bool:
-        self._load_all()
-        return dict.__contains__(self, name)
-
-    def __iter__(self):
-        self._load_all()
-        return dict.__iter__(self)
-
-    def __len__(self) -> int:
-        self._load_all()
-        return dict.__len__(self)
-
-    def keys(self):
-        self._load_all()
-        return dict.keys(self)
-
-    def values(self):
-        self._load_all()
-        return dict.values(self)
-
-    def items(self):
-        self._load_all()
-        return dict.items(self)
-
-
-STAGES: dict[str, Stage] = _StageRegistry()
-
-
-def register(name: str, sections: tuple[str, ...], upstream: tuple[str, ...] = (), *,
-             key: Callable[[Case, dict], dict] | None = None,
-             option_upstream: dict[str, tuple[str, ...]] | None = None,
-             variant: Callable[[dict], str] | None = None):
-    """Decorator registering ``fn`` as stage ``name``."""
-
-    def deco(fn: StageFn) -> StageFn:
-        STAGES[name] = Stage(name, sections, upstream, fn, key, dict(option_upstream or {}), variant)
-        return fn
-
-    return deco
-
-
-def _hash(obj: Any) -> str:
-    text = json.dumps(jsonable(obj), sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 # ---- identity ------------------------------------------------------------------------------------
@@ -139,17 +51,13 @@ def identity(stage: str, case: Case, options: dict | None = None) -> str:
     """Hash (16 hex) of the inputs ``stage`` reads: its case sections, its options that change
     the result and its upstream artefacts' identities (upstream stages run with their defaults)."""
     st = STAGES[stage]
-    return _hash({
+    return digest({
         "stage": stage,
         "schema_version": SCHEMA_VERSION,
         "sections": case.section_hash(sections_of(stage, case)),
         "options": option_key(stage, case, options),
         "upstream": {u: identity(u, case) for u in upstream_of(stage, options)},
     })
-
-
-#: Kept for readers of older code: the identity is what ``input_hash`` records.
-input_hash = identity
 
 
 # ---- layout --------------------------------------------------------------------------------------
@@ -180,7 +88,7 @@ def view_name(stage: str, case: Case, options: dict | None = None) -> str:
     key = option_key(stage, case, options)
     if key == option_key(stage, case, {}):
         return f"{stage}.h5"
-    suffix = st.variant(key) if st.variant else _hash(key)[:8]
+    suffix = st.variant(key) if st.variant else digest(key, 8)
     return f"{stage}-{suffix}.h5"
 
 
@@ -200,8 +108,3 @@ def cached_stages() -> set[str]:
     """Stages whose results other stages read (worth keeping in memory across cases)."""
     ups = {u for st in STAGES.values() for u in st.upstream}
     return ups | {u for st in STAGES.values() for us in st.option_upstream.values() for u in us}
-
-
-# ---- running (in adeptsim.store; re-exported here) --------------------------------------------------
-
-from .store import RUN_OPTIONS, Context, check_artifact, guard_target, obtain, run_for_cli, run_stage  # noqa: E402,F401

@@ -45,7 +45,7 @@ def feedforward_torques(kind, mech, reference, *, tool_mass: float, gravity) -> 
     if kind == "elastic":
         return np.array(reference.tau, dtype=float)
     if kind == "rigid":
-        from adeptsim.dynamics.closed_loop import rigid_passive
+        from adeptsim.dynamics.closure import rigid_passive
 
         qp = rigid_passive(mech.robot, reference.q_a)
         return rigid_torques(mech, reference.q_a, reference.qd_a, reference.qdd_a, qp, tool_mass=tool_mass,

@@ -23,7 +23,8 @@ from __future__ import annotations
 import numpy as np
 
 from adeptsim.checks import number
-from adeptsim.dynamics.closed_loop import reduced_dynamics, rigid_passive
+from adeptsim.dynamics.closed_loop import reduced_dynamics
+from adeptsim.dynamics.closure import rigid_passive
 from adeptsim.errors import InputError
 from adeptsim.model import mechanism as mm
 

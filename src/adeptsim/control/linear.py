@@ -42,7 +42,8 @@ from adeptsim.control.controllers import Controller
 from adeptsim.control.gains import joint_inertia
 from adeptsim.control.loop import ServoLoop
 from adeptsim.dynamics import idm
-from adeptsim.dynamics.closed_loop import reduced_dynamics, rigid_passive
+from adeptsim.dynamics.closed_loop import reduced_dynamics
+from adeptsim.dynamics.closure import rigid_passive
 from adeptsim.errors import InputError
 from adeptsim.model import mechanism as mm
 from adeptsim.model import modal

@@ -15,7 +15,7 @@
    starts at the static holding torque the feedforward lacks, so that a PID starts at rest; a PD
    without feedforward starts at the pick pose and sags to its static error;
 4. computes the actual end-effector motion of the deformed mechanism
-   (:func:`~adeptsim.dynamics.closed_loop.end_effector_motion`) and the metrics of the simulate
+   (:func:`~adeptsim.dynamics.end_effector.end_effector_motion`) and the metrics of the simulate
    stage with the same definitions (:func:`~adeptsim.dynamics.metrics.compute_metrics`, applied
    torques) plus the tracking metrics.
 
@@ -37,9 +37,11 @@ from adeptsim.control.feedforward import feedforward_torques
 from adeptsim.control.gains import joint_inertia
 from adeptsim.control.loop import ServoLoop, servo
 from adeptsim.dynamics import idm
-from adeptsim.dynamics.closed_loop import end_effector_motion, reduced_dynamics, rigid_passive
+from adeptsim.dynamics.closed_loop import reduced_dynamics
+from adeptsim.dynamics.closure import rigid_passive
+from adeptsim.dynamics.end_effector import end_effector_motion
 from adeptsim.dynamics.metrics import compute_metrics
-from adeptsim.dynamics.simulate import DEFAULT_SETTLE_BAND, DEFAULT_SETTLE_TIME, SimulationResult, simulate_cycle
+from adeptsim.dynamics.simulate import DEFAULT_HOLD_TIME, DEFAULT_SETTLE_BAND, SimulationResult, simulate_cycle
 from adeptsim.dynamics.stepping import step_direct
 from adeptsim.errors import ClosureError, InputError, ReachError
 from adeptsim.model import mechanism as mm
@@ -136,7 +138,7 @@ def _end_effector(mech, st):
 
 def track(
     robot, traj, controller: Controller, loop: ServoLoop, *, payload: float, gravity=(0.0, 9.81),
-    feedforward="elastic", settle_time: float = DEFAULT_SETTLE_TIME, damping_ratio: float = 0.0,
+    feedforward="elastic", hold_time: float = DEFAULT_HOLD_TIME, damping_ratio: float = 0.0,
     settle_band: float = DEFAULT_SETTLE_BAND, dt: float | None = None, reference: SimulationResult | None = None,
     max_error: float = DEFAULT_MAX_ERROR, max_deflection: float = DEFAULT_MAX_DEFLECTION, tol: float = 1e-9,
 ) -> TrackResult:
@@ -144,7 +146,7 @@ def track(
 
     Parameters
     ----------
-    robot, traj, payload, gravity, settle_time, damping_ratio, settle_band, dt:
+    robot, traj, payload, gravity, hold_time, damping_ratio, settle_band, dt:
         As :func:`~adeptsim.dynamics.simulate.simulate_cycle`.
     controller:
         :class:`~adeptsim.control.controllers.Controller` (``make_controller``).
@@ -169,7 +171,7 @@ def track(
     m = number(payload, "payload", "kg", strict=False)
     g = np.asarray(gravity, dtype=float)
     ref = reference if reference is not None else simulate_cycle(
-        robot, traj, payload=m, gravity=g, settle_time=settle_time, damping_ratio=damping_ratio,
+        robot, traj, payload=m, gravity=g, hold_time=hold_time, damping_ratio=damping_ratio,
         settle_band=settle_band, dt=dt)
     mech = mm.build_mechanism(robot)
     t = ref.t

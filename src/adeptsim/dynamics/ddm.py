@@ -45,7 +45,7 @@ The same two formulations as the inverse model:
 * ``nonlinear=True``: ``M*(q_a, q_e)``, ``H*(q_a, q_e, qd_a, qd_e)`` of the deformed mechanism.
 
 The actual end-effector motion is computed afterwards with the elastic geometric and
-kinematic models (:func:`~adeptsim.dynamics.closed_loop.end_effector_motion`).
+kinematic models (:func:`~adeptsim.dynamics.end_effector.end_effector_motion`).
 """
 
 from __future__ import annotations
@@ -54,10 +54,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adeptsim.dynamics import closed_loop, idm
+from adeptsim.dynamics import closed_loop, closure, end_effector, idm
 from adeptsim.dynamics import stepping as _stepping
-from adeptsim.dynamics.integrators import _newmark as _engine
 from adeptsim.dynamics.integrators import BETA, GAMMA
+from adeptsim.dynamics.integrators import _newmark as _engine
 from adeptsim.errors import ClosureError, InputError, ReachError
 from adeptsim.model import mechanism as mm
 from adeptsim.model.mechanism import N_A
@@ -160,13 +160,13 @@ def direct_dynamics(
     ni = N_A + ne
     K = np.asarray(mech.stiffness)
     qa0, qda0, qe0, qde0 = _state(initial_state, ne)
-    qp = closed_loop.rigid_passive(robot, qa0[None, :])
+    qp = closure.rigid_passive(robot, qa0[None, :])
     if nonlinear:
         qp = mm.solve_passive(mech, qa0[None, :], qe0[None, :], qp)
     if damping is not None:
         Cd = np.asarray(damping, dtype=float)
     else:
-        rest = closed_loop.reduced_dynamics(mech, qa0[None, :], None, closed_loop.rigid_passive(robot, qa0[None, :]),
+        rest = closed_loop.reduced_dynamics(mech, qa0[None, :], None, closure.rigid_passive(robot, qa0[None, :]),
                                     np.zeros((1, 2)), tool_mass=m, gravity=g)
         Cd = idm.modal_damping(mech, rest.M[0, N_A:, N_A:], damping_ratio)
 
@@ -177,10 +177,10 @@ def direct_dynamics(
         """M*, H* at the nodes of a block (x, v (b, n_i)); rigid or deformed passive coordinates."""
         qa, qe = x[:, :N_A], x[:, N_A:]
         if nonlinear:
-            qp_new = closed_loop.solve_passive(mech, qa, qe, qp_guess)
+            qp_new = closure.solve_passive(mech, qa, qe, qp_guess)
             red = closed_loop.reduced_dynamics(mech, qa, qe, qp_new, v[:, :N_A], v[:, N_A:], tool_mass=m, gravity=g)
         else:
-            qp_new = closed_loop.solve_passive(mech, qa, np.zeros_like(qe), qp_guess)
+            qp_new = closure.solve_passive(mech, qa, np.zeros_like(qe), qp_guess)
             red = closed_loop.reduced_dynamics(mech, qa, None, qp_new, v[:, :N_A], tool_mass=m, gravity=g)
         return red.M, red.H, qp_new
 
@@ -231,7 +231,7 @@ def direct_dynamics(
     qda, qde = v[:, :N_A], v[:, N_A:]
     qdda, qdde = a[:, :N_A], a[:, N_A:]
     try:
-        X, V, A, qp_def = closed_loop.end_effector_motion(mech, qa, qe, QP, qda, qde, qdda, qdde)
+        X, V, A, qp_def = end_effector.end_effector_motion(mech, qa, qe, QP, qda, qde, qdda, qdde)
     except ClosureError as exc:
         k = getattr(exc, "index", None)
         tk = float(ta[k]) if k is not None else None
@@ -257,7 +257,7 @@ def _compiled(mech, robot, ta, T, state0, m, g, Cd, tol, max_iter, progress) -> 
     if progress is not None:
         progress(1.0)
     try:
-        X, V, A, qp_def = closed_loop.end_effector_motion(mech, st.q_a, st.q_e, st.q_p, st.qd_a, st.qd_e, st.qdd_a,
+        X, V, A, qp_def = end_effector.end_effector_motion(mech, st.q_a, st.q_e, st.q_p, st.qd_a, st.qd_e, st.qdd_a,
                                                           st.qdd_e)
     except ClosureError as exc:
         k = getattr(exc, "index", None)

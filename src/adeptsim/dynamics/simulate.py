@@ -4,7 +4,7 @@
 ``position``, ``velocity``, ``acceleration``, e.g. :func:`adeptsim.trajectory.sample_trajectory`)
 and
 
-1. extends it with a hold window (after ``t_f`` the actuators hold still for ``settle_time``)
+1. extends it with a hold window (after ``t_f`` the actuators hold still for ``hold_time``)
    and builds the integration grid (:mod:`~adeptsim.dynamics.time_grid`);
 2. computes the rigid inverse kinematics ``q_a(t)`` of the desired motion
    (:mod:`adeptsim.kinematics`, eqs. 2.58-2.85): the perfect controller of chapter 4;
@@ -14,7 +14,7 @@ and
    the torques (eq. 2.50), :func:`~adeptsim.dynamics.idm.inverse_dynamics` (linearised LTV
    model by default, full nonlinear terms with ``nonlinear=True``);
 5. computes the actual end-effector motion of the deformed mechanism
-   (:func:`~adeptsim.dynamics.closed_loop.end_effector_motion`) and the metrics
+   (:func:`~adeptsim.dynamics.end_effector.end_effector_motion`) and the metrics
    (:mod:`~adeptsim.dynamics.metrics`; definitions in ``docs/metrics.md``).
 """
 
@@ -27,10 +27,10 @@ import numpy as np
 
 from adeptsim import kinematics
 from adeptsim.checks import finite_vector, fraction, number
-from adeptsim.dynamics import closed_loop, idm
+from adeptsim.dynamics import closed_loop, end_effector, idm
 from adeptsim.dynamics.metrics import PSD_FLOOR_HZ, PSD_MAX_PEAKS, PSD_PROMINENCE, compute_metrics, psd_peaks
-from adeptsim.dynamics.time_grid import DEFAULT_DT, DEFAULT_SETTLE_TIME, JUMP_TOL, desired_motion, distinct_runs
-from adeptsim.errors import ClosureError, ReachError
+from adeptsim.dynamics.time_grid import DEFAULT_DT, DEFAULT_HOLD_TIME, JUMP_TOL, desired_motion, distinct_runs
+from adeptsim.errors import ClosureError, InputError, ReachError
 from adeptsim.model import mechanism as mm
 from adeptsim.model.mechanism import N_A
 from adeptsim.robot import Robot
@@ -42,7 +42,7 @@ __all__ = [
     "desired_motion",
     "psd_peaks",
     "DEFAULT_DT",
-    "DEFAULT_SETTLE_TIME",
+    "DEFAULT_HOLD_TIME",
     "DEFAULT_SETTLE_BAND",
     "JUMP_TOL",
     "PSD_FLOOR_HZ",
@@ -69,7 +69,7 @@ class SimulationResult:
     X_desired, V_desired, A_desired, X_actual, V_actual, A_actual : ``(n, 2)``.
     position_error, velocity_error, accel_error : ``(n, 2)`` actual minus desired.
     X_static : ``(2,)`` static equilibrium of the end effector at the place point [m].
-    cycle_time, settle_time : [s]; i_f : index of the node at ``t_f`` (left limit).
+    cycle_time, hold_time : [s]; i_f : index of the node at ``t_f`` (left limit).
     uniform : ``(n,)`` bool, one node per time (for spectra).
     metrics : dict (module docstring).  info : formulation, step, jumps, iterations.
     """
@@ -94,7 +94,7 @@ class SimulationResult:
     accel_error: np.ndarray
     X_static: np.ndarray
     cycle_time: float
-    settle_time: float
+    hold_time: float
     i_f: int
     uniform: np.ndarray
     metrics: dict = field(default_factory=dict)
@@ -130,13 +130,32 @@ def rigid_motion(robot: Robot, t, X, V, A) -> dict:
             "qdd_a": qdd[:, act].take(idx, axis=0), "q_p": qp.take(idx, axis=0)}
 
 
+def _held(rigid: dict, t: np.ndarray) -> dict:
+    """The rigid joint motion ``rigid`` of the cycle (on the first nodes of the grid ``t``),
+    extended over the hold window at rest: the last pose, zero rates and accelerations."""
+    tc = np.asarray(rigid["t"], dtype=float)
+    n = tc.size
+    if n > t.size or not np.array_equal(tc, t[:n]):
+        raise InputError("rigid", "the joint motion is not on this trajectory's integration grid "
+                         f"({n} nodes to {tc[-1]:.6g} s against {t.size} nodes of this trajectory)")
+    k = t.size - n
+    out = {}
+    for name in ("q_a", "q_p"):
+        a = np.asarray(rigid[name], dtype=float)
+        out[name] = np.concatenate([a, np.repeat(a[-1:], k, axis=0)])
+    for name in ("qd_a", "qdd_a"):
+        a = np.asarray(rigid[name], dtype=float)
+        out[name] = np.concatenate([a, np.zeros((k, a.shape[1]))])
+    return out
+
+
 def simulate_cycle(
     robot: Robot,
     traj: Any,
     *,
     payload: float,
     gravity=(0.0, 9.81),
-    settle_time: float = DEFAULT_SETTLE_TIME,
+    hold_time: float = DEFAULT_HOLD_TIME,
     damping_ratio: float = 0.0,
     settle_band: float = DEFAULT_SETTLE_BAND,
     dt: float | None = None,
@@ -144,6 +163,7 @@ def simulate_cycle(
     progress: Callable[[float], None] | None = None,
     initial_q_e=None,
     initial_qd_e=None,
+    rigid: dict | None = None,
 ) -> SimulationResult:
     """Simulate one cycle with a perfect joint controller (module docstring).
 
@@ -159,7 +179,7 @@ def simulate_cycle(
     gravity:
         Gravitational acceleration ``(gx, gy)`` [m/s^2]; default ``(0, +9.81)`` (+y away from
         the base, docs/thesis_account.md).
-    settle_time:
+    hold_time:
         Hold window after ``t_f`` [s].
     damping_ratio:
         Modal damping ratio of every elastic mode at the pick pose
@@ -174,12 +194,16 @@ def simulate_cycle(
         Optional ``progress(fraction)`` callable, fraction in [0, 1].
     initial_q_e, initial_qd_e:
         Initial elastic state ``(n_e,)`` instead of static equilibrium at rest (tests).
+    rigid:
+        The rigid joint motion of the cycle on its integration grid, as :func:`rigid_motion`
+        returns it with its times ``t`` (the ``ik`` stage computes it once): used instead of
+        solving the inverse kinematics again; the hold window is added at rest.
 
     Raises
     ------
     InputError
-        ``payload`` < 0, ``simulation.settle_band`` <= 0, ``simulation.damping_ratio`` outside
-        [0, 1), ``simulation.settle_time`` < 0, ``simulation.dt`` <= 0, malformed ``trajectory``.
+        ``payload`` < 0, ``settle_band`` <= 0, ``damping_ratio`` outside [0, 1),
+        ``hold_time`` < 0, ``dt`` <= 0, malformed ``trajectory`` (the parameter at fault).
     ReachError
         The trajectory leaves the workspace or passes through a singularity.
     """
@@ -194,9 +218,9 @@ def simulate_cycle(
             progress(float(x))
 
     report(0.0)
-    des = desired_motion(traj, settle_time=settle_time, dt=dt)
+    des = desired_motion(traj, hold_time=hold_time, dt=dt)
     t = des["t"]
-    rig = rigid_motion(robot, t, des["X"], des["V"], des["A"])
+    rig = rigid_motion(robot, t, des["X"], des["V"], des["A"]) if rigid is None else _held(rigid, t)
     qa, qda, qdda, qp0 = rig["q_a"], rig["qd_a"], rig["qdd_a"], rig["q_p"]
     report(0.05)
     # initial state: static equilibrium at the pick pose, at rest
@@ -211,7 +235,7 @@ def simulate_cycle(
         nonlinear=nonlinear, progress=None if progress is None else (lambda x: report(0.05 + 0.85 * x)),
     )
     try:
-        X_act, V_act, A_act, qp_act = closed_loop.end_effector_motion(
+        X_act, V_act, A_act, qp_act = end_effector.end_effector_motion(
             mech, qa, sol.q_e, sol.q_p, qda, sol.qd_e, qdda, sol.qdd_e)
     except ClosureError as exc:
         k = getattr(exc, "index", None)
@@ -222,7 +246,7 @@ def simulate_cycle(
     i_end = t.size - 1
     qe_f, qp_f = idm.static_equilibrium(mech, qa[i_end:], qp0[i_end:], tool_mass=m, gravity=g, nonlinear=nonlinear)
     rest_a, rest_e = np.zeros((1, N_A)), np.zeros((1, mech.n_e))
-    X_static = closed_loop.end_effector_motion(mech, qa[i_end:], qe_f, qp_f, rest_a, rest_e, rest_a, rest_e)[0][0]
+    X_static = end_effector.end_effector_motion(mech, qa[i_end:], qe_f, qp_f, rest_a, rest_e, rest_a, rest_e)[0][0]
     report(0.95)
     metrics = compute_metrics(t, sol.tau, sol.q_e, des["X"], des["V"], des["A"], X_act, V_act, A_act,
                               X_static, des["i_f"], band, des["uniform"], des["h"])
@@ -234,6 +258,6 @@ def simulate_cycle(
         t=t, q_a=qa, qd_a=qda, qdd_a=qdda, q_e=sol.q_e, qd_e=sol.qd_e, qdd_e=sol.qdd_e, q_p=qp_act, tau=sol.tau,
         X_desired=des["X"], V_desired=des["V"], A_desired=des["A"], X_actual=X_act, V_actual=V_act,
         A_actual=A_act, position_error=X_act - des["X"], velocity_error=V_act - des["V"],
-        accel_error=A_act - des["A"], X_static=X_static, cycle_time=des["t_f"], settle_time=des["n_hold"] * des["h"],
+        accel_error=A_act - des["A"], X_static=X_static, cycle_time=des["t_f"], hold_time=des["n_hold"] * des["h"],
         i_f=des["i_f"], uniform=des["uniform"], metrics=metrics, info=info,
     )

@@ -56,7 +56,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adeptsim.dynamics.closed_loop import _link_table, reduced_dynamics, solve_passive
+from adeptsim.dynamics.closed_loop import _link_table, reduced_dynamics
+from adeptsim.dynamics.closure import solve_passive
 from adeptsim.dynamics.integrators import BETA, GAMMA
 from adeptsim.errors import InputError
 from adeptsim.model.mechanism import DEFAULT_SINGULAR_TOL, N_A, Mechanism
@@ -205,7 +206,7 @@ def step_direct(
     eng = engine or ENGINE
     if eng == "c" and _engine is None:
         raise InputError("engine", "the compiled engine is not built")
-    from adeptsim.dynamics.closed_loop import rigid_passive
+    from adeptsim.dynamics.closure import rigid_passive
 
     qp0 = rigid_passive(mech.robot, qa0[None, :])[0]
     ref = np.ascontiguousarray(np.concatenate([sv.q_ref, sv.qd_ref], axis=1), dtype=float)

@@ -90,7 +90,7 @@ def draw_pareto(case, res, refs):
         if above:
             ax.text(0.01, 0.99, f"{above} trials above {top:.0f} N m not shown", transform=ax.transAxes,
                     va="top", fontsize=7, color="0.4")
-    window = case.simulation.settle_time
+    window = case.simulation.hold_time
     ax.set_xlabel(f"total time t_f + settling time [s]  (not settled in the {1e3 * window:g} ms window: "
                   f"t_f + {window:g} s)", fontsize=9)
     ax.set_ylabel("peak actuator torque [N m]")
@@ -138,7 +138,7 @@ def draw_history(case, res, refs):
 
 def _residual(data: dict):
     """(t - t_f [s], |X - X_static| [m]) of a design, simulated in memory."""
-    from ..pipeline import Context, obtain
+    from ..store import Context, obtain
     from ..spec import Case
 
     case = Case.model_validate(data)
@@ -152,10 +152,11 @@ def _residual(data: dict):
 def shaper_counterpart(case, params: dict) -> tuple[dict | None, str]:
     """The best design's counterpart for the residual figure: without its shaper when it has
     one, else with the first shaper the schema offers; (None, why) if the schema has none."""
-    from ..study.optimize_space import _leaf_kind, resolve_key
+    from ..spec import Case
+    from ..spec.space import _leaf_kind, resolve_key
 
     try:
-        field = resolve_key("profile.shaper.type")
+        field = resolve_key("profile.shaper.type", Case)
     except ValueError:
         return None, "this schema has no profile.shaper"
     kinds = [v for v in _leaf_kind(field.annotation)[1] if v not in (None, "none")]

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ._labels import LAW_NAMES
+from .style import LAW_NAMES
 
 #: Unit of a ``--json`` metric from the suffix of its name (the JSON keys carry their unit).
 _SUFFIX_UNITS = (("_rad_s2", "rad/s²"), ("_rad_s", "rad/s"), ("_m_s2", "m/s²"), ("_m_s", "m/s"),
@@ -47,7 +47,7 @@ def metric_label(name: str) -> str:
 def key_label(key: str) -> str:
     """A dotted case key with the unit its schema description gives (``payload [kg]``)."""
     from ..spec import Case
-    from ..study.sweep_spec import _model_of
+    from ..spec.sweep import _model_of
 
     model, info = Case, None
     for part in key.split("."):

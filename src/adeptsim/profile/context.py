@@ -1,6 +1,6 @@
 """What a law may need beyond its own parameters: the path, the cycle time, the robot.
 
-The stage layer (:mod:`adeptsim.stages.common`) fills a :class:`LawContext` from the case;
+The stage layer (:mod:`adeptsim.binding`) fills a :class:`LawContext` from the case;
 the analytic laws ignore it, ``jerk_limited`` reads the path length (and the modal period for
 ``jerk_time: auto``), ``time_optimal`` the path, robot, payload, gravity and motor limits, ``elastic_optimal`` also
 the simulation settings it is judged with, and
@@ -32,7 +32,7 @@ class LawContext:
     (:class:`~adeptsim.robot.Robot`); payload [kg]; gravity ``(2,)`` [m/s^2]; motors or None;
     frequencies : callable ``positions (n, 2) [m] -> (n, n_e) [Hz]`` (lowest first) of the
     modal model with the payload; n_modes : number of modes the model has; damping_ratio,
-    settle_band [m], settle_time [s], sample_rate [Hz]: the simulation that judges a law designed
+    settle_band [m], hold_time [s], sample_rate [Hz]: the simulation that judges a law designed
     on the elastic model (``elastic_optimal``); progress : optional ``progress(fraction)`` of a
     law that takes a while to design."""
 
@@ -46,7 +46,7 @@ class LawContext:
     n_modes: int = 0
     damping_ratio: float = 0.0
     settle_band: float = 1e-5
-    settle_time: float = 0.2
+    hold_time: float = 0.2
     sample_rate: float = 20000.0
     progress: Callable[[float], None] | None = None
 
@@ -57,7 +57,7 @@ class LawContext:
         from adeptsim.errors import InputError
 
         if self.motors is None:
-            raise InputError("robot.motors", f"law '{law}' needs robot.motors "
+            raise InputError("motors", f"law '{law}' needs robot.motors "
                              "{max_torque: [l, r] N m, max_speed: [l, r] rad/s, max_accel: optional}")
         m = self.motors
         return dict(path=self.path, robot=self.robot, payload=self.payload, gravity=self.gravity,

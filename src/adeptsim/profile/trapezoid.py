@@ -9,7 +9,10 @@ from adeptsim.errors import InputError
 from .base import MotionLaw
 from .registry import register_law
 
-__all__ = ["Trapezoid"]
+__all__ = ["Trapezoid", "DEFAULT_ACCEL_FRACTION"]
+
+#: Default acceleration fraction tau of the trapezoid (a quarter of t_f accelerating).
+DEFAULT_ACCEL_FRACTION = 0.25
 
 
 @register_law("trapezoid")
@@ -34,14 +37,14 @@ class Trapezoid(MotionLaw):
 
     parameters = ("accel_fraction",)
 
-    def __init__(self, accel_fraction: float = 0.25):
+    def __init__(self, accel_fraction: float = DEFAULT_ACCEL_FRACTION):
         try:
             tau = float(accel_fraction)
         except (TypeError, ValueError):
-            raise InputError("profile.accel_fraction",
+            raise InputError("accel_fraction",
                              f"accel_fraction = {accel_fraction!r} is not a number; allowed: 0 < tau <= 0.5") from None
         if not (0.0 < tau <= 0.5):
-            raise InputError("profile.accel_fraction", f"accel_fraction = {tau:g} is outside (0, 0.5]; "
+            raise InputError("accel_fraction", f"accel_fraction = {tau:g} is outside (0, 0.5]; "
                              "tau is the fraction of t_f spent accelerating (and again decelerating)")
         self.accel_fraction = tau
         kv = 1.0 / (1.0 - tau)

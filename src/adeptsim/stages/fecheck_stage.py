@@ -20,7 +20,8 @@ import numpy as np
 
 from ..artifacts import Quantity, StageResult
 from ..errors import InputError
-from ..pipeline import register
+from ..canonical import digest
+from .registry import register
 from ..spec import Case
 from .simulate_stage import SECTIONS
 
@@ -42,11 +43,7 @@ def fecheck_key(case: Case, o: dict) -> dict:
 
 
 def fecheck_variant(key: dict) -> str:
-    import hashlib
-    import json
-
-    h = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:8]
-    return f"{key['mode']}-{key['n_elements']}el-{h}"
+    return f"{key['mode']}-{key['n_elements']}el-{digest(key, 8)}"
 
 
 def amm_labels(mech, shapes: np.ndarray) -> tuple[list[str], np.ndarray]:
@@ -96,7 +93,7 @@ def _points(case: Case, pts, n_elements: int, tool_mass) -> StageResult:
           "points/fe_frequencies": Quantity(f_fe, "Hz", "(npts, k) FE, lowest first"),
           "points/amm_frequencies": Quantity(f_amm, "Hz", "(npts, k) AMM, lowest first; NaN beyond n_e")}
     out = {"mode": "points", "n_elements": n_elements, "tool_mass_kg": m,
-           "distal_bending_modes": robot.distal.bending_modes, "points": rows,
+           "distal_bending_modes": robot.distal.n_bending_modes, "points": rows,
            "max_abs_rel_diff_first4": float(np.nanmax(np.abs(f_amm[:, :4] / f_fe[:, :4] - 1)))}
     return StageResult(datasets=ds, summary={"tool_mass": Quantity(m, "kg")}, json=out)
 
@@ -146,7 +143,7 @@ def _nonlinear_amm(case: Case, profile, sim) -> dict:
 
     s = case.simulation
     res = simulate_cycle(case.robot.to_core(), _Traj(profile), payload=case.payload, gravity=case.gravity,
-                         settle_time=s.settle_time, damping_ratio=s.damping_ratio, settle_band=s.settle_band,
+                         hold_time=s.hold_time, damping_ratio=s.damping_ratio, settle_band=s.settle_band,
                          nonlinear=True)
     if not (res.t.shape == sim["sim/t"].shape and np.allclose(res.t, sim["sim/t"], rtol=0, atol=1e-12)
             and np.allclose(res.q_a, sim["sim/q_a"], rtol=0, atol=1e-12)):
@@ -173,7 +170,7 @@ def _replay(case: Case, sim, n_elements: int, dt, progress, profile=None) -> Sta
     rep = replay(robot, t, q_a, qd_a, X_pick=X_des[0], X_place=X_des[i_f],
                  payload=case.payload, gravity=case.gravity, n_elements=n_elements, dt=dt, progress=progress)
     out = {"mode": "replay", "n_elements": n_elements, "dt_s": rep.dt,
-           "distal_bending_modes": robot.distal.bending_modes, "amm_formulation": str(formulation)}
+           "distal_bending_modes": robot.distal.n_bending_modes, "amm_formulation": str(formulation)}
     out.update(compare(sim, rep, i_f))
     ds = {
         "replay/t": Quantity(t, "s"),

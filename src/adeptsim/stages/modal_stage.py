@@ -14,7 +14,8 @@ from ..artifacts import Quantity, StageResult
 from ..errors import InputError, ReachError
 from ..kinematics import igm, singularity_measures
 from ..model.modal import frequencies, static_deflection
-from ..pipeline import register
+from ..canonical import digest
+from .registry import register
 from ..spec import Case
 
 N_FREQ = 3
@@ -74,7 +75,7 @@ def modal_key(case: Case, o: dict) -> dict:
     n_e = int(build_mechanism(case.robot.to_core()).n_e)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= n_e:
         raise InputError("--frequencies", f"an integer from 1 to {n_e} (the model's elastic coordinates: "
-                         f"robot.proximal.modes, robot.distal.modes, robot.distal.bending_modes), got {n!r}")
+                         f"robot.proximal.n_modes, robot.distal.n_modes, robot.distal.n_bending_modes), got {n!r}")
     key["n_modes"] = int(n)
     return key
 
@@ -117,11 +118,7 @@ def modal_variant(key: dict) -> str:
         return f"grid{key['grid']}-{m}"
     if key["mode"] == "along":
         return f"along-{m}"
-    import hashlib
-    import json
-
-    h = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:8]
-    return f"points-{h}"
+    return f"points-{digest(key, 8)}"
 
 
 @register("modal", sections=("robot", "payload"), key=modal_key, option_upstream={"along": ("ik",)},

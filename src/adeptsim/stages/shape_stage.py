@@ -27,10 +27,10 @@ import dataclasses
 import numpy as np
 
 from ..artifacts import Quantity, StageResult
-from ..pipeline import register
+from .registry import register
 from ..spec import Case, ShaperSpec
 from ..trajectory import sample_trajectory
-from .common import build_law, build_path, cycle_time_of
+from ..binding import build_law, build_path, cycle_time_of
 from .profile_stage import profile_summary
 
 SECTIONS = ("robot", "gravity", "payload", "path", "profile", "sampling", "ik", "simulation")
@@ -72,7 +72,7 @@ def run_case(case: Case, *, robot=None, damping_ratio: float | None = None, prog
     prof = profile_summary(case, law, path, traj)
     sim_robot = case.robot.to_core() if robot is None else robot
     sim = case.simulation
-    res = simulate_cycle(sim_robot, traj, payload=case.payload, gravity=case.gravity, settle_time=sim.settle_time,
+    res = simulate_cycle(sim_robot, traj, payload=case.payload, gravity=case.gravity, hold_time=sim.hold_time,
                          damping_ratio=sim.damping_ratio if damping_ratio is None else damping_ratio,
                          settle_band=sim.settle_band, progress=progress)
     m = res.metrics

@@ -61,7 +61,7 @@ class ElasticOptimal(MotionLaw):
     path : :class:`~adeptsim.path.CyclePath`; robot : :class:`~adeptsim.robot.Robot`;
     payload [kg]; gravity ``(2,)`` [m/s^2]; max_torque, max_speed ``(2,)`` [N m, rad/s];
     max_accel ``(2,)`` [rad/s^2] or None; damping_ratio of the elastic modes; settle_band [m],
-    settle_time [s], sample_rate [Hz] of the full simulation that judges the law;
+    hold_time [s], sample_rate [Hz] of the full simulation that judges the law;
     objective : ``time`` | ``torque`` | ``energy``; cycle_time [s] (the fixed ``t_f`` of
     ``torque`` and ``energy``); max_jerk [m/s^3] along the path or None; intervals, modes and
     vibration_weight of the transcription.
@@ -76,7 +76,7 @@ class ElasticOptimal(MotionLaw):
         p = dict(params)
         return cls(**context.under_motors("elastic_optimal"),
                    damping_ratio=context.damping_ratio, settle_band=context.settle_band,
-                   settle_time=context.settle_time, sample_rate=context.sample_rate,
+                   hold_time=context.hold_time, sample_rate=context.sample_rate,
                    cycle_time=context.cycle_time, objective=p.get("objective") or "time",
                    max_jerk=p.get("max_jerk"), intervals=p.get("ocp_intervals") or DEFAULT_INTERVALS,
                    modes=p.get("ocp_modes") or DEFAULT_MODES,
@@ -84,14 +84,14 @@ class ElasticOptimal(MotionLaw):
                    else p["vibration_weight"], progress=context.progress)
 
     def __init__(self, path, robot, *, payload: float, gravity, max_torque, max_speed, max_accel=None,
-                 damping_ratio: float = 0.0, settle_band: float = 1e-5, settle_time: float = 0.2,
+                 damping_ratio: float = 0.0, settle_band: float = 1e-5, hold_time: float = 0.2,
                  sample_rate: float = 20000.0, cycle_time: float | None = None, objective: str = "time",
                  max_jerk: float | None = None, intervals: int = DEFAULT_INTERVALS, modes: int = DEFAULT_MODES,
                  vibration_weight: float = 0.0, progress=None):
         from ..time_optimal import TimeOptimal
 
         if objective not in OBJECTIVES:
-            raise InputError("profile.objective", f"objective = {objective!r}; allowed: {', '.join(OBJECTIVES)}")
+            raise InputError("objective", f"objective = {objective!r}; allowed: {', '.join(OBJECTIVES)}")
         tau_max = np.asarray(max_torque, dtype=float).reshape(2)
         self.objective = objective
         self.max_torque = tau_max
@@ -107,7 +107,7 @@ class ElasticOptimal(MotionLaw):
         self.rigid_grid = (rigid.grid_s, rigid.grid_sd)
         n_e = _n_e(robot)
         if not 1 <= self.ocp_modes <= n_e:
-            raise InputError("profile.ocp_modes", f"ocp_modes = {modes}: the elastic model of this robot has "
+            raise InputError("ocp_modes", f"ocp_modes = {modes}: the elastic model of this robot has "
                              f"{n_e} modes; allowed: 1..{n_e}")
         model = path_model(path, robot, payload=payload, gravity=gravity, damping_ratio=damping_ratio,
                            n_modes=self.ocp_modes)
@@ -123,7 +123,7 @@ class ElasticOptimal(MotionLaw):
             guess = {"t_f": t0, "s": s, "s_dot": s1 / t0, "s_ddot": s2 / t0**2}
         else:
             if cycle_time is None or cycle_time < self.rigid_bound:
-                raise InputError("profile.cycle_time", f"cycle_time = {cycle_time} s is shorter than the fastest "
+                raise InputError("cycle_time", f"cycle_time = {cycle_time} s is shorter than the fastest "
                                  f"rigid cycle under these motor limits ({self.rigid_bound:.4g} s); objective "
                                  f"{objective!r} needs a cycle time of at least that")
             from ..poly7 import Poly7
@@ -145,12 +145,12 @@ class ElasticOptimal(MotionLaw):
             except OcpFailure as exc:
                 if best is not None:
                     break
-                raise InputError("profile.law", f"elastic_optimal: the optimal control problem was not solved "
+                raise InputError("law", f"elastic_optimal: the optimal control problem was not solved "
                                  f"({exc}); check robot.motors and simulation.settle_band, or raise "
                                  "profile.ocp_intervals") from None
             self._set_pieces(sol)
             self.solution = sol
-            full = self._judge(robot, path, payload, gravity, damping_ratio, settle_band, settle_time, sample_rate)
+            full = self._judge(robot, path, payload, gravity, damping_ratio, settle_band, hold_time, sample_rate)
             ratio = float(np.max(np.asarray(full["max_torque_nm"]) / tau_max))
             self.solves.append({"limit_factor": factor, "status": sol.status, "iterations": sol.iterations,
                                 "solve_time_s": sol.solve_time_s, "t_f_s": sol.t_f, "full_ratio": ratio})
@@ -166,11 +166,11 @@ class ElasticOptimal(MotionLaw):
                      "eta_dot": sol.eta_dot, "jerk": sol.jerk}
         _, sol, full, ratio, factor = best
         if ratio > 1.0:
-            raise InputError("robot.motors.max_torque", f"elastic_optimal: no law found whose elastic peak torque "
+            raise InputError("motors.max_torque", f"elastic_optimal: no law found whose elastic peak torque "
                              f"meets max_torque = {tau_max.tolist()} N m in the full model (best: "
                              f"{np.round(full['max_torque_nm'], 3).tolist()} N m); raise profile.ocp_intervals")
         if full["settling_time_s"] != 0.0:
-            raise InputError("simulation.settle_band", f"settle_band = {settle_band:g} m is below what the designed "
+            raise InputError("settle_band", f"settle_band = {settle_band:g} m is below what the designed "
                              f"law reaches in the full model: its end effector is "
                              f"{full['residual_at_t_f_m']:.3g} m from the static equilibrium after t_f; allowed: a "
                              "band above that (or raise profile.ocp_intervals / profile.ocp_modes)")
@@ -207,13 +207,13 @@ class ElasticOptimal(MotionLaw):
         self.breakpoints = eta[1:-1]
         self.__dict__.pop("_derivative_cache", None)
 
-    def _judge(self, robot, path, payload, gravity, damping_ratio, settle_band, settle_time, sample_rate) -> dict:
+    def _judge(self, robot, path, payload, gravity, damping_ratio, settle_band, hold_time, sample_rate) -> dict:
         """The full linearised elastic simulation of the current law (``adeptsim simulate``)."""
         from adeptsim.dynamics.simulate import simulate_cycle
         from adeptsim.trajectory import sample_trajectory
 
         traj = sample_trajectory(path, self, self.duration, sample_rate)
-        res = simulate_cycle(robot, traj, payload=payload, gravity=gravity, settle_time=settle_time,
+        res = simulate_cycle(robot, traj, payload=payload, gravity=gravity, hold_time=hold_time,
                              damping_ratio=damping_ratio, settle_band=settle_band)
         m = dict(res.metrics)
         m["residual_at_t_f_m"] = float(np.linalg.norm(res.X_actual[res.i_f] - res.X_static))
@@ -254,7 +254,7 @@ def _check_resolved(frequencies_hz, h: float, n_intervals: int) -> None:
     if bad.size:
         k = int(bad[0])
         need = int(np.ceil(n_intervals * wh[-1] / MAX_OMEGA_H))
-        raise InputError("profile.ocp_modes", f"ocp_modes = {len(wh)}: mode {k + 1} ({frequencies_hz[k]:.4g} Hz) "
+        raise InputError("ocp_modes", f"ocp_modes = {len(wh)}: mode {k + 1} ({frequencies_hz[k]:.4g} Hz) "
                          f"is too fast for {n_intervals} intervals (omega h = {wh[k]:.3g} > {MAX_OMEGA_H:g}); "
                          f"allowed: ocp_modes <= {k}, or ocp_intervals >= {need}")
 

@@ -16,33 +16,38 @@ Validation (issue 13) runs before any stage does:
 * the products that set an array size are bounded (:data:`MIN_SAMPLES`, :data:`MAX_SAMPLES`;
   the path grid is bounded by the lengths, :data:`MAX_LENGTH`);
 * a partial section is merged with the section's defaults (``robot: {proximal: {length: 0.3}}``);
-* duplicate YAML keys are refused with the key and its lines (:mod:`adeptsim.spec_loading`);
+* duplicate YAML keys are refused with the key and its lines (:mod:`adeptsim.spec.loading`);
 * the case name is one safe path component;
 * every error is listed on one line with its dotted field, and a value given with ``--set`` is
-  named as such (``cases/x.yaml (--set payload=1e30): payload: ...``; :mod:`adeptsim.spec_loading`).
+  named as such (``cases/x.yaml (--set payload=1e30): payload: ...``; :mod:`adeptsim.spec.loading`).
 
 This module is at the I/O edge: it holds the schema and converts the validated case into the
 plain objects of the numerical core (:class:`adeptsim.robot.Robot`); reading the YAML and
-applying the ``--set`` overrides is :mod:`adeptsim.spec_loading` (re-exported here:
+applying the ``--set`` overrides is :mod:`adeptsim.spec.loading` (re-exported here:
 ``from adeptsim.spec import load_case``).
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
-import hashlib
 import json
 import math
 import typing
+import warnings
 from typing import Annotated, Any, Literal
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from .path.base import BLENDS
-from .profile.registry import law_names, shaper_names
-from .robot import Link, Robot
-from .study.optimize_spec import OptimizeSpec
+from ..canonical import digest
+from ..errors import RenamedKeyWarning
+from ..path.base import BLENDS
+from ..profile.registry import SHAPERS, law_names, shaper_names
+from ..profile.trapezoid import DEFAULT_ACCEL_FRACTION
+from ..robot import Link, Robot
+from .optimize import OptimizeSpec
+from .space import check_space
 
 PositiveFloat = float  # for readability below; positivity is enforced with Field(gt=0)
 
@@ -53,7 +58,7 @@ MIN_SAMPLES = 100
 """Fewest time samples per cycle (``profile.cycle_time x sampling.rate``): the spectra and the
 settling analysis need a resolved cycle."""
 MAX_SAMPLES = 500_000
-"""Most time samples of a run, ``(profile.cycle_time + simulation.settle_time) x sampling.rate``
+"""Most time samples of a run, ``(profile.cycle_time + simulation.hold_time) x sampling.rate``
 (each is a Newmark step of ``simulate``; 500 000 hold a 25 s cycle at 20 kHz)."""
 
 _ROBOT = Robot()  # the defaults of Table 2.2 (adeptsim.robot holds them)
@@ -134,9 +139,9 @@ class LinkSpec(_Model):
 
     length: float = Field(ge=1e-3, le=MAX_LENGTH, description="link length l_i [m], 1 mm to 10 m")
     diameter: float = Field(ge=1e-4, le=1.0, description="diameter D_i of the circular section [m], 0.1 mm to 1 m")
-    modes: int = Field(_default(Link, "modes"), ge=1, le=8, description="number of assumed modes on this link")
-    bending_modes: int = Field(
-        _default(Link, "bending_modes"), ge=0, le=8,
+    n_modes: int = Field(_default(Link, "n_modes"), ge=1, le=8, description="number of assumed modes on this link")
+    n_bending_modes: int = Field(
+        _default(Link, "n_bending_modes"), ge=0, le=8,
         description="distal link only: pinned-pinned bending modes next to the axial ones "
         "(0 = the thesis's rigid-in-bending distal link; docs/distal_bending.md)",
     )
@@ -173,17 +178,17 @@ class RobotSpec(_Model):
 
     @model_validator(mode="after")
     def _proximal_bending(self):
-        if self.proximal.bending_modes:
-            raise ValueError("proximal.bending_modes: must be 0 (the proximal links already bend: "
-                             "their `modes` are bending modes); bending_modes is for the distal links")
+        if self.proximal.n_bending_modes:
+            raise ValueError("proximal.n_bending_modes: must be 0 (the proximal links already bend: "
+                             "their `modes` are bending modes); n_bending_modes is for the distal links")
         return self
 
     def to_core(self) -> Robot:
         return Robot(
             base_offset=self.base_offset,
-            proximal=Link(self.proximal.length, self.proximal.diameter, self.proximal.modes),
-            distal=Link(self.distal.length, self.distal.diameter, self.distal.modes,
-                        self.distal.bending_modes),
+            proximal=Link(self.proximal.length, self.proximal.diameter, self.proximal.n_modes),
+            distal=Link(self.distal.length, self.distal.diameter, self.distal.n_modes,
+                        self.distal.n_bending_modes),
             density=self.density,
             youngs_modulus=self.youngs_modulus,
             working_mode=tuple(int(e) for e in self.working_mode),
@@ -233,11 +238,22 @@ class ShaperSpec(_Model):
     frequency: Literal["auto"] | tuple[Annotated[float, Field(gt=0, le=1e5)], ...] = Field(
         "auto", description="'auto': the modal model's frequencies along the trajectory with the payload "
         "(a time-varying shaper); or one frequency per mode [Hz]")
-    damping: float = Field(0.0, ge=0, lt=1, description="damping ratio the shaper is designed for")
+    damping_ratio: float = Field(0.0, ge=0, lt=1, description="damping ratio the shaper is designed for, below "
+                                 "the shaper's largest (ei: 0.4, 2hump_ei: 0.3; Klipper's table)")
     space: Literal["path", "task"] = Field(
         "task", description="task (default): shape the task-space X(t), which the modes respond to linearly "
         "(corners cut by path_deviation_m); path: shape the path coordinate s(t) (stays on the path, but "
         "leaves the centripetal excitation unshaped)")
+
+    @field_validator("damping_ratio")
+    @classmethod
+    def _within_the_shapers_table(cls, z: float, info) -> float:
+        kind = info.data.get("type")
+        top = SHAPERS[kind].max_damping_ratio if kind in SHAPERS else None
+        if top is not None and z > top:
+            raise ValueError(f"damping_ratio = {z:g}: the {kind} shaper is designed for damping ratios up to "
+                             f"{top} (Klipper's table); use zv, zvd or mzv above")
+        return z
 
     @model_validator(mode="after")
     def _consistent(self) -> "ShaperSpec":
@@ -258,7 +274,8 @@ class ProfileSpec(_Model):
                               "(with a shaper: the total, shaper included; jerk_limited: the minimum duration; "
                               "time_optimal: not used, the cycle time is an output)")
     accel_fraction: float | None = Field(
-        None, gt=0, le=0.5, description="tau in (0, 0.5]: acceleration fraction (trapezoid only; default 0.25)"
+        None, gt=0, le=0.5, description="tau in (0, 0.5]: acceleration fraction (trapezoid only; default "
+        f"{DEFAULT_ACCEL_FRACTION})"
     )
     max_speed: float | None = Field(None, gt=0, le=100.0, description="jerk_limited: speed limit along the path [m/s]")
     max_accel: float | None = Field(None, gt=0, le=1e4, description="jerk_limited: acceleration limit along the path [m/s^2]")
@@ -282,7 +299,7 @@ class ProfileSpec(_Model):
 
     @model_validator(mode="after")
     def _params_of_the_law(self) -> "ProfileSpec":
-        from .profile import LAWS
+        from ..profile import LAWS
 
         takes = LAWS[self.law].parameters
         for key in _LAW_KEYS:
@@ -293,8 +310,6 @@ class ProfileSpec(_Model):
 
     @property
     def law_params(self) -> dict[str, Any]:
-        if self.law == "trapezoid":
-            return {"accel_fraction": 0.25 if self.accel_fraction is None else self.accel_fraction}
         return {k: getattr(self, k) for k in _LAW_KEYS if getattr(self, k) is not None}
 
 
@@ -315,9 +330,45 @@ class IkSpec(_Model):
 class SimulationSpec(_Model):
     """Settings of the ``simulate`` stage (chapter 4)."""
 
-    settle_time: float = Field(0.2, ge=0, le=60.0, description="time the actuators hold still after t_f [s], at most 60 s")
+    hold_time: float = Field(0.2, ge=0, le=60.0, description="time the actuators hold still after t_f [s], at most 60 s")
     damping_ratio: float = Field(0.0, ge=0, lt=1, description="modal damping ratio of the elastic modes")
     settle_band: float = Field(10e-6, gt=0, le=1.0, description="end-effector error band for the settling time [m], at most 1 m")
+
+
+#: Case keys renamed, old dotted key -> new: the old name is accepted for one release with a
+#: warning (:class:`~adeptsim.errors.RenamedKeyWarning`), given alone.
+RENAMED_KEYS = {
+    "simulation.settle_time": "simulation.hold_time",
+    "profile.shaper.damping": "profile.shaper.damping_ratio",
+    "robot.proximal.modes": "robot.proximal.n_modes",
+    "robot.distal.modes": "robot.distal.n_modes",
+    "robot.proximal.bending_modes": "robot.proximal.n_bending_modes",
+    "robot.distal.bending_modes": "robot.distal.n_bending_modes",
+}
+
+
+def _renamed(data: dict) -> dict:
+    """``data`` with every old key of :data:`RENAMED_KEYS` moved to its new name, with a warning;
+    both names given is an error."""
+    out = data
+    for old, new in RENAMED_KEYS.items():
+        *parents, leaf = old.split(".")
+        node = out
+        for p in parents:
+            node = node.get(p) if isinstance(node, dict) else None
+        if not isinstance(node, dict) or leaf not in node:
+            continue
+        new_leaf = new.split(".")[-1]
+        if new_leaf in node:
+            raise ValueError(f"{old} is the old name of {new}; give only {new}")
+        out = copy.deepcopy(out) if out is data else out
+        node = out
+        for p in parents:
+            node = node[p]
+        node[new_leaf] = node.pop(leaf)
+        warnings.warn(RenamedKeyWarning(f"the case key {old} is now {new}; the old name is accepted in this "
+                                        "release only"), stacklevel=2)
+    return out
 
 
 class Case(_Model):
@@ -344,10 +395,23 @@ class Case(_Model):
                              "of letters, digits and . _ + - that is not '.' or '..'")
         return name
 
+    @model_validator(mode="before")
+    @classmethod
+    def _old_key_names(cls, data: Any) -> Any:
+        return _renamed(data) if isinstance(data, dict) else data
+
+    @field_validator("optimize")
+    @classmethod
+    def _space_of_this_schema(cls, opt: OptimizeSpec | None) -> OptimizeSpec | None:
+        """The searched keys are keys of this schema, of the right kind (:mod:`adeptsim.spec.space`)."""
+        if opt is not None:
+            check_space(opt.space, cls)
+        return opt
+
     @model_validator(mode="after")
     def _motors_for_the_law(self) -> "Case":
         """A law designed under motor limits needs them (refused before any stage runs)."""
-        from .profile import LAWS
+        from ..profile import LAWS
 
         law = self.profile.law
         if getattr(LAWS[law], "needs_motors", False) and self.robot.motors is None:
@@ -368,10 +432,10 @@ class Case(_Model):
                 f"sampling.rate x profile.cycle_time = {rate:g} Hz x {t_f:g} s = {n_cycle:.3g} samples per "
                 f"cycle; at least {MIN_SAMPLES} are needed: raise sampling.rate to >= {math.ceil(MIN_SAMPLES / t_f):g} Hz"
                 " or profile.cycle_time")
-        t_run = t_f + self.simulation.settle_time
+        t_run = t_f + self.simulation.hold_time
         if t_run * rate > MAX_SAMPLES:
             raise ValueError(
-                f"(profile.cycle_time + simulation.settle_time) x sampling.rate = {t_run:g} s x {rate:g} Hz = "
+                f"(profile.cycle_time + simulation.hold_time) x sampling.rate = {t_run:g} s x {rate:g} Hz = "
                 f"{t_run * rate:.3g} time samples; at most {MAX_SAMPLES} are allowed: lower sampling.rate "
                 f"(<= {math.floor(MAX_SAMPLES / t_run):g} Hz for these times) or the times")
         return self
@@ -387,27 +451,15 @@ class Case(_Model):
             for part in key.split("."):
                 node = node[part]
             sub[key] = node
-        return _hash_obj(sub)
+        return digest(sub)
 
     def full_hash(self) -> str:
-        return _hash_obj(self.model_dump(mode="json"))
+        return digest(self.model_dump(mode="json"))
 
     def to_yaml(self) -> str:
         # libyaml's dumper where PyYAML has it: the same text as safe_dump, faster
         return yaml.dump(self.model_dump(mode="json"), Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper),
                          sort_keys=False)
-
-
-def _hash_obj(obj: Any) -> str:
-    text = json.dumps(obj, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-
-# ---- loading: adeptsim.spec_loading (YAML, --set overrides, messages), re-exported here ----
-from .spec_loading import (  # noqa: E402,F401  (after Case: spec_loading imports it lazily)
-    DuplicateKeyError, _format_validation_error, apply_overrides, describe_source, load_case,
-    override_tag, overrides_behind, parse_override,
-)
 
 
 def schema_json() -> str:

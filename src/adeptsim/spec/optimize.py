@@ -68,7 +68,7 @@ class ConstraintsSpec(_Model):
     max_joint_rate_rad_s: float | None = Field(None, gt=0, description="peak actuated joint speed [rad/s]")
     min_transmission: float | None = Field(
         None, gt=0, lt=1, description="smallest transmission index (inverse condition number of dX/dq_a) along the path")
-    settled: bool = Field(False, description="the end effector must settle into the band within simulation.settle_time")
+    settled: bool = Field(False, description="the end effector must settle into the band within simulation.hold_time")
 
 
 class OptimizeSpec(_Model):
@@ -105,10 +105,7 @@ class OptimizeSpec(_Model):
             else:
                 raise ValueError(f"space.{key}: give a list of choices or a range {{low: .., high: .., log: false}}, "
                                  f"got {dom!r}")
-        from .optimize_space import check_space  # the case schema, read lazily (spec imports us)
-
-        check_space(self.space)
-        return self
+        return self  # the keys themselves are checked against the case schema by Case
 
 
 def _first_error(exc: Exception) -> str:
