@@ -699,15 +699,15 @@ static void rigid_mc(const Link *L, int ni, double *Mc)
 }
 
 /* M* (ni x ni) and H* (ni) of the undeformed mechanism at (q_a, qd_a) with the rigid passive
- * coordinates q_p; J (8 ni), gam (8), qdp (8), A, B (ni x 8) are work space.  1 at a type II
+ * coordinates q_p (Gin: their legs_of if known, else NULL); J (8 ni), gam (8), qdp (8), A, B (ni x 8) are work space.  1 at a type II
  * singularity, else 0. */
 static int rigid_one(const Link *L, int ni, double mt, double g0, double g1, int has_g, double tol,
-                     const double *Mc, const double *qa, const double *qda, const double *qp,
+                     const double *Mc, const double *qa, const double *qda, const double *qp, const Leg *Gin,
                      double *M, double *H, double *J, double *gam, double *qdp, double *A, double *B)
 {
     double PR[2][MAXNI][3], Q[MAXNI + 8], Hv[MAXNI], Mw[3 + MAXK], fl[3 + MAXK];
     Leg G[2];
-    legs_of(L, qa, NULL, qp, G);
+    if (Gin) { G[0] = Gin[0]; G[1] = Gin[1]; } else legs_of(L, qa, NULL, qp, G);
     if (singular(G, tol)) return 1;
     jacobian(L, G, ni, J);
     for (int r = 0; r < 8; r++) qdp[r] = J[r * ni] * qda[0] + J[r * ni + 1] * qda[1];
@@ -829,10 +829,11 @@ static int rigid_one(const Link *L, int ni, double mt, double g0, double g1, int
 }
 
 /* Rigid loop closure (q_e = 0): Newton on Psi = 0 from the guess q_p (overwritten), the iteration
- * of elastic_motion and closed_loop.solve_passive.  0, 1 singular, 2 no convergence. */
-static int close_rigid(const Link *L, double a, const double *qa, double *qp, double tol, int max_iter, double stol)
+ * of elastic_motion and closed_loop.solve_passive; G (2) the legs at the closed q_p.  0, 1
+ * singular, 2 no convergence. */
+static int close_rigid(const Link *L, double a, const double *qa, double *qp, double tol, int max_iter, double stol,
+                       Leg *G)
 {
-    Leg G[2];
     double res[8], dz[8];
     for (int it = 0; it <= max_iter; it++) {
         legs_of(L, qa, NULL, qp, G);
@@ -1003,9 +1004,10 @@ static PyObject *direct_step(PyObject *self, PyObject *args)
     /* node 0: closure, coefficients, controller, acceleration from eq. 2.46 */
     {
         double *x = z, *v = z + ni, *a = z + 2 * ni;
-        int c = close_rigid(L, a_off, x, QP, ctol, cmax, stol);
+        Leg G0[2];
+        int c = close_rigid(L, a_off, x, QP, ctol, cmax, stol, G0);
         if (c) { code = c; goto done; }
-        if (rigid_one(L, ni, mt, g0, g1, has_g, stol, Mc, x, v, QP, M, Hs, J, gam, qdp, A, B)) { code = 1; goto done; }
+        if (rigid_one(L, ni, mt, g0, g1, has_g, stol, Mc, x, v, QP, G0, M, Hs, J, gam, qdp, A, B)) { code = 1; goto done; }
         M[0] += jr0; M[ni + 1] += jr1;
         if (servo[0]) {
             double u[2];
@@ -1056,9 +1058,10 @@ static PyObject *direct_step(PyObject *self, PyObject *args)
         for (it = 1; it <= max_iter; it++) {
             double qe_[2], qde_[2];
             for (int i = 0; i < 2; i++) { qe_[i] = xp[i] + cx * ap[i]; qde_[i] = vp[i] + cv * ap[i]; }
-            int c = close_rigid(L, a_off, qe_, qpw, ctol, cmax, stol);
+            Leg Gw[2];
+            int c = close_rigid(L, a_off, qe_, qpw, ctol, cmax, stol, Gw);
             if (c) { code = c; break; }
-            if (rigid_one(L, ni, mt, g0, g1, has_g, stol, Mc, qe_, qde_, qpw, M, Hs, J, gam, qdp, A, B)) { code = 1; break; }
+            if (rigid_one(L, ni, mt, g0, g1, has_g, stol, Mc, qe_, qde_, qpw, Gw, M, Hs, J, gam, qdp, A, B)) { code = 1; break; }
             M[0] += jr0; M[ni + 1] += jr1;
             if (hk != e_h) {   /* E = beta h^2 K + gamma h C of this step length */
                 for (int i = 0; i < ne * ne; i++) E[i] = cx * Kx[i] + (czero ? 0.0 : cv * Cx[i]);
