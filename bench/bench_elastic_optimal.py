@@ -57,21 +57,16 @@ VARIANTS = {
 
 
 def run(overrides: list[str]) -> dict:
-    from adeptsim.dynamics.simulate import simulate_cycle
-    from adeptsim.spec.loading import load_case
-    from adeptsim.binding import build_law, build_path
-    from adeptsim.trajectory import sample_trajectory
+    from adeptsim import binding
+    from adeptsim.spec import load_case
 
     case = load_case(BASE, LAW + overrides)
-    path = build_path(case.path)
+    path = binding.build_path(case.path)
     start = time.perf_counter()
-    law = build_law(case, path)
+    law = binding.build_law(case, path)
     wall = time.perf_counter() - start
-    sim = case.simulation
     t_sim = time.perf_counter()
-    traj = sample_trajectory(path, law, law.duration, case.sampling.rate)
-    res = simulate_cycle(case.robot.to_core(), traj, payload=case.payload, gravity=case.gravity,
-                         hold_time=sim.hold_time, damping_ratio=sim.damping_ratio, settle_band=sim.settle_band)
+    res = binding.simulate(case, binding.sample(case, path, law))
     sim_s = time.perf_counter() - t_sim
     m = res.metrics
     d = law.design

@@ -52,21 +52,18 @@ LAWS = tuple(_LAWS.values())
 
 
 def _prepare(name: str, overrides: list[str]):
+    from adeptsim import binding
     from adeptsim.spec import load_case
-    from adeptsim.binding import build_law, build_path
-    from adeptsim.trajectory import sample_trajectory
 
     case = load_case(CASES / f"{name}.yaml", overrides)
-    traj = sample_trajectory(build_path(case.path), build_law(case), case.profile.cycle_time, case.sampling.rate)
-    return case, traj
+    path = binding.build_path(case.path)
+    return case, binding.sample(case, path, binding.build_law(case, path))
 
 
 def _simulate(case, traj, **kw):
-    from adeptsim.dynamics.simulate import simulate_cycle
+    from adeptsim import binding
 
-    return simulate_cycle(case.robot.to_core(), traj, payload=case.payload, gravity=case.gravity,
-                          hold_time=case.simulation.hold_time, damping_ratio=case.simulation.damping_ratio,
-                          settle_band=case.simulation.settle_band, **kw)
+    return binding.simulate(case, traj, **kw)
 
 
 def matrix() -> list[tuple[str, list[str]]]:
