@@ -196,8 +196,8 @@ def run_points(a, results):
 
     pts = [list(map(float, p)) for p in load_reference()["table_2_3"]["points"]]
     case = load_case(CASES / "ch2.yaml", ["robot.distal.n_bending_modes=2"])
-    amm = np.asarray(run_modal(case, {}, points=pts, tool_mass=0.0, n_modes=4).json["frequencies_hz"])
-    fe = run_fecheck(case, {}, points=pts, tool_mass=0.0, n_elements=8).json["points"]
+    amm = np.asarray(run_modal(case, {}, points=pts, payload=0.0, n_modes=4).json["frequencies_hz"])
+    fe = run_fecheck(case, {}, points=pts, payload=0.0, n_elements=8).json["points"]
     f_fe = np.array([r["fe_frequencies_hz"][:4] for r in fe])
     rel = amm / f_fe - 1
     results["points"] = {"points": pts, "amm_frequencies_hz": amm.tolist(), "fe_frequencies_hz": f_fe.tolist(),

@@ -155,7 +155,7 @@ def closed_loop(repeat: int) -> None:
                      reference=res, feedforward="elastic")
 
     def run_idm():
-        idm.inverse_dynamics(mech, res.t, rig["q_a"], rig["qd_a"], rig["qdd_a"], rig["q_p"], tool_mass=case.payload,
+        idm.inverse_dynamics(mech, res.t, rig["q_a"], rig["qd_a"], rig["qdd_a"], rig["q_p"], payload=case.payload,
                              gravity=case.gravity, q_e0=res.q_e[0])
 
     r = run_track()                                        # warm-up (and the run's numbers)

@@ -114,7 +114,7 @@ CASES = [
     ("margin-one", None, ["path", SET1, *sets("ik.singularity_margin=1")], ["ik.singularity_margin"]),
     ("boolean-number", "name: x\npayload: yes\n", ["path", BAD], ["bad.yaml: payload", "boolean"]),
     ("modal-load-inf", None, ["modal", SET1, "--load", "inf,0"], ["--load", "finite"]),
-    ("modal-tool-mass-inf", None, ["modal", SET1, "--tool-mass", "inf"], ["--tool-mass", "1000 kg"]),
+    ("modal-tool-mass-inf", None, ["modal", SET1, "--payload", "inf"], ["--payload", "1000 kg"]),
     ("modal-point-nan", None, ["modal", SET1, "--point", "nan,0.3"], ["--point", "finite"]),
     # ---- outputs that cannot be written: refused before any computation
     ("output-under-proc", None, ["path", SET1, "-o", "/proc/x.h5"], ["-o /proc/x.h5", "cannot write"]),
@@ -166,7 +166,7 @@ CASES = [
     ("refuse-foreign-output", None, ["path", SET1, "-o", "afile"], ["afile", "refusing to overwrite"]),
     ("modal-point-outside", None, ["modal", SET1, "--point", "0.9,0.1"], ["--point 0.9,0.1", "outside the workspace"]),
     ("modal-point-not-numbers", None, ["modal", SET1, "--point", "abc"], ["--point", "two comma-separated numbers"]),
-    ("modal-tool-mass-negative", None, ["modal", SET1, "--tool-mass", "-1"], ["--tool-mass", ">= 0"]),
+    ("modal-tool-mass-negative", None, ["modal", SET1, "--payload", "-1"], ["--payload", ">= 0"]),
     ("modal-grid-and-along", None, ["modal", SET1, "--grid", "10", "--along"], ["at most one"]),
     ("torques-without-direct", None, ["simulate", SET1, "--torques", "afile"], ["--torques", "--direct"]),
     ("collect-unknown-stage", None, ["collect", "cases", "--stage", "nope"], ["--stage", "unknown stage"]),

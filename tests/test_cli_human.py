@@ -26,7 +26,7 @@ from cli_helpers import run
     ("max_accel_m_s2", 86.49318509138234, "86.5 m/s^2"),
     ("max_joint_rate_rad_s", [11.979832370254115, 0.5], "12.0, 0.5 rad/s"),  # one scale per group
     ("n_steps", 10000, "10000"),
-    ("tool_mass_kg", 6.0, "6 kg"),
+    ("payload_kg", 6.0, "6 kg"),
     ("direct", True, "yes"),
 ])
 def test_metric_text(key, value, text):
@@ -37,7 +37,7 @@ def test_metric_text(key, value, text):
 
 LABELS = {"dt_s": "dt", "settling_time_s": "settling_time", "max_torque_nm": "max_torque",
           "total_length_m": "total_length", "max_deflection_m": "max_deflection", "psd_peaks_hz": "psd_peaks",
-          "max_accel_m_s2": "max_accel", "max_joint_rate_rad_s": "max_joint_rate", "tool_mass_kg": "tool_mass"}
+          "max_accel_m_s2": "max_accel", "max_joint_rate_rad_s": "max_joint_rate", "payload_kg": "payload"}
 
 
 def test_numbers_keep_three_significant_digits_without_exponents():
@@ -47,9 +47,9 @@ def test_numbers_keep_three_significant_digits_without_exponents():
 
 
 def test_metrics_are_aligned_and_tables_spelled_out():
-    lines = format_metrics({"tool_mass_kg": 0.1, "along_band_hz": [[124.0, 129.0, 127.0, 2.34]],
+    lines = format_metrics({"payload_kg": 0.1, "along_band_hz": [[124.0, 129.0, 127.0, 2.34]],
                             "along_band_columns": ["min", "max", "mean", "half_range"]})
-    assert lines == ["  tool_mass      0.1 kg", "  along_band[0]  min 124, max 129, mean 127, half_range 2.34 Hz"]
+    assert lines == ["  payload        0.1 kg", "  along_band[0]  min 124, max 129, mean 127, half_range 2.34 Hz"]
 
 
 def test_version_flag_matches_the_installed_distribution():

@@ -49,13 +49,13 @@ def test_ik_workspace_map(workdir, runner):
 
 def test_modal_points_match_table_2_3(workdir, runner):
     ref = reference()["table_2_3"]
-    args = ["modal", SET1, "--tool-mass", "0", "--json"]
+    args = ["modal", SET1, "--payload", "0", "--json"]
     for x, y in ref["points"][:2]:
         args += ["--point", f"{x},{y}"]
     res = run(runner, *args)
     assert res.exit_code == 0, res.stderr
     out = json.loads(res.stdout)
-    assert out["tool_mass_kg"] == 0.0
+    assert out["payload_kg"] == 0.0
     assert out["points"] == ref["points"][:2]
     f = np.array(out["frequencies_hz"])
     assert f.shape == (2, 3)
@@ -63,7 +63,7 @@ def test_modal_points_match_table_2_3(workdir, runner):
 
 
 def test_modal_load_gives_deflection(workdir, runner):
-    res = run(runner, "modal", SET1, "--point", "0.5,0.1", "--load", "100,0", "--tool-mass", "0", "--json")
+    res = run(runner, "modal", SET1, "--point", "0.5,0.1", "--load", "100,0", "--payload", "0", "--json")
     assert res.exit_code == 0, res.stderr
     d = np.array(json.loads(res.stdout)["deflection_m"]) * 1e6
     np.testing.assert_allclose(d[0], [15.082, -14.053], rtol=2e-3)  # Table 2.5, [0.5, 0.1]
@@ -73,7 +73,7 @@ def test_modal_default_tool_mass_is_payload(workdir, runner):
     res = run(runner, "modal", SET1, "--set", "payload=6.0", "--json")
     assert res.exit_code == 0, res.stderr
     out = json.loads(res.stdout)
-    assert out["tool_mass_kg"] == 6.0 and out["points"] == [[-0.175, 0.325]]
+    assert out["payload_kg"] == 6.0 and out["points"] == [[-0.175, 0.325]]
 
 
 def test_modal_grid_and_along(workdir, runner):
@@ -90,7 +90,7 @@ def test_modal_grid_and_along(workdir, runner):
     (["--point", "0.9,0.1"], ["--point 0.9,0.1", "outside the workspace"]),
     (["--point", "0.0,0.0"], ["--point 0,0"]),
     (["--point", "abc"], ["--point", "two comma-separated numbers"]),
-    (["--tool-mass", "-1"], ["--tool-mass", ">= 0"]),
+    (["--payload", "-1"], ["--payload", ">= 0"]),
     (["--grid", "10", "--along"], ["at most one"]),
 ])
 def test_modal_bad_input(workdir, runner, args, needles):

@@ -49,14 +49,14 @@ def _window_run(engine, kind, n=240):
     q_ref, qd_ref = res.q_a[sl], res.qd_a[sl]
     jr = (0.01, 0.02)
     ctl = make_controller(kind, bandwidth_hz=40.0, **({"integral_ratio": 0.3} if kind == "pid" else {}))
-    inertia = np.broadcast_to(joint_inertia(robot, q_ref[:1], tool_mass=case.payload) + np.diag(jr), (n, 2, 2))
+    inertia = np.broadcast_to(joint_inertia(robot, q_ref[:1], payload=case.payload) + np.diag(jr), (n, 2, 2))
     loop = ServoLoop(rate_hz=5000.0, delay=2, counts_per_rev=2 ** 20, max_torque=(30.0, 40.0), rotor_inertia=jr)
     sv = servo(loop, t - t[0], q_ref, qd_ref, ctl.gains(inertia), computed_torque=ctl.computed_torque,
                integrator=(1e-4, -2e-4))
     # start off the reference (a disturbed state), with the rigid feedforward scaled down
     state = (res.q_a[sl.start] + 2e-4, res.qd_a[sl.start], res.q_e[sl.start], res.qd_e[sl.start])
-    ff = 0.8 * res.tau[sl] + holding_torque(mech, q_ref[0], tool_mass=case.payload, gravity=case.gravity) * 0.1
-    return stepping.step_direct(mech, t, ff, state, tool_mass=case.payload, gravity=case.gravity, servo=sv,
+    ff = 0.8 * res.tau[sl] + holding_torque(mech, q_ref[0], payload=case.payload, gravity=case.gravity) * 0.1
+    return stepping.step_direct(mech, t, ff, state, payload=case.payload, gravity=case.gravity, servo=sv,
                                 max_torque=loop.max_torque, rotor_inertia=jr, engine=engine)
 
 

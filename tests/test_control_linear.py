@@ -47,7 +47,7 @@ def _pick(robot, case):
 def test_the_plant_carries_the_modes_of_the_modal_model():
     case, robot, _, _ = _case()
     q0 = _pick(robot, case)
-    f_locked = modal.frequencies(robot, np.asarray(case.path.pick), tool_mass=case.payload)
+    f_locked = modal.frequencies(robot, np.asarray(case.path.pick), payload=case.payload)
     P = linear.plant(robot, q0, payload=case.payload, gravity=case.gravity)
     assert np.allclose(P.frequencies_hz, f_locked, rtol=1e-10)
     assert np.allclose(np.diag(P.K)[2:], (2 * np.pi * f_locked) ** 2, rtol=1e-9)

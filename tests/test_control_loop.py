@@ -38,7 +38,7 @@ def _ref():
 @pytest.mark.parametrize("kind", ["pd", "pid"])
 def test_the_bandwidth_design_places_the_rigid_loop_poles(kind):
     case, robot, _, ref = _ref()
-    inertia = joint_inertia(robot, ref.q_a[:1], tool_mass=case.payload)
+    inertia = joint_inertia(robot, ref.q_a[:1], payload=case.payload)
     f, zeta, r = 25.0, 0.6, 0.3
     ctl = make_controller(kind, bandwidth_hz=f, damping_ratio=zeta, **({"integral_ratio": r} if kind == "pid" else {}))
     g = ctl.gains(inertia)[0]
@@ -59,7 +59,7 @@ def test_the_bandwidth_design_places_the_rigid_loop_poles(kind):
 def test_scheduled_gains_follow_the_rigid_inertia_along_the_path():
     case, robot, _, ref = _ref()
     q = ref.q_a[::500]
-    inertia = joint_inertia(robot, q, tool_mass=case.payload)
+    inertia = joint_inertia(robot, q, payload=case.payload)
     w = 2 * np.pi * 20.0
     path = make_controller("pd", bandwidth_hz=20.0, schedule="path").gains(inertia)
     pose = make_controller("pd", bandwidth_hz=20.0).gains(inertia)
@@ -107,7 +107,7 @@ def test_a_design_pose_sets_the_gains_of_the_run_and_of_the_analysis():
     loop = ServoLoop(rate_hz=2000.0, rotor_inertia=(0.05, 0.05))
     a = linear.analyse(robot, ref.q_a[0], at_other, loop, payload=case.payload, gravity=case.gravity)
     b = linear.analyse(robot, ref.q_a[0], at_pick, loop, payload=case.payload, gravity=case.gravity)
-    m_other = joint_inertia(robot, other[None], tool_mass=case.payload)[0] + 0.05 * np.eye(2)
+    m_other = joint_inertia(robot, other[None], payload=case.payload)[0] + 0.05 * np.eye(2)
     assert np.allclose(np.diag(a.gains[0]), np.diag(m_other) * (2 * np.pi * 10.0) ** 2, rtol=1e-12)
     assert not np.allclose(a.gains[0], b.gains[0], rtol=1e-3)
     r = track(robot, traj, at_other, loop, payload=case.payload, gravity=case.gravity, reference=ref,

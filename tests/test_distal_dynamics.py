@@ -50,20 +50,20 @@ def test_free_vibration_with_distal_bending_conserves_energy_and_rings_at_a_moda
     rate, duration = 20_000.0, 0.25
     rest = _Rest(X0, duration, rate)
     rig = rigid_motion(robot, rest.t[:1], rest.position[:1], rest.velocity[:1], rest.acceleration[:1])
-    qe0, _ = idm.static_equilibrium(mech, rig["q_a"], rig["q_p"], tool_mass=m, gravity=np.array(case.gravity))
+    qe0, _ = idm.static_equilibrium(mech, rig["q_a"], rig["q_p"], payload=m, gravity=np.array(case.gravity))
     s = mech.e_slices["12"]
     nb = robot.distal.n_bending_modes
     assert abs(qe0[0, s.stop - nb]) > 0     # gravity bends the distal link: the modes are excited
     res = simulate_cycle(robot, rest, payload=m, gravity=(0.0, 0.0), hold_time=0.0, dt=1.0 / rate,
                          initial_q_e=qe0[0])
-    red = idm.reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], np.zeros((1, 2)), tool_mass=m)
+    red = idm.reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], np.zeros((1, 2)), payload=m)
     M, K = red.M[0, 2:, 2:], np.asarray(mech.stiffness)
     kin = 0.5 * np.einsum("ni,ij,nj->n", res.qd_e, M, res.qd_e)
     E = kin + 0.5 * np.einsum("ni,ij,nj->n", res.q_e, K, res.q_e)
     assert np.max(np.abs(E / E[0] - 1.0)) < 1e-3
     assert kin.max() > 0.5 * E[0]
     # the first distal bending coordinate rings at one of the modal frequencies
-    f_modal = modal.frequencies(robot, X0, tool_mass=m)
+    f_modal = modal.frequencies(robot, X0, payload=m)
     from scipy import signal  # here, not at the top: its import costs every collecting worker seconds
 
     f, P = signal.periodogram(res.q_e[:, s.stop - nb], fs=rate, nfft=2**18, window="hann")

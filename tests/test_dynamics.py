@@ -92,19 +92,19 @@ def test_free_vibration_rings_at_the_modal_first_frequency_and_conserves_energy(
     rest = _Rest.at(X0, duration, rate)
     rig = rigid_motion(robot, rest.t[:1], rest.position[:1], rest.velocity[:1], rest.acceleration[:1])
     # released from the static deflection under gravity, then vibrating without gravity
-    qe0, _ = idm.static_equilibrium(mech, rig["q_a"], rig["q_p"], tool_mass=m, gravity=np.array(case.gravity))
+    qe0, _ = idm.static_equilibrium(mech, rig["q_a"], rig["q_p"], payload=m, gravity=np.array(case.gravity))
     res = simulate_cycle(robot, rest, payload=m, gravity=(0.0, 0.0), hold_time=0.0, dt=1.0 / rate,
                          initial_q_e=qe0[0])
     assert np.max(np.abs(res.q_a - res.q_a[0])) == 0.0
     # frequency: periodogram peak of q_e (zero-padded to 0.01 Hz) against modal f1 at that point
-    f1 = float(modal.frequencies(robot, X0, tool_mass=m)[0])
+    f1 = float(modal.frequencies(robot, X0, payload=m)[0])
     from scipy import signal  # here, not at the top: its import costs every collecting worker seconds
 
     f, P = signal.periodogram(res.q_e, fs=rate, nfft=2**20, axis=0, window="hann")
     f_peak = float(f[np.argmax(P.sum(axis=1))])
     assert abs(f_peak - f1) < 0.01 * f1, (f_peak, f1)
     # energy: 1/2 qd^T M*_ee qd + 1/2 q^T K q, M*_ee of the held configuration
-    red = closed_loop.reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], np.zeros((1, 2)), tool_mass=m)
+    red = closed_loop.reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], np.zeros((1, 2)), payload=m)
     M, K = red.M[0, 2:, 2:], np.asarray(mech.stiffness)
     E = 0.5 * np.einsum("ni,ij,nj->n", res.qd_e, M, res.qd_e) + 0.5 * np.einsum("ni,ij,nj->n", res.q_e, K, res.q_e)
     assert E[0] > 0
@@ -122,7 +122,7 @@ def test_slow_cycle_follows_the_static_deflection_under_the_same_loads():
     mech = mm.build_mechanism(robot)
     des = desired_motion(traj, hold_time=0.0, dt=1e-3)
     rig = rigid_motion(robot, des["t"], des["X"], des["V"], des["A"])
-    red = closed_loop.reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], rig["qd_a"], tool_mass=m, gravity=g)
+    red = closed_loop.reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], rig["qd_a"], payload=m, gravity=g)
     load = -(np.einsum("nij,nj->ni", red.M[:, 2:, :2], rig["qdd_a"]) + red.H[:, 2:])
     q_static = scipy.linalg.solve(np.asarray(mech.stiffness), load.T, assume_a="pos").T
     scale = np.max(np.abs(q_static), axis=0)
@@ -197,10 +197,10 @@ def test_an_acceleration_jump_sets_off_the_amplitude_of_a_suddenly_applied_load(
     res = simulate_cycle(robot, traj, payload=m, gravity=g, hold_time=0.0)
     mech = mm.build_mechanism(robot)
     rig = rigid_motion(robot, res.t, res.X_desired, res.V_desired, res.A_desired)
-    red = closed_loop.reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], rig["qd_a"], tool_mass=m, gravity=g)
+    red = closed_loop.reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], rig["qd_a"], payload=m, gravity=g)
     load = -(np.einsum("nij,nj->ni", red.M[:, 2:, :2], rig["qdd_a"]) + red.H[:, 2:])
     q_s = scipy.linalg.solve(np.asarray(mech.stiffness), load.T, assume_a="pos").T
-    q_rest, _ = idm.static_equilibrium(mech, rig["q_a"][:1], rig["q_p"][:1], tool_mass=m, gravity=g)
+    q_rest, _ = idm.static_equilibrium(mech, rig["q_a"][:1], rig["q_p"][:1], payload=m, gravity=g)
     jump = q_s[0] - q_rest[0]                     # t = 0 carries the right limit (accelerating)
     assert np.allclose(res.q_e[0], q_rest[0])
     c = int(np.argmax(np.abs(jump)))
@@ -211,7 +211,7 @@ def test_an_acceleration_jump_sets_off_the_amplitude_of_a_suddenly_applied_load(
     assert dev[first].max() == pytest.approx(1.0, abs=0.1)
     # and it rings at the first natural frequency (about 8 ms period): zero crossings
     crossings = np.flatnonzero(np.diff(np.sign(dev[first])) != 0).size
-    f1 = float(modal.frequencies(robot, np.array(case.path.pick), tool_mass=m)[0])
+    f1 = float(modal.frequencies(robot, np.array(case.path.pick), payload=m)[0])
     assert abs(crossings / 2 / 0.03 - f1) < 0.2 * f1
 
 
@@ -263,9 +263,9 @@ def test_compiled_rigid_terms_equal_the_numpy_reduced_model(name, monkeypatch):
     mech = mm.build_mechanism(robot)
     sel = slice(0, None, 97)
     args = (mech, rig["q_a"][sel], None, rig["q_p"][sel], rig["qd_a"][sel])
-    c = closed_loop.reduced_dynamics(*args, tool_mass=case.payload, gravity=case.gravity)
+    c = closed_loop.reduced_dynamics(*args, payload=case.payload, gravity=case.gravity)
     monkeypatch.setattr(closed_loop, "ENGINE", "numpy")
-    ref = closed_loop.reduced_dynamics(*args, tool_mass=case.payload, gravity=case.gravity)
+    ref = closed_loop.reduced_dynamics(*args, payload=case.payload, gravity=case.gravity)
     for got, want in zip((c.M, c.H, c.J, c.gamma, c.qd_p), (ref.M, ref.H, ref.J, ref.gamma, ref.qd_p)):
         assert np.max(np.abs(got - want)) <= 1e-11 * max(np.max(np.abs(want)), 1.0)
 

@@ -37,8 +37,8 @@ def test_import_adeptsim_stays_light():
 @pytest.mark.slow
 def test_evaluate_equals_the_cli_json(workdir, runner, counts):
     for stage, args, options in (("ik", [], None),
-                                 ("modal", ["--point", "0.35,0.3", "--tool-mass", "1"],
-                                  {"points": [[0.35, 0.3]], "tool_mass": 1.0})):
+                                 ("modal", ["--point", "0.35,0.3", "--payload", "1"],
+                                  {"points": [[0.35, 0.3]], "payload": 1.0})):
         res = run(runner, stage, SET1, *args, "--json")
         assert res.exit_code == 0, res.stderr
         assert ev.evaluate(SET1, stage=stage, options=options) == json.loads(res.stdout), stage
@@ -146,8 +146,8 @@ def test_an_output_root_that_cannot_be_written_is_a_typed_error(workdir):
 
 @pytest.mark.parametrize("options,field", [
     ({"load": [float("inf"), 0.0]}, "--load"),
-    ({"tool_mass": float("inf")}, "--tool-mass"),
-    ({"tool_mass": -1.0}, "--tool-mass"),
+    ({"payload": float("inf")}, "--payload"),
+    ({"payload": -1.0}, "--payload"),
     ({"grid": 5000}, "--grid"),
     ({"points": [[float("nan"), 0.3]]}, "--point"),
     ({"points": "abc"}, "--point"),

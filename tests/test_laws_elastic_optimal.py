@@ -116,8 +116,8 @@ def test_path_model_static_equilibrium_is_the_full_models():
     mech = build_mechanism(robot)
     X = path.evaluate(np.array([0.0, path.length]))[0]
     rig = rigid_motion(robot, np.array([0.0, 1.0]), X, np.zeros_like(X), np.zeros_like(X))
-    qe, _ = idm.static_equilibrium(mech, rig["q_a"], rig["q_p"], tool_mass=case.payload, gravity=case.gravity)
-    M = reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], np.zeros((2, 2)), tool_mass=case.payload,
+    qe, _ = idm.static_equilibrium(mech, rig["q_a"], rig["q_p"], payload=case.payload, gravity=case.gravity)
+    M = reduced_dynamics(mech, rig["q_a"], None, rig["q_p"], np.zeros((2, 2)), payload=case.payload,
                          gravity=case.gravity).M[:, 2:, 2:]
     P = model.basis
     for i in range(2):   # the modal coordinates of the full deflection, eta = (P^T M P)^-1 P^T M q_e

@@ -80,7 +80,7 @@ def test_dependent_jacobians_give_passive_rates():
     np.testing.assert_allclose((p1 - p0) / (2 * h), pred, atol=1e-7)
 
 
-def _kinetic_energy_direct(qa, qe, qp, qd, tool_mass):
+def _kinetic_energy_direct(qa, qe, qp, qd, payload):
     """1/2 sum_j m_j int |r_dot|^2 dxi from point positions (finite-difference velocities)."""
     x, w = np.polynomial.legendre.leggauss(40)
     x, w = 0.5 * (x + 1), 0.5 * w
@@ -112,13 +112,13 @@ def _kinetic_energy_direct(qa, qe, qp, qd, tool_mass):
     for m, a_, b_ in zip(masses, pp, pm):
         v = (a_ - b_) / (2 * h)
         E += 0.5 * m * np.sum(w * np.sum(v**2, axis=1))
-    E += 0.5 * tool_mass * np.sum(((Xp - Xm) / (2 * h)) ** 2)
+    E += 0.5 * payload * np.sum(((Xp - Xm) / (2 * h)) ** 2)
     return E
 
 
 def test_inertia_matrix_gives_the_kinetic_energy_of_the_links():
     qa, qe, qp = _deformed(3, scale=5e-3)
-    M = ma.inertia_matrix(MECH, qa, qe, qp, tool_mass=0.7)
+    M = ma.inertia_matrix(MECH, qa, qe, qp, payload=0.7)
     assert M.shape == (3, 22, 22)
     for k in range(3):
         qd = RNG.standard_normal(22)
@@ -128,13 +128,13 @@ def test_inertia_matrix_gives_the_kinetic_energy_of_the_links():
 
 def test_frequency_mass_matrix_equals_eq_2_104():
     qa, qe, qp = _deformed()
-    M = ma.inertia_matrix(MECH, qa, qe, qp, tool_mass=2.0)
+    M = ma.inertia_matrix(MECH, qa, qe, qp, payload=2.0)
     _, Je = mm.dependent_jacobians(MECH, qa, qe, qp)
     e, p = MECH.e_slice, MECH.p_slice
     Mee, Mep, Mpe, Mpp = M[:, e, e], M[:, e, p], M[:, p, e], M[:, p, p]
     JeT = np.swapaxes(Je, 1, 2)
     ref = Mee + JeT @ Mpe + Mep @ Je + JeT @ Mpp @ Je  # eq. 2.104
-    np.testing.assert_allclose(ma.frequency_mass_matrix(MECH, qa, qe, qp, tool_mass=2.0), ref, atol=1e-13)
+    np.testing.assert_allclose(ma.frequency_mass_matrix(MECH, qa, qe, qp, payload=2.0), ref, atol=1e-13)
 
 
 def test_inertia_gradient_matches_finite_differences():
@@ -154,7 +154,7 @@ def test_inertia_gradient_matches_finite_differences():
 def test_gravity_forces_are_minus_the_potential_gradient():
     qa, qe, qp = _deformed(2, scale=3e-3)
     g = np.array([0.3, 9.81])
-    Q = ma.gravity_forces(MECH, qa, qe, qp, g, tool_mass=1.5)
+    Q = ma.gravity_forces(MECH, qa, qe, qp, g, payload=1.5)
     # V_g = -sum m g.(r_A + R c) - m_tool g.X, r_A of the proximal links fixed
     def V(q):
         qa_, qe_, qp_ = q[:, :2], q[:, 2:14], q[:, 14:]
@@ -218,6 +218,6 @@ def test_bad_inputs():
     with pytest.raises(InputError):
         ma.inertia_matrix(MECH, qa, None, qp[:1])
     with pytest.raises(InputError):
-        ma.inertia_matrix(MECH, qa, None, qp, tool_mass=-1.0)
+        ma.inertia_matrix(MECH, qa, None, qp, payload=-1.0)
     with pytest.raises(ReachError):
         mm.rigid_configuration(ROBOT, [[2.0, 0.0]])

@@ -60,9 +60,9 @@ def test_linear_deflection_is_reciprocal_and_close():
 def test_static_deflection_with_gravity_adds_the_weight():
     X = np.array([0.1, 0.35])
     g = np.array([0.0, 9.81])
-    d0, _ = modal.static_deflection(ROBOT, X, [0.0, 0.0], tool_mass=2.0, gravity=g, linear=True)
+    d0, _ = modal.static_deflection(ROBOT, X, [0.0, 0.0], payload=2.0, gravity=g, linear=True)
     d1, _ = modal.static_deflection(ROBOT, X, 2.0 * g, linear=True)
-    d2, _ = modal.static_deflection(ROBOT, X, [0.0, 0.0], tool_mass=0.0, gravity=g, linear=True)
+    d2, _ = modal.static_deflection(ROBOT, X, [0.0, 0.0], payload=0.0, gravity=g, linear=True)
     np.testing.assert_allclose(d0, d1 + d2, rtol=1e-12)
     assert d2[1] > 0  # the links' own weight pulls the effector along +y
 
@@ -80,14 +80,14 @@ def _thesis_path(n=121):
 
 def test_frequency_bands_along_the_cycle_with_100_g():
     # section 4.1.1: 126 +/- 2 Hz with a 100 g tool (f3 1912 +/- ...)
-    f = modal.frequencies(ROBOT, _thesis_path(), tool_mass=0.1, n=3)
+    f = modal.frequencies(ROBOT, _thesis_path(), payload=0.1, n=3)
     assert np.all(np.abs(f[:, 0] - 126.0) <= 3.0), (f[:, 0].min(), f[:, 0].max())
     assert np.all(np.abs(f[:, 2] - 1912.0) <= 10.0), (f[:, 2].min(), f[:, 2].max())
 
 
 def test_frequency_bands_along_the_cycle_with_6_kg():
     # section 4.2.1: 58 +/- 1, 80 +/- 6, 1823 +/- 13 Hz with 6 kg
-    f = modal.frequencies(ROBOT, _thesis_path(), tool_mass=6.0, n=3)
+    f = modal.frequencies(ROBOT, _thesis_path(), payload=6.0, n=3)
     assert np.all(np.abs(f[:, 0] - 58.0) <= 2.0), (f[:, 0].min(), f[:, 0].max())
     assert np.all(np.abs(f[:, 1] - 80.0) <= 8.0), (f[:, 1].min(), f[:, 1].max())
     assert np.all(np.abs(f[:, 2] - 1823.0) <= 20.0), (f[:, 2].min(), f[:, 2].max())
@@ -124,8 +124,8 @@ def test_tool_mass_medians_figure_2_13():
 
 def test_batched_eigensolver_matches_scipy_per_point():
     X = np.array([[0.5, 0.1], [0.0, 0.6], [-0.25, 0.33]])
-    res = modal.mode_shapes(ROBOT, X, tool_mass=1.0)
-    Mf, K = modal.modal_matrices(ROBOT, X, tool_mass=1.0)
+    res = modal.mode_shapes(ROBOT, X, payload=1.0)
+    Mf, K = modal.modal_matrices(ROBOT, X, payload=1.0)
     for k in range(len(X)):
         w2, U = scipy.linalg.eigh(K, Mf[k])
         np.testing.assert_allclose(res.frequencies[k], np.sqrt(w2) / (2 * np.pi), rtol=1e-9)

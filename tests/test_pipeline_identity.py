@@ -33,12 +33,12 @@ def test_identity_covers_each_result_changing_option():
     assert len(sim) == 4
     names = {pipeline.view_name("simulate", case, o) for o in ({}, {"nonlinear": True}, {"direct": True})}
     assert names == {"simulate.h5", "simulate-nonlinear.h5", "simulate-direct.h5"}
-    modal = [{}, {"points": [[0.35, 0.3]]}, {"grid": 20}, {"grid": 21}, {"tool_mass": 1.0},
+    modal = [{}, {"points": [[0.35, 0.3]]}, {"grid": 20}, {"grid": 21}, {"payload": 1.0},
              {"load": [100.0, 0.0]}, {"along": True}]
     assert len({pipeline.identity("modal", case, o) for o in modal}) == len(modal)
     assert len({pipeline.view_name("modal", case, o) for o in modal}) == len(modal)
     # the defaults spelled out are the defaults: same identity, same file
-    assert pipeline.identity("modal", case, {"points": [case.path.pick], "tool_mass": case.payload}) == \
+    assert pipeline.identity("modal", case, {"points": [case.path.pick], "payload": case.payload}) == \
         pipeline.identity("modal", case, {})
     assert pipeline.identity("workspace", case, {"grid": 201}) == pipeline.identity("workspace", case, {})
     # a key a stage does not read leaves its identity alone; one it reads changes it
@@ -60,7 +60,7 @@ def test_identity_covers_each_result_changing_option():
 
 def test_modal_options_keep_their_own_artefacts(workdir, runner):
     outs = {}
-    for opts in ([], ["--point", "0.35,0.3"], ["--tool-mass", "1"], ["--load", "100,0"], ["--grid", "12"]):
+    for opts in ([], ["--point", "0.35,0.3"], ["--payload", "1"], ["--load", "100,0"], ["--grid", "12"]):
         res = run(runner, "modal", SET1, *opts, "--json")
         assert res.exit_code == 0, res.stderr
         outs[" ".join(opts)] = json.loads(res.stdout)
@@ -69,11 +69,11 @@ def test_modal_options_keep_their_own_artefacts(workdir, runner):
     ids = {_attrs(f)["input_hash"] for f in files}
     assert len(ids) == 5
     # every option is in the JSON: tool mass, points, load, mode
-    assert outs["--tool-mass 1"]["tool_mass_kg"] == 1.0 and outs[""]["tool_mass_kg"] == 0.1
+    assert outs["--payload 1"]["payload_kg"] == 1.0 and outs[""]["payload_kg"] == 0.1
     assert outs["--point 0.35,0.3"]["points"] == [[0.35, 0.3]]
     assert outs["--load 100,0"]["load_n"] == [100.0, 0.0] and outs["--grid 12"]["mode"] == "grid"
     # the heavier tool lowers the first frequency (a heavier end mass, the same stiffness)
-    assert outs["--tool-mass 1"]["frequencies_hz"][0][0] < outs[""]["frequencies_hz"][0][0]
+    assert outs["--payload 1"]["frequencies_hz"][0][0] < outs[""]["frequencies_hz"][0][0]
 
 
 @pytest.mark.slow
@@ -153,7 +153,7 @@ def test_views_are_restamped_for_another_case_with_the_same_inputs(workdir, runn
 def test_collect_names_the_keys_and_options_that_differ_in_a_stable_order(workdir, runner):
     for d in (0.04, 0.03, 0.035):  # 0.035 is set 1's own value: the base folder
         assert run(runner, "modal", SET1, "--set", f"robot.proximal.diameter={d}").exit_code == 0
-    assert run(runner, "modal", SET1, "--tool-mass", "1").exit_code == 0
+    assert run(runner, "modal", SET1, "--payload", "1").exit_code == 0
     res = run(runner, "collect", "outputs", "--stage", "modal", "--csv", "modal.csv")
     assert res.exit_code == 0, res.stderr
     import csv
@@ -161,9 +161,9 @@ def test_collect_names_the_keys_and_options_that_differ_in_a_stable_order(workdi
     rows = list(csv.DictReader(open("modal.csv")))
     cols = list(rows[0])
     assert cols[:4] == ["artefact", "stage", "name", "robot.proximal.diameter"]
-    assert "option.tool_mass" in cols and "option.mode" in cols and "payload" not in cols
+    assert "option.payload" in cols and "option.mode" in cols and "payload" not in cols
     # by name, then by the differing key, then by the options
-    got = [(r["robot.proximal.diameter"], r["option.tool_mass"]) for r in rows]
+    got = [(r["robot.proximal.diameter"], r["option.payload"]) for r in rows]
     assert got == [("0.03", "0.1"), ("0.035", "0.1"), ("0.035", "1.0"), ("0.04", "0.1")]
     # a stiffer proximal link raises the first frequency; a heavier tool lowers it
     f1 = [float(r["frequencies_hz_0_0"]) for r in rows]

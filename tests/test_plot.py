@@ -57,7 +57,7 @@ def arts(tmp_path_factory):
         _cli(runner, "path", CH3, "--set", "path.blend.type=clothoid", "--set", "path.blend.e=0.044",
              "-o", "path_clothoid_ext.h5")
         for m in (0, 10):
-            _cli(runner, "modal", CH3, "--grid", "25", "--tool-mass", m, "-o", f"grid_m{m}.h5")
+            _cli(runner, "modal", CH3, "--grid", "25", "--payload", m, "-o", f"grid_m{m}.h5")
         for blend in ("lame", "clothoid"):
             _cli(runner, "modal", SET1, *FAST, "--set", f"path.blend.type={blend}", "--along",
                  "-o", f"along_{blend}.h5")
@@ -173,7 +173,7 @@ def test_fig_joint_space_and_spectra(arts, tmp_path):
 
 
 def test_fig_frequency_maps_and_tool_mass(arts, tmp_path):
-    from adeptsim.plot import fig_frequency_map, fig_tool_mass
+    from adeptsim.plot import fig_frequency_map, fig_payload
 
     for mode, fid in ((0, "2.10"), (2, "2.12")):
         out = fig_frequency_map(arts["grid"][0], tmp_path / f"map{mode}.png", mode=mode)
@@ -184,8 +184,8 @@ def test_fig_frequency_maps_and_tool_mass(arts, tmp_path):
         assert len(cbars) == 1 and "[Hz]" in cbars[0].get_ylabel()
         assert fig.axes[0].get_aspect() == 1.0
     grids = [arts["grid"][10], arts["grid"][0]]  # sorted by tool mass inside
-    _check_png(fig_tool_mass(grids, tmp_path / "f213.png"))
-    fig = fig_tool_mass.draw(grids)
+    _check_png(fig_payload(grids, tmp_path / "f213.png"))
+    fig = fig_payload.draw(grids)
     _check_figure(fig, "2.13")
     assert "0 kg" in fig.axes[0].get_title()
 

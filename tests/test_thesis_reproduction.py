@@ -161,7 +161,7 @@ def test_elastic_spectrum_is_dominated_by_the_first_two_modes(sims):
     for name, runs in sims.items():
         for r in runs:
             case = Case.model_validate(r["case"])
-            f_modes = modal.frequencies(case.robot.to_core(), np.array(case.path.pick), tool_mass=case.payload)[:3]
+            f_modes = modal.frequencies(case.robot.to_core(), np.array(case.path.pick), payload=case.payload)[:3]
             f, P = r["spec"]
 
             def band(fc):

@@ -202,7 +202,7 @@ def modal_cmd(
     output: OutOpt = None,
     as_json: JsonOpt = False,
     point: Annotated[Optional[list[str]], typer.Option("--point", metavar="X,Y", help="end-effector point X,Y [m]; repeatable (default: the pick point)")] = None,
-    tool_mass: Annotated[Optional[float], typer.Option("--tool-mass", metavar="KG", help="lumped tool mass [kg] (default: the case payload)")] = None,
+    payload: Annotated[Optional[float], typer.Option("--payload", "--tool-mass", metavar="KG", help="lumped payload at the end effector [kg] (default: the case payload; --tool-mass: its old name)")] = None,
     load: Annotated[Optional[str], typer.Option("--load", metavar="FX,FY", help="static end-effector load FX,FY [N]: also print the deflection")] = None,
     grid: Annotated[Optional[int], typer.Option("--grid", min=2, max=1000, metavar="N", help="map the first three frequencies on an N x N workspace grid")] = None,
     along: Annotated[bool, typer.Option("--along", help="map the frequencies along the trajectory of the ik artefact")] = False,
@@ -213,13 +213,13 @@ def modal_cmd(
     with user_errors(case):
         if sum([bool(point), grid is not None, along]) > 1:
             raise InputError("--point/--grid/--along", "give at most one of --point, --grid and --along")
-        if tool_mass is not None and not 0 <= tool_mass <= 1000:  # the range of the case's payload
-            raise InputError("--tool-mass", f"must be >= 0 kg and <= 1000 kg, got {tool_mass:g}")
+        if payload is not None and not 0 <= payload <= 1000:  # the range of the case's payload
+            raise InputError("--payload", f"must be >= 0 kg and <= 1000 kg, got {payload:g}")
         if load is not None and (grid is not None or along):
             raise InputError("--load", "applies to --point only")
         points = [_pair(p, "--point") for p in point] if point else None
         F = _pair(load, "--load") if load else None
-    options = dict(points=points, tool_mass=tool_mass, load=F, grid=grid, along=along)
+    options = dict(points=points, payload=payload, load=F, grid=grid, along=along)
     if frequencies is not None:
         options["n_modes"] = frequencies
     run_stage_cli("modal", case, set_, output, as_json, {"ik": ik}, **options)

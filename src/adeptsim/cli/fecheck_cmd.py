@@ -19,7 +19,7 @@ from . import CaseArg, JsonOpt, OutOpt, SetOpt, app, fail, log, run_stage_cli, u
 def frequency_table(result: dict) -> str:
     """The ``--point`` result as aligned text: mode, FE and AMM frequency and label, AMM/FE - 1."""
     lines = [f"FE: {result['n_elements']} ANCF elements per link; AMM: {result['distal_bending_modes']} distal "
-             f"bending modes; tool mass {result['tool_mass_kg']:g} kg"]
+             f"bending modes; tool mass {result['payload_kg']:g} kg"]
     for row in result["points"]:
         x, y = row["point"]
         lines.append(f"point ({x:g}, {y:g}) m")
@@ -42,7 +42,7 @@ def fecheck_cmd(
     point: Annotated[Optional[list[str]], typer.Option("--point", metavar="X,Y", help="end-effector point X,Y [m]: FE and AMM frequencies there; repeatable (default: replay the simulate artefact)")] = None,
     elements: Annotated[int, typer.Option("--elements", min=1, max=64, metavar="N", help="ANCF elements per link")] = 8,
     dt: Annotated[Optional[float], typer.Option("--dt", metavar="S", help="FE time step [s] for the replay (default: the simulate artefact's)")] = None,
-    tool_mass: Annotated[Optional[float], typer.Option("--tool-mass", metavar="KG", help="with --point: lumped tool mass [kg] (default: the case payload)")] = None,
+    payload: Annotated[Optional[float], typer.Option("--payload", "--tool-mass", metavar="KG", help="with --point: lumped payload [kg] (default: the case payload; --tool-mass: its old name)")] = None,
     simulate: Annotated[Optional[Path], typer.Option("--simulate", metavar="FILE", help="replay this simulate artefact (checked against the case)")] = None,
     nonlinear: Annotated[bool, typer.Option("--nonlinear", help="replay: compare with the nonlinear AMM (simulate --nonlinear) instead of the default linearised one")] = False,
 ) -> None:
@@ -60,21 +60,21 @@ def fecheck_cmd(
             raise InputError("--dt", "applies to the replay (without --point)")
         if point and nonlinear:
             raise InputError("--nonlinear", "applies to the replay (without --point)")
-        if tool_mass is not None and not point:
-            raise InputError("--tool-mass", "applies with --point only (the replay uses the case payload)")
+        if payload is not None and not point:
+            raise InputError("--payload", "applies with --point only (the replay uses the case payload)")
         if dt is not None and not dt > 0:
             raise InputError("--dt", f"must be > 0 s, got {dt:g}")
         points = [_pair(p, "--point") for p in point] if point else None
     if points is not None:
         if as_json:
             run_stage_cli("fecheck", case, set_, output, as_json, points=points, n_elements=elements,
-                          tool_mass=tool_mass)
+                          payload=payload)
             return
         from ..store import run_for_cli
 
         with user_errors(case):
             art = run_for_cli("fecheck", case, set_ or [], output, None, log=log, points=points,
-                              n_elements=elements, tool_mass=tool_mass)
+                              n_elements=elements, payload=payload)
         typer.echo(f"wrote {art.path}")
         typer.echo(frequency_table(art.json))
         return

@@ -21,17 +21,17 @@ __all__ = ["FEEDFORWARD", "feedforward_torques", "rigid_torques"]
 FEEDFORWARD = ("none", "rigid", "elastic")
 
 
-def rigid_torques(mech, q_a, qd_a, qdd_a, q_p, *, tool_mass: float, gravity) -> np.ndarray:
+def rigid_torques(mech, q_a, qd_a, qdd_a, q_p, *, payload: float, gravity) -> np.ndarray:
     """``M*_aa qdd_a + H*_a`` ``(n, 2)`` [N m] of the undeformed mechanism along ``q_a, qd_a,
     qdd_a (n, 2)`` with its rigid passive coordinates ``q_p (n, 8)`` (eqs. 2.44-2.45)."""
     new, idx = distinct_runs(q_a, qd_a, qdd_a)
-    red = reduced_dynamics(mech, q_a[new], None, q_p[new], qd_a[new], tool_mass=tool_mass, gravity=gravity,
+    red = reduced_dynamics(mech, q_a[new], None, q_p[new], qd_a[new], payload=payload, gravity=gravity,
                            closure_terms=False)
     tau = np.einsum("nij,nj->ni", red.M[:, :2, :2], qdd_a[new]) + red.H[:, :2]
     return tau[idx]
 
 
-def feedforward_torques(kind, mech, reference, *, tool_mass: float, gravity) -> np.ndarray:
+def feedforward_torques(kind, mech, reference, *, payload: float, gravity) -> np.ndarray:
     """The feedforward ``kind`` (:data:`FEEDFORWARD`, or an array ``(n, 2)`` [N m] on the nodes)
     for the perfect-controller run ``reference`` (:class:`~adeptsim.dynamics.simulate.SimulationResult`)."""
     n = reference.t.size
@@ -48,6 +48,6 @@ def feedforward_torques(kind, mech, reference, *, tool_mass: float, gravity) -> 
         from adeptsim.dynamics.closure import rigid_passive
 
         qp = rigid_passive(mech.robot, reference.q_a)
-        return rigid_torques(mech, reference.q_a, reference.qd_a, reference.qdd_a, qp, tool_mass=tool_mass,
+        return rigid_torques(mech, reference.q_a, reference.qd_a, reference.qdd_a, qp, payload=payload,
                              gravity=gravity)
     raise InputError("feedforward", f"feedforward = {kind!r}; allowed: {', '.join(FEEDFORWARD)} or a torque series")

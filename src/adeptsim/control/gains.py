@@ -31,7 +31,7 @@ from adeptsim.model import mechanism as mm
 __all__ = ["joint_inertia", "pole_gains"]
 
 
-def joint_inertia(robot, q_a, *, tool_mass: float, q_p=None) -> np.ndarray:
+def joint_inertia(robot, q_a, *, payload: float, q_p=None) -> np.ndarray:
     """Rigid reduced mass ``M*_aa`` ``(n, 2, 2)`` [kg m^2] at the actuated angles ``q_a (n, 2)``
     [rad] (eq. 2.44, undeformed mechanism; ``q_p`` its passive coordinates, default the rigid
     loop closure)."""
@@ -40,7 +40,7 @@ def joint_inertia(robot, q_a, *, tool_mass: float, q_p=None) -> np.ndarray:
         raise InputError("q_a", f"expected finite actuated angles (n, 2) [rad], got shape {qa.shape}")
     mech = mm.build_mechanism(robot)
     qp = rigid_passive(robot, qa) if q_p is None else np.asarray(q_p, dtype=float)
-    red = reduced_dynamics(mech, qa, None, qp, np.zeros_like(qa), tool_mass=tool_mass, closure_terms=False)
+    red = reduced_dynamics(mech, qa, None, qp, np.zeros_like(qa), payload=payload, closure_terms=False)
     return red.M[:, :2, :2].copy()
 
 

@@ -97,7 +97,7 @@ def plant(robot, q_a, *, payload: float, gravity=(0.0, 9.81), damping_ratio: flo
     mech = mm.build_mechanism(robot)
     ne = mech.n_e
     qp = rigid_passive(robot, qa)
-    red = reduced_dynamics(mech, qa, None, qp, np.zeros((1, 2)), tool_mass=m, gravity=g)
+    red = reduced_dynamics(mech, qa, None, qp, np.zeros((1, 2)), payload=m, gravity=g)
     M = red.M[0].copy()
     jr = np.zeros(2) if rotor_inertia is None else np.asarray(rotor_inertia, dtype=float).reshape(2)
     M[:2, :2] += np.diag(jr)
@@ -111,14 +111,14 @@ def plant(robot, q_a, *, payload: float, gravity=(0.0, 9.81), damping_ratio: flo
             d[:, k] = (step, -step)
             qs = qa + d
             rs = reduced_dynamics(mech, qs, None, rigid_passive(robot, qs, np.repeat(qp, 2, axis=0)), np.zeros((2, 2)),
-                                  tool_mass=m, gravity=g, closure_terms=False)
+                                  payload=m, gravity=g, closure_terms=False)
             Kf[:, k] += (rs.H[0] - rs.H[1]) / (2 * step)
     Cd = (idm.modal_damping(mech, red.M[0, 2:, 2:], damping_ratio) if damping is None
           else np.asarray(damping, dtype=float))
     Cf = np.zeros_like(M)
     Cf[2:, 2:] = Cd
     # the elastic coordinates in the modes of the modal model (locked actuators, eq. 2.98)
-    ms = modal.mode_shapes(robot, X, tool_mass=m, n=n_modes)
+    ms = modal.mode_shapes(robot, X, payload=m, n=n_modes)
     Phi = np.asarray(ms.shapes)                    # (n_e, k), Phi^T M_freq Phi = I
     k = Phi.shape[1]
     T = np.zeros((2 + ne, 2 + k))
@@ -231,7 +231,7 @@ def analyse(robot, q_a, controller: Controller, loop: ServoLoop, *, payload: flo
     T = loop.period
     if gains is None:
         design = P.q_a if controller.pose is None else np.asarray(controller.pose, dtype=float).reshape(2)
-        inertia = joint_inertia(robot, design[None, :], tool_mass=payload) + np.diag(loop.rotor)[None]
+        inertia = joint_inertia(robot, design[None, :], payload=payload) + np.diag(loop.rotor)[None]
         G = controller.gains(inertia)[0]
     else:
         G = np.asarray(gains, dtype=float).reshape(3, 2, 2)

@@ -92,12 +92,12 @@ class TrackResult:
     info: dict = field(default_factory=dict)
 
 
-def holding_torque(mech, q_a, *, tool_mass: float, gravity) -> np.ndarray:
+def holding_torque(mech, q_a, *, payload: float, gravity) -> np.ndarray:
     """Static torque ``H*_a`` ``(2,)`` [N m] that holds the robot at rest at ``q_a (2,)`` (eq. 2.46
     with ``qd = qdd = 0``: gravity; the deflection does not enter the actuated rows of the
     linearised model)."""
     qa = np.asarray(q_a, dtype=float).reshape(1, 2)
-    red = reduced_dynamics(mech, qa, None, rigid_passive(mech.robot, qa), np.zeros((1, 2)), tool_mass=tool_mass,
+    red = reduced_dynamics(mech, qa, None, rigid_passive(mech.robot, qa), np.zeros((1, 2)), payload=payload,
                            gravity=gravity, closure_terms=False)
     return red.H[0, :2].copy()
 
@@ -177,15 +177,15 @@ def track(
     t = ref.t
     q_ref, qd_ref = ref.q_a, ref.qd_a
     jr = loop.rotor
-    ff = feedforward_torques(feedforward, mech, ref, tool_mass=m, gravity=g)
+    ff = feedforward_torques(feedforward, mech, ref, payload=m, gravity=g)
     if isinstance(feedforward, str) and feedforward != "none":
         ff = ff + ref.qdd_a * jr[None, :]          # the rotors follow the plan too
     along = controller.schedule == "path" and not controller.computed_torque and controller.bandwidth_hz is not None
     qp_ref = rigid_passive(robot, q_ref if along else q_ref[:1])
     if controller.pose is not None and not along:
-        inertia = joint_inertia(robot, np.asarray(controller.pose, dtype=float).reshape(1, 2), tool_mass=m)
+        inertia = joint_inertia(robot, np.asarray(controller.pose, dtype=float).reshape(1, 2), payload=m)
     else:
-        inertia = joint_inertia(robot, q_ref if along else q_ref[:1], tool_mass=m, q_p=qp_ref)
+        inertia = joint_inertia(robot, q_ref if along else q_ref[:1], payload=m, q_p=qp_ref)
     inertia = inertia + np.diag(jr)[None]
     if inertia.shape[0] == 1:
         inertia = np.broadcast_to(inertia, (t.size, 2, 2))
@@ -194,17 +194,17 @@ def track(
     integ = np.zeros(2)
     ki0 = gains[0, 2]
     if np.any(ki0):
-        hold = holding_torque(mech, q_ref[0], tool_mass=m, gravity=g)
-        m0 = joint_inertia(robot, q_ref[:1], tool_mass=m)[0] + np.diag(jr)
+        hold = holding_torque(mech, q_ref[0], payload=m, gravity=g)
+        m0 = joint_inertia(robot, q_ref[:1], payload=m)[0] + np.diag(jr)
         ki_eff = m0 @ ki0 if controller.computed_torque else ki0
         integ = np.linalg.solve(ki_eff, hold - ff[0])
     sv = servo(loop, t, q_ref, qd_ref, gains, computed_torque=controller.computed_torque, integrator=integ)
     C = None
     z = float(damping_ratio)
     if z > 0:
-        rest = reduced_dynamics(mech, q_ref[:1], None, qp_ref[:1], np.zeros((1, 2)), tool_mass=m, gravity=g)
+        rest = reduced_dynamics(mech, q_ref[:1], None, qp_ref[:1], np.zeros((1, 2)), payload=m, gravity=g)
         C = idm.modal_damping(mech, rest.M[0, 2:, 2:], z)
-    st = step_direct(mech, t, ff, (ref.q_a[0], ref.qd_a[0], ref.q_e[0], ref.qd_e[0]), tool_mass=m, gravity=g,
+    st = step_direct(mech, t, ff, (ref.q_a[0], ref.qd_a[0], ref.q_e[0], ref.qd_e[0]), payload=m, gravity=g,
                      damping=C, servo=sv, max_torque=loop.max_torque, rotor_inertia=jr, tol=tol, max_error=max_error,
                      max_deflection=max_deflection)
     status = st.status
@@ -272,19 +272,19 @@ def pose_step_response(
     n = (n_s - 1) * sub + 1
     t = np.arange(n) * (Ts / sub)
     qp0 = rigid_passive(robot, q0[None, :])
-    qe0, _ = idm.static_equilibrium(mech, q0[None, :], qp0, tool_mass=m, gravity=g)
+    qe0, _ = idm.static_equilibrium(mech, q0[None, :], qp0, payload=m, gravity=g)
     jr = loop.rotor
-    inertia = joint_inertia(robot, q0[None, :], tool_mass=m) + np.diag(jr)[None]
+    inertia = joint_inertia(robot, q0[None, :], payload=m) + np.diag(jr)[None]
     gains = controller.gains(np.broadcast_to(inertia, (n, 2, 2)))
     q_ref = np.tile(q0, (n, 1))
     q_ref[int(start) * sub:, motor] += float(amplitude)
     sv = servo(loop, t, q_ref, np.zeros((n, 2)), gains, computed_torque=controller.computed_torque)
-    hold = holding_torque(mech, q0, tool_mass=m, gravity=g)
+    hold = holding_torque(mech, q0, payload=m, gravity=g)
     C = None
     if float(damping_ratio) > 0:
-        rest = reduced_dynamics(mech, q0[None, :], None, qp0, np.zeros((1, 2)), tool_mass=m, gravity=g)
+        rest = reduced_dynamics(mech, q0[None, :], None, qp0, np.zeros((1, 2)), payload=m, gravity=g)
         C = idm.modal_damping(mech, rest.M[0, 2:, 2:], float(damping_ratio))
-    st = step_direct(mech, t, np.tile(hold, (n, 1)), (q0, np.zeros(2), qe0[0], np.zeros(mech.n_e)), tool_mass=m,
+    st = step_direct(mech, t, np.tile(hold, (n, 1)), (q0, np.zeros(2), qe0[0], np.zeros(mech.n_e)), payload=m,
                      gravity=g, damping=C, servo=sv, rotor_inertia=jr, max_error=1e3 * abs(amplitude) + 1e-9)
     if not st.complete:
         raise ClosureError(f"the closed loop at the pose diverged at t = {st.t[-1]:.4g} s ({st.status})",

@@ -97,11 +97,11 @@ def _link_table(mech: Mechanism) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(li, dtype=np.int64), np.ascontiguousarray(np.concatenate(ld))
 
 
-def _rigid_reduced_c(mech, qa, qp, qda, tool_mass, gravity, singular_tol, closure_terms=True) -> ReducedTerms:
+def _rigid_reduced_c(mech, qa, qp, qda, payload, gravity, singular_tol, closure_terms=True) -> ReducedTerms:
     n, ni = qa.shape[0], N_A + mech.n_e
     li, ld = _link_table(mech)
     g = (0.0, 0.0) if gravity is None else tuple(float(x) for x in np.asarray(gravity, dtype=float))
-    par = np.array([mech.robot.base_offset, tool_mass, g[0], g[1], singular_tol, float(gravity is not None)])
+    par = np.array([mech.robot.base_offset, payload, g[0], g[1], singular_tol, float(gravity is not None)])
     M, H = np.empty((n, ni, ni)), np.empty((n, ni))
     if closure_terms:
         J, gamma, qd_p = np.empty((n, 8, ni)), np.empty((n, 8)), np.empty((n, 8))
@@ -148,10 +148,10 @@ class _Config:
     M: np.ndarray          # M* (n, n_i, n_i)
     Hg: np.ndarray         # -T^T Q_g (n, n_i)
     links: tuple           # per link: (proximal, cols/e_idx, p0, Mj, dMj, c, s, PR)
-    tool_mass: float
+    payload: float
 
 
-def _gravity(mech, q_a, q_e, q_p, J, gravity, tool_mass) -> np.ndarray:
+def _gravity(mech, q_a, q_e, q_p, J, gravity, payload) -> np.ndarray:
     """``-T^T Q_g`` ``(n, n_i)``: the gravity part of ``H*`` (eqs. 2.30-2.33 reduced with eq.
     2.44's ``T``), from the per-link terms of :func:`adeptsim.model.assembly.gravity_forces`
     (``Q = -dV_g/dq``, ``V_g = -sum_j m_j g.(r_A,j + R_j c_j(q_e)) - m_tool g.X``) written with
@@ -173,8 +173,8 @@ def _gravity(mech, q_a, q_e, q_p, J, gravity, tool_mass) -> np.ndarray:
         Q[:, idx[2]] += m * (g[0] * (-c * cm[:, 1] - sn * cm[:, 0]) + g[1] * (-sn * cm[:, 1] + c * cm[:, 0]))
         gl = np.stack([g[0] * c + g[1] * sn, -g[0] * sn + g[1] * c], axis=1)   # R^T g  (n, 2)
         Q[:, N_A + es.start:N_A + es.stop] += m * (gl @ link.phi_int)
-    Q[:, ni + 6] += tool_mass * g[0]
-    Q[:, ni + 7] += tool_mass * g[1]
+    Q[:, ni + 6] += payload * g[0]
+    Q[:, ni + 7] += payload * g[1]
     return -(Q[:, :ni] + np.einsum("npi,np->ni", J, Q[:, ni:]))
 
 
@@ -186,7 +186,7 @@ def _link_matrices(link, qe_j, rigid):
     return link.mass_matrix(qe_j), (link.mass_matrix_gradient(qe_j) if link.n_e else None)
 
 
-def _configuration(mech, q_a, q_e, q_p, tool_mass, gravity, singular_tol) -> _Config:
+def _configuration(mech, q_a, q_e, q_p, payload, gravity, singular_tol) -> _Config:
     n, ne = q_a.shape[0], mech.n_e
     ni = N_A + ne
     rigid = not np.any(q_e)
@@ -221,12 +221,12 @@ def _configuration(mech, q_a, q_e, q_p, tool_mass, gravity, singular_tol) -> _Co
         Ms[:, e_sl, :] += np.swapaxes(cross, 1, 2)
         Ms[:, e_sl, e_sl] += Mj[..., 3:, 3:]
         links.append((False, e_sl, p0, Mj, dMj, c, sn, PR))
-    if tool_mass:
+    if payload:
         Jx = J[:, 6:8, :]
-        Ms += tool_mass * np.swapaxes(Jx, 1, 2) @ Jx
-    Hg = np.zeros((n, ni)) if gravity is None else _gravity(mech, q_a, q_e, q_p, J, gravity, tool_mass)
+        Ms += payload * np.swapaxes(Jx, 1, 2) @ Jx
+    Hg = np.zeros((n, ni)) if gravity is None else _gravity(mech, q_a, q_e, q_p, J, gravity, payload)
     Ms = 0.5 * (Ms + np.swapaxes(Ms, 1, 2))
-    return _Config(q_a, q_e, q_p, w, J, Ms, Hg, tuple(links), tool_mass)
+    return _Config(q_a, q_e, q_p, w, J, Ms, Hg, tuple(links), payload)
 
 
 def _mv(Mj, x):
@@ -282,27 +282,27 @@ def _velocity_forces(mech, cfg: _Config, qd_i):
         else:
             Hv += np.einsum("nia,nva->nvi", PR, fl[..., :3])
             Hv[..., cols] += fl[..., 3:]
-    if cfg.tool_mass:
+    if cfg.payload:
         Jx = J[:, None, 6:8, :]
-        Hv += cfg.tool_mass * (np.swapaxes(Jx, 2, 3) @ gamma[..., 6:8, None])[..., 0]
+        Hv += cfg.payload * (np.swapaxes(Jx, 2, 3) @ gamma[..., 6:8, None])[..., 0]
     return Hv, qd_p, gamma
 
 
-def _prep(mech, q_a, q_e, q_p, qd_a, qd_e, tool_mass):
+def _prep(mech, q_a, q_e, q_p, qd_a, qd_e, payload):
     qa = _arr(q_a, N_A, "q_a")
     n = qa.shape[0]
     qe = np.zeros((n, mech.n_e)) if q_e is None else _arr(q_e, mech.n_e, "q_e", n)
     qp = _arr(q_p, N_P, "q_p", n)
     qda = _arr(qd_a, N_A, "qd_a", n)
     qde = np.zeros((n, mech.n_e)) if qd_e is None else _arr(qd_e, mech.n_e, "qd_e", n)
-    m = float(tool_mass)
+    m = float(payload)
     if not m >= 0.0:
-        raise InputError("payload", f"must be >= 0 kg, got {tool_mass!r}")
+        raise InputError("payload", f"must be >= 0 kg, got {payload!r}")
     return qa, qe, qp, qda, qde, m
 
 
 def reduced_dynamics(
-    mech: Mechanism, q_a, q_e, q_p, qd_a, qd_e=None, *, tool_mass: float = 0.0, gravity=None,
+    mech: Mechanism, q_a, q_e, q_p, qd_a, qd_e=None, *, payload: float = 0.0, gravity=None,
     singular_tol: float = DEFAULT_SINGULAR_TOL, chunk: int = CHUNK, closure_terms: bool = True,
 ) -> ReducedTerms:
     """``M*`` and ``H*`` of the closed-loop model, eqs. (2.44)-(2.45) (see the module docstring).
@@ -316,7 +316,7 @@ def reduced_dynamics(
         :func:`~adeptsim.model.mechanism.solve_passive` or :func:`~adeptsim.dynamics.closure.rigid_passive`).
     qd_a ``(n, 2)`` [rad/s], qd_e ``(n, n_e)`` [m/s] or ``None`` (zero):
         Independent rates.
-    tool_mass:
+    payload:
         Point mass on the end effector [kg].
     gravity:
         Gravitational acceleration ``(2,)`` [m/s^2] or ``None`` (no gravity).
@@ -327,7 +327,7 @@ def reduced_dynamics(
 
     Raises :class:`ReachError` at a type II singularity (``A`` singular).
     """
-    qa, qe, qp, qda, qde, m = _prep(mech, q_a, q_e, q_p, qd_a, qd_e, tool_mass)
+    qa, qe, qp, qda, qde, m = _prep(mech, q_a, q_e, q_p, qd_a, qd_e, payload)
     if ENGINE == "c" and not np.any(qe) and not np.any(qde):
         return _rigid_reduced_c(mech, qa, qp, qda, m, gravity, singular_tol, closure_terms)
     parts = []

@@ -167,7 +167,7 @@ def direct_dynamics(
         Cd = np.asarray(damping, dtype=float)
     else:
         rest = closed_loop.reduced_dynamics(mech, qa0[None, :], None, closure.rigid_passive(robot, qa0[None, :]),
-                                    np.zeros((1, 2)), tool_mass=m, gravity=g)
+                                    np.zeros((1, 2)), payload=m, gravity=g)
         Cd = idm.modal_damping(mech, rest.M[0, N_A:, N_A:], damping_ratio)
 
     if not nonlinear and _stepping.ENGINE == "c":
@@ -178,10 +178,10 @@ def direct_dynamics(
         qa, qe = x[:, :N_A], x[:, N_A:]
         if nonlinear:
             qp_new = closure.solve_passive(mech, qa, qe, qp_guess)
-            red = closed_loop.reduced_dynamics(mech, qa, qe, qp_new, v[:, :N_A], v[:, N_A:], tool_mass=m, gravity=g)
+            red = closed_loop.reduced_dynamics(mech, qa, qe, qp_new, v[:, :N_A], v[:, N_A:], payload=m, gravity=g)
         else:
             qp_new = closure.solve_passive(mech, qa, np.zeros_like(qe), qp_guess)
-            red = closed_loop.reduced_dynamics(mech, qa, None, qp_new, v[:, :N_A], tool_mass=m, gravity=g)
+            red = closed_loop.reduced_dynamics(mech, qa, None, qp_new, v[:, :N_A], payload=m, gravity=g)
         return red.M, red.H, qp_new
 
     x = np.empty((n, ni))
@@ -243,7 +243,7 @@ def direct_dynamics(
 
 def _compiled(mech, robot, ta, T, state0, m, g, Cd, tol, max_iter, progress) -> DdmResult:
     """The linearised model by the compiled stepping (module docstring)."""
-    st = _stepping.step_direct(mech, ta, T, state0, tool_mass=m, gravity=g, damping=Cd, tol=tol,
+    st = _stepping.step_direct(mech, ta, T, state0, payload=m, gravity=g, damping=Cd, tol=tol,
                                max_iter=max_iter)
     if not st.complete:
         k = min(st.k_last + 1, ta.size - 1)

@@ -66,7 +66,7 @@ NONLINEAR_MAX_ITER = 20
 
 # ----------------------------------------------------------------------------- statics, damping
 def static_equilibrium(
-    mech: Mechanism, q_a, q_p, *, tool_mass: float, gravity, nonlinear: bool = False,
+    mech: Mechanism, q_a, q_p, *, payload: float, gravity, nonlinear: bool = False,
     tol: float = 1e-14, max_iter: int = 30,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Elastic coordinates at rest under gravity with the actuators held, ``K q_e = -H*_e``.
@@ -83,14 +83,14 @@ def static_equilibrium(
     K = np.asarray(mech.stiffness)
     cho = scipy.linalg.cho_factor(K)
     zero = np.zeros_like(qa)
-    red = reduced_dynamics(mech, qa, None, qp, zero, tool_mass=tool_mass, gravity=gravity)
+    red = reduced_dynamics(mech, qa, None, qp, zero, payload=payload, gravity=gravity)
     qe = -scipy.linalg.cho_solve(cho, red.H[:, N_A:].T).T
     if not nonlinear:
         return qe, qp
     qp_d = qp
     for _ in range(max_iter):
         qp_d = mm.solve_passive(mech, qa, qe, qp_d)
-        red = reduced_dynamics(mech, qa, qe, qp_d, zero, tool_mass=tool_mass, gravity=gravity)
+        red = reduced_dynamics(mech, qa, qe, qp_d, zero, payload=payload, gravity=gravity)
         new = -scipy.linalg.cho_solve(cho, red.H[:, N_A:].T).T
         done = np.max(np.abs(new - qe)) <= tol * max(np.max(np.abs(new)), 1e-300)
         qe = new
@@ -136,12 +136,12 @@ def _node_mv(red: ReducedTerms, idx: np.ndarray, x: np.ndarray, rows: slice, c0:
     return (np.einsum("nij,nj->ni", red.M[idx, r0:r1, c0:c0 + x.shape[1]], x) + red.H[idx, r0:r1])
 
 
-def _reduced_unique(mech, qa, qp, qda, tool_mass, gravity) -> tuple[ReducedTerms, np.ndarray]:
+def _reduced_unique(mech, qa, qp, qda, payload, gravity) -> tuple[ReducedTerms, np.ndarray]:
     """:func:`reduced_dynamics` of the rigid motion, evaluated once per run of identical
     configurations (the hold window repeats one configuration at rest).  Returns the terms of
     the distinct configurations and the index ``(n,)`` of each node's configuration."""
     new, idx = distinct_runs(qa, qp, qda)
-    red = reduced_dynamics(mech, qa[new], None, qp[new], qda[new], tool_mass=tool_mass, gravity=gravity,
+    red = reduced_dynamics(mech, qa[new], None, qp[new], qda[new], payload=payload, gravity=gravity,
                            closure_terms=False)
     return red, idx
 
@@ -166,7 +166,7 @@ class IdmResult:
 
 
 def inverse_dynamics(
-    mech: Mechanism, t, q_a, qd_a, qdd_a, q_p, *, tool_mass: float, gravity, q_e0, qd_e0=None,
+    mech: Mechanism, t, q_a, qd_a, qdd_a, q_p, *, payload: float, gravity, q_e0, qd_e0=None,
     damping=None, nonlinear: bool = False, progress=None,
 ) -> IdmResult:
     """Elastic response and torques for prescribed actuated motion, eqs. (2.49)-(2.50).
@@ -183,7 +183,7 @@ def inverse_dynamics(
         Prescribed actuated motion [rad, rad/s, rad/s^2] (rigid inverse kinematics).
     q_p ``(n, 8)``:
         Passive coordinates of the rigid motion (``q_e = 0``).
-    tool_mass, gravity:
+    payload, gravity:
         Payload [kg] and gravitational acceleration ``(2,)`` [m/s^2].
     q_e0, qd_e0 ``(n_e,)``:
         Initial elastic state (``qd_e0`` default 0).
@@ -212,7 +212,7 @@ def inverse_dynamics(
             progress(float(min(max(x, 0.0), 1.0)))
 
     share = 0.3 if not nonlinear else 0.1
-    red, idx = _reduced_unique(mech, qa, qp, qda, tool_mass, gravity)
+    red, idx = _reduced_unique(mech, qa, qp, qda, payload, gravity)
     report(share)
     f0 = -_node_mv(red, idx, qdda, slice(N_A, N_A + ne))       # -(M*_ea qdd_a + H*_e), eq. 2.49
     Mee_u = red.M[:, N_A:, N_A:]                          # read in place by the recurrence
@@ -228,7 +228,7 @@ def inverse_dynamics(
         scale = max(np.max(np.abs(qe)), 1e-300)
         for it in range(1, NONLINEAR_MAX_ITER + 1):
             qp_d = mm.solve_passive(mech, qa, qe, qp_d)
-            rd = reduced_dynamics(mech, qa, qe, qp_d, qda, qde, tool_mass=tool_mass, gravity=gravity)
+            rd = reduced_dynamics(mech, qa, qe, qp_d, qda, qde, payload=payload, gravity=gravity)
             R = (np.einsum("nij,nj->ni", rd.M[:, N_A:, N_A:] - Mee_u[idx], qdde)
                  + np.einsum("nij,nj->ni", rd.M[:, N_A:, :N_A] - M_ea, qdda)
                  + rd.H[:, N_A:] - H_e)
@@ -239,7 +239,7 @@ def inverse_dynamics(
             if change <= NONLINEAR_TOL * scale:
                 break
         qp_out = mm.solve_passive(mech, qa, qe, qp_d)
-        rd = reduced_dynamics(mech, qa, qe, qp_out, qda, qde, tool_mass=tool_mass, gravity=gravity)
+        rd = reduced_dynamics(mech, qa, qe, qp_out, qda, qde, payload=payload, gravity=gravity)
         tau = (np.einsum("nij,nj->ni", rd.M[:, :N_A, :N_A], qdda) + np.einsum("nij,nj->ni", rd.M[:, :N_A, N_A:], qdde)
                + rd.H[:, :N_A])
     else:

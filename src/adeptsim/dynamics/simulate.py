@@ -224,14 +224,14 @@ def simulate_cycle(
     qa, qda, qdda, qp0 = rig["q_a"], rig["qd_a"], rig["qdd_a"], rig["q_p"]
     report(0.05)
     # initial state: static equilibrium at the pick pose, at rest
-    qe_s, _ = idm.static_equilibrium(mech, qa[:1], qp0[:1], tool_mass=m, gravity=g, nonlinear=nonlinear)
+    qe_s, _ = idm.static_equilibrium(mech, qa[:1], qp0[:1], payload=m, gravity=g, nonlinear=nonlinear)
     qe0 = qe_s[0] if initial_q_e is None else np.asarray(initial_q_e, dtype=float).reshape(mech.n_e)
     C = None
     if z > 0:
-        rest = closed_loop.reduced_dynamics(mech, qa[:1], None, qp0[:1], np.zeros((1, 2)), tool_mass=m, gravity=g)
+        rest = closed_loop.reduced_dynamics(mech, qa[:1], None, qp0[:1], np.zeros((1, 2)), payload=m, gravity=g)
         C = idm.modal_damping(mech, rest.M[0, 2:, 2:], z)
     sol = idm.inverse_dynamics(
-        mech, t, qa, qda, qdda, qp0, tool_mass=m, gravity=g, q_e0=qe0, qd_e0=initial_qd_e, damping=C,
+        mech, t, qa, qda, qdda, qp0, payload=m, gravity=g, q_e0=qe0, qd_e0=initial_qd_e, damping=C,
         nonlinear=nonlinear, progress=None if progress is None else (lambda x: report(0.05 + 0.85 * x)),
     )
     try:
@@ -244,7 +244,7 @@ def simulate_cycle(
                            "(the elastic deformation is too large)" if tk is not None else str(exc), t=tk) from None
     # static equilibrium at the place point
     i_end = t.size - 1
-    qe_f, qp_f = idm.static_equilibrium(mech, qa[i_end:], qp0[i_end:], tool_mass=m, gravity=g, nonlinear=nonlinear)
+    qe_f, qp_f = idm.static_equilibrium(mech, qa[i_end:], qp0[i_end:], payload=m, gravity=g, nonlinear=nonlinear)
     rest_a, rest_e = np.zeros((1, N_A)), np.zeros((1, mech.n_e))
     X_static = end_effector.end_effector_motion(mech, qa[i_end:], qe_f, qp_f, rest_a, rest_e, rest_a, rest_e)[0][0]
     report(0.95)

@@ -144,7 +144,7 @@ def _open_servo(n):
 
 
 def step_direct(
-    mech: Mechanism, t, forcing, state0, *, tool_mass: float, gravity, damping=None, servo: Servo | None = None,
+    mech: Mechanism, t, forcing, state0, *, payload: float, gravity, damping=None, servo: Servo | None = None,
     max_torque=None, rotor_inertia=None, tol: float = 1e-9, max_iter: int = 20, max_error: float = np.inf,
     max_deflection: float = np.inf, engine: str | None = None,
 ) -> StepResult:
@@ -161,7 +161,7 @@ def step_direct(
         feedforward of a closed-loop one.
     state0:
         ``(q_a (2,), qd_a (2,), q_e (n_e,), qd_e (n_e,))`` at ``t[0]``.
-    tool_mass, gravity:
+    payload, gravity:
         Payload [kg] and gravitational acceleration ``(2,)`` [m/s^2] or ``None``.
     damping:
         ``(n_e, n_e)`` damping matrix ``C_d`` or ``None``.
@@ -225,7 +225,7 @@ def step_direct(
     its = np.zeros(n, dtype=np.int64)
     if eng == "c":
         li, ld = _link_table(mech)
-        dpar = np.array([mech.robot.base_offset, float(tool_mass), g[0], g[1], DEFAULT_SINGULAR_TOL,
+        dpar = np.array([mech.robot.base_offset, float(payload), g[0], g[1], DEFAULT_SINGULAR_TOL,
                          float(gravity is not None), BETA, GAMMA, float(tol), float(sv.period), res_q, tmax[0], tmax[1],
                          float(max_error), float(max_deflection), _CLOSURE_TOL, *map(float, sv.integrator), jr[0], jr[1]])
         sym = int(_symmetric(K) and _symmetric(C))     # Cholesky (the lower triangle), else LU
@@ -235,7 +235,7 @@ def step_direct(
                                            np.ascontiguousarray(flags, dtype=np.int64), K, C, li, ld, dpar, ipar,
                                            z, QP, TAU, its)
     else:
-        k_last, code = _step_numpy(mech, sv, z, QP, TAU, its, tool_mass=float(tool_mass),
+        k_last, code = _step_numpy(mech, sv, z, QP, TAU, its, payload=float(payload),
                                    gravity=None if gravity is None else np.asarray(g), **args)
     m = k_last + 1
     z = z[:m]
@@ -255,7 +255,7 @@ class _Closure(Exception):
         self.code = code
 
 
-def _terms(mech, qa, qda, qp, tool_mass, gravity, jr):
+def _terms(mech, qa, qda, qp, payload, gravity, jr):
     """``M*``, ``H*`` of the undeformed mechanism at one configuration and its rigid passive
     coordinates (Newton from ``qp``)."""
     from adeptsim.errors import ClosureError, ReachError
@@ -263,7 +263,7 @@ def _terms(mech, qa, qda, qp, tool_mass, gravity, jr):
     try:
         qp = solve_passive(mech, qa[None, :], np.zeros((1, mech.n_e)), qp[None, :], tol=_CLOSURE_TOL,
                            max_iter=_CLOSURE_ITER)
-        red = reduced_dynamics(mech, qa[None, :], None, qp, qda[None, :], tool_mass=tool_mass, gravity=gravity,
+        red = reduced_dynamics(mech, qa[None, :], None, qp, qda[None, :], payload=payload, gravity=gravity,
                                closure_terms=False)
     except ClosureError:
         raise _Closure(2) from None
@@ -306,7 +306,7 @@ class _Ctl:
 
 
 def _step_numpy(mech, sv, z, QP, TAU, its, *, h, F, ref, gains, flags, K, C, tmax, tol, max_iter, emax, qemax,
-                tool_mass, gravity, jr):
+                payload, gravity, jr):
     """The stepping of ``_engine.direct_step`` in numpy, one configuration at a time (reference)."""
     n, ne = F.shape[0], mech.n_e
     ni = N_A + ne
@@ -336,7 +336,7 @@ def _step_numpy(mech, sv, z, QP, TAU, its, *, h, F, ref, gains, flags, K, C, tma
 
     x0, v0 = z[0, :ni].copy(), z[0, ni:2 * ni].copy()
     try:
-        M, H, qp = _terms(mech, x0[:2], v0[:2], QP[0], tool_mass, gravity, jr)
+        M, H, qp = _terms(mech, x0[:2], v0[:2], QP[0], payload, gravity, jr)
     except _Closure as exc:
         return 0, exc.code
     QP[0] = qp
@@ -366,7 +366,7 @@ def _step_numpy(mech, sv, z, QP, TAU, its, *, h, F, ref, gains, flags, K, C, tma
         it = 0
         for it in range(1, max_iter + 1):
             try:
-                M, H, qpw = _terms(mech, xp[:2] + cx * ap[:2], vp[:2] + cv * ap[:2], qpw, tool_mass, gravity, jr)
+                M, H, qpw = _terms(mech, xp[:2] + cx * ap[:2], vp[:2] + cv * ap[:2], qpw, payload, gravity, jr)
             except _Closure as exc:
                 its[k + 1] = it
                 return k_last, exc.code

@@ -46,14 +46,14 @@ def _scatter(M: np.ndarray, Mj: np.ndarray, idx: np.ndarray) -> None:
     M[:, g[:, None], g[None, :]] += Mj[:, keep][:, :, keep]
 
 
-def inertia_matrix(mech: Mechanism, q_a, q_e, q_p, tool_mass: float = 0.0) -> np.ndarray:
+def inertia_matrix(mech: Mechanism, q_a, q_e, q_p, payload: float = 0.0) -> np.ndarray:
     """Global inertia matrix ``M(q)`` in the order ``(q_a, q_e, q_p)``, eqs. (2.20)-(2.25), (2.99).
 
     Returns ``(n, N, N)`` [kg, kg m, kg m^2].  ``q_e=None`` means the undeformed robot.
-    ``tool_mass`` [kg] is a point mass on the end-effector coordinates ``(x, y)``.
+    ``payload`` [kg] is a point mass on the end-effector coordinates ``(x, y)``.
     """
     qa, qe, qp = _coords(mech, q_a, q_e, q_p)
-    tool_mass = _tool(tool_mass)
+    payload = _tool(payload)
     n = qa.shape[0]
     M = np.zeros((n, mech.n_q, mech.n_q))
     for name in LINK_NAMES:
@@ -62,8 +62,8 @@ def inertia_matrix(mech: Mechanism, q_a, q_e, q_p, tool_mass: float = 0.0) -> np
         Mj = _rotate(Mj, rotation(_frame_angle(name, qa, qp)))
         _scatter(M, Mj, mech.link_index[name])
     p = mech.p_slice.start
-    M[:, p + 6, p + 6] += tool_mass
-    M[:, p + 7, p + 7] += tool_mass
+    M[:, p + 6, p + 6] += payload
+    M[:, p + 7, p + 7] += payload
     return M
 
 
@@ -106,7 +106,7 @@ def stiffness_matrix(mech: Mechanism) -> np.ndarray:
     return mech.stiffness
 
 
-def gravity_forces(mech: Mechanism, q_a, q_e, q_p, gravity, tool_mass: float = 0.0) -> np.ndarray:
+def gravity_forces(mech: Mechanism, q_a, q_e, q_p, gravity, payload: float = 0.0) -> np.ndarray:
     """Generalized gravity forces ``Q_g = -dV_g/dq``, shape ``(n, N)`` (eqs. 2.30-2.33).
 
     ``V_g = -sum_j m_j g.(r_A,j + R(theta_j) c_j(q_e)) - m_tool g.X`` with ``c_j`` the first
@@ -115,7 +115,7 @@ def gravity_forces(mech: Mechanism, q_a, q_e, q_p, gravity, tool_mass: float = 0
     Eq. 2.32 prints the special case ``g = (0, -g)`` for the rigid part only.
     """
     qa, qe, qp = _coords(mech, q_a, q_e, q_p)
-    tool_mass = _tool(tool_mass)
+    payload = _tool(payload)
     gv = np.asarray(gravity, dtype=float)
     if gv.shape != (2,):
         raise InputError("gravity", f"expected a (2,) vector [m/s^2], got shape {gv.shape}")
@@ -135,14 +135,14 @@ def gravity_forces(mech: Mechanism, q_a, q_e, q_p, gravity, tool_mass: float = 0
         # d c / d q_e = Phibar
         Q[:, idx[3:]] += m * np.einsum("i,nij,jk->nk", gv, R, link.phi_int)
     p = mech.p_slice.start
-    Q[:, p + 6] += tool_mass * gv[0]
-    Q[:, p + 7] += tool_mass * gv[1]
+    Q[:, p + 6] += payload * gv[0]
+    Q[:, p + 7] += payload * gv[1]
     return Q
 
 
 # ----------------------------------------------------------------------------- modal mass
 def frequency_mass_matrix(
-    mech: Mechanism, q_a, q_e, q_p, tool_mass: float = 0.0, *,
+    mech: Mechanism, q_a, q_e, q_p, payload: float = 0.0, *,
     J_e: np.ndarray | None = None, singular_tol: float = DEFAULT_SINGULAR_TOL,
 ) -> np.ndarray:
     """``M_freq = M_ee + J_e^T M_pe + M_ep J_e + J_e^T M_pp J_e``, eq. (2.104); ``(n, n_e, n_e)``.
@@ -154,7 +154,7 @@ def frequency_mass_matrix(
     never forms the ``N x N`` matrix.  ``J_e`` may be passed if already known.
     """
     qa, qe, qp = _coords(mech, q_a, q_e, q_p)
-    tool_mass = _tool(tool_mass)
+    payload = _tool(payload)
     if J_e is None:
         _, J_e = dependent_jacobians(mech, qa, qe, qp, singular_tol=singular_tol)
     n, ne = qa.shape[0], mech.n_e
@@ -174,7 +174,7 @@ def frequency_mass_matrix(
         T[:, 0:3, :] = J_e[:, p0:p0 + 3, :]
         T[:, 3 + np.arange(link.n_e), np.arange(es.start, es.stop)] = 1.0
         Mf += np.einsum("nai,nab,nbj->nij", T, Mj, T, optimize=True)
-    if tool_mass:
+    if payload:
         Jx = J_e[:, 6:8, :]
-        Mf += tool_mass * np.einsum("nai,naj->nij", Jx, Jx)
+        Mf += payload * np.einsum("nai,naj->nij", Jx, Jx)
     return 0.5 * (Mf + np.swapaxes(Mf, 1, 2))

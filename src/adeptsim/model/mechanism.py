@@ -195,10 +195,10 @@ def _coords(mech: Mechanism, q_a, q_e, q_p):
     return qa, qe, qp
 
 
-def _tool(tool_mass) -> float:
-    m = float(tool_mass)
+def _tool(payload) -> float:
+    m = float(payload)
     if not m >= 0.0:
-        raise InputError("tool_mass", f"must be >= 0 kg, got {tool_mass!r}")
+        raise InputError("payload", f"must be >= 0 kg, got {payload!r}")
     return m
 
 

@@ -168,21 +168,21 @@ class _Reducer:
         return np.sqrt(1.0 / mu) / (2 * np.pi), U
 
 
-def modal_matrices(robot: Robot, X, tool_mass: float = 0.0, *, singular_tol: float = DEFAULT_SINGULAR_TOL):
+def modal_matrices(robot: Robot, X, payload: float = 0.0, *, singular_tol: float = DEFAULT_SINGULAR_TOL):
     """``(M_freq (npts, n_e, n_e), K (n_e, n_e))`` of eq. 2.98 at points ``X`` (all must be usable)."""
     Xa, single = _points(X)
     mech = build_mechanism(robot)
     _, _, qa, qp, J_e = _configurations(mech, Xa, "raise", singular_tol)
-    Mf = assembly.frequency_mass_matrix(mech, qa, None, qp, tool_mass, J_e=J_e)
+    Mf = assembly.frequency_mass_matrix(mech, qa, None, qp, payload, J_e=J_e)
     return (Mf[0] if single else Mf), mech.stiffness
 
 
-def _modal(robot, X, tool_mass, n, unreachable, singular_tol, vectors):
+def _modal(robot, X, payload, n, unreachable, singular_tol, vectors):
     _check_mode(unreachable)
     Xa, single = _points(X)
     mech = build_mechanism(robot)
     k = _n_modes(n, mech.n_e)
-    tool_mass = mech_mod._tool(tool_mass)
+    payload = mech_mod._tool(payload)
     red = _Reducer.of(np.asarray(mech.stiffness))
     npts = Xa.shape[0]
     f = np.full((npts, k), np.nan)
@@ -193,7 +193,7 @@ def _modal(robot, X, tool_mass, n, unreachable, singular_tol, vectors):
         ok, idx, qa, qp, J_e = _configurations(mech, Xa[sl], unreachable, singular_tol, offset=s)
         if idx.size == 0:
             continue
-        Mf = assembly.frequency_mass_matrix(mech, qa, None, qp, tool_mass, J_e=J_e)
+        Mf = assembly.frequency_mass_matrix(mech, qa, None, qp, payload, J_e=J_e)
         fk, Uk = red.solve(Mf, k, vectors)
         f[s + idx] = fk
         if vectors:
@@ -208,7 +208,7 @@ def _modal(robot, X, tool_mass, n, unreachable, singular_tol, vectors):
 
 
 def frequencies(
-    robot: Robot, X, tool_mass: float = 0.0, n: int | None = None, *,
+    robot: Robot, X, payload: float = 0.0, n: int | None = None, *,
     unreachable: str = "raise", singular_tol: float = DEFAULT_SINGULAR_TOL,
 ) -> np.ndarray:
     """Natural frequencies with locked actuators, eqs. (2.98) and (2.104).
@@ -219,7 +219,7 @@ def frequencies(
         Geometry, material, number of modes per link, working mode.
     X:
         End-effector points ``(npts, 2)`` or ``(2,)`` [m].
-    tool_mass:
+    payload:
         Point mass at the end effector [kg] (section 2.3.2, figure 2.13).
     n:
         Number of frequencies to return (default all ``n_e``).
@@ -233,24 +233,24 @@ def frequencies(
     -------
     ``(npts, n)`` [Hz], lowest first (``(n,)`` for a single point).
     """
-    f, _ = _modal(robot, X, tool_mass, n, unreachable, singular_tol, vectors=False)
+    f, _ = _modal(robot, X, payload, n, unreachable, singular_tol, vectors=False)
     return f
 
 
 def mode_shapes(
-    robot: Robot, X, tool_mass: float = 0.0, n: int | None = None, *,
+    robot: Robot, X, payload: float = 0.0, n: int | None = None, *,
     unreachable: str = "raise", singular_tol: float = DEFAULT_SINGULAR_TOL,
 ) -> ModalResult:
     """Frequencies and mass-normalised mode shapes (eq. 2.98); see :class:`ModalResult`.
 
     Arguments as :func:`frequencies`.  For a single ``(2,)`` point the leading axis is dropped.
     """
-    f, (U, E) = _modal(robot, X, tool_mass, n, unreachable, singular_tol, vectors=True)
+    f, (U, E) = _modal(robot, X, payload, n, unreachable, singular_tol, vectors=True)
     return ModalResult(frequencies=f, shapes=U, end_effector=E)
 
 
 def static_deflection(
-    robot: Robot, X, load, tool_mass: float = 0.0, *,
+    robot: Robot, X, load, payload: float = 0.0, *,
     gravity=None, linear: bool = False, singular_tol: float = DEFAULT_SINGULAR_TOL,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Static end-effector deflection under a load, eqs. (2.105)-(2.108), actuators locked.
@@ -266,7 +266,7 @@ def static_deflection(
         End-effector points ``(npts, 2)`` or ``(2,)`` [m].
     load:
         Force on the end effector ``(2,)`` or ``(npts, 2)`` [N].
-    tool_mass:
+    payload:
         Point mass at the end effector [kg]; it only matters with ``gravity``.
     gravity:
         Optional gravitational acceleration ``(2,)`` [m/s^2]; then the weights of the links and
@@ -293,10 +293,10 @@ def static_deflection(
     Jx = J_e[:, 6:8, :]
     tau = np.einsum("nai,na->ni", Jx, F)
     if gravity is not None:
-        Q = assembly.gravity_forces(mech, qa, None, qp, gravity, tool_mass)
+        Q = assembly.gravity_forces(mech, qa, None, qp, gravity, payload)
         tau += Q[:, mech.e_slice] + np.einsum("npi,np->ni", J_e, Q[:, mech.p_slice])
     else:
-        mech_mod._tool(tool_mass)  # validate
+        mech_mod._tool(payload)  # validate
     cho = scipy.linalg.cho_factor(np.asarray(mech.stiffness))
     q_e = scipy.linalg.cho_solve(cho, tau.T).T
     if linear:

@@ -14,7 +14,7 @@ units, labels) and :mod:`.common` their plumbing (artefacts in, PNG out).
 """
 
 from .joint_figures import fig_joint_space, fig_spectra_compare
-from .modal_figures import fig_frequencies_along, fig_frequency_map, fig_tool_mass
+from .modal_figures import fig_frequencies_along, fig_frequency_map, fig_payload
 from .path_figures import fig_blends, fig_profiles, fig_task_space
 from .registry import FIGURE_INPUTS, FIGURES
 
@@ -27,6 +27,6 @@ __all__ = [
     "fig_joint_space",
     "fig_spectra_compare",
     "fig_frequency_map",
-    "fig_tool_mass",
+    "fig_payload",
     "fig_frequencies_along",
 ]

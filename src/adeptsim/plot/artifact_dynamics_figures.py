@@ -159,7 +159,7 @@ def _draw_fecheck(art: Artifact) -> Figure:
         ax.set_title(f"X = ({P[i][0]:.3g}, {P[i][1]:.3g}) m")
     axs[0].set_ylabel("natural frequency [Hz] (log scale)")
     axs[0].legend(loc="upper left", fontsize=7.5)
-    S.suptitle(fig, f"Finite elements against assumed modes, tool mass {float(art.summary['tool_mass']):g} kg: case "
+    S.suptitle(fig, f"Finite elements against assumed modes, tool mass {float(art.summary['payload']):g} kg: case "
                    f"{S.case_of(art).get('name', '?')} (modes sorted by frequency, each model's own)")
     return fig
 

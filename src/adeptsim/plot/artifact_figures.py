@@ -255,7 +255,7 @@ def _draw_modal_grid(art: Artifact) -> Figure:
         draw_map(fig, ax, art, k, colorbar="horizontal", legend=k == 0)
         ax.set_title(f"$f_{k + 1}$")
     axs[0].legend(loc="lower left", fontsize=7)
-    m = float(art.summary["tool_mass"])
+    m = float(art.summary["payload"])
     S.suptitle(fig, f"Natural frequencies over the workspace, tool mass {m:g} kg: case "
                    f"{S.case_of(art).get('name', '?')} (white: out of reach or within the singularity margin)")
     return fig
@@ -301,7 +301,7 @@ def _draw_modal_points(art: Artifact) -> Figure:
         axd.set_title(f"(b) end-effector deflection{ftxt}", loc="left")
         axd.legend(loc="best")
     S.suptitle(fig, f"Natural frequencies at {n} point{'s' if n != 1 else ''}, tool mass "
-                   f"{float(art.summary['tool_mass']):g} kg: case {S.case_of(art).get('name', '?')}")
+                   f"{float(art.summary['payload']):g} kg: case {S.case_of(art).get('name', '?')}")
     return fig
 
 

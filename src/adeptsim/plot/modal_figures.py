@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 from . import style as S
 from .common import cycle_polyline, labels_for, load, load_all, public, save
 
-__all__ = ["fig_frequency_map", "fig_tool_mass", "fig_frequencies_along", "draw_map", "robot_marks"]
+__all__ = ["fig_frequency_map", "fig_payload", "fig_frequencies_along", "draw_map", "robot_marks"]
 
 
 _MAP_FIGURES = {0: "2.10", 1: "2.11", 2: "2.12"}
@@ -75,7 +75,7 @@ def _draw_frequency_map(modal_grid_artifact, mode: int = 0, *, figure: str | Non
     if not 0 <= mode < nk:
         raise ValueError(f"mode {mode} out of range 0..{nk - 1}")
     figure = _MAP_FIGURES.get(mode) if figure is None else figure
-    m = float(art.summary.get("tool_mass", 0.0))
+    m = float(art.summary.get("payload", 0.0))
     fig = Figure(figsize=(8.2, 5.4), layout="constrained")
     ax = fig.add_subplot()
     draw_map(fig, ax, art, mode)
@@ -101,11 +101,11 @@ fig_frequency_map.draw = _draw_frequency_map  # type: ignore[attr-defined]
 
 
 @S.styled
-def _draw_tool_mass(modal_grid_artifacts, labels=None, *, mode: int = 0, figure: str | None = "2.13",
+def _draw_payload(modal_grid_artifacts, labels=None, *, mode: int = 0, figure: str | None = "2.13",
                     title: str | None = None) -> Figure:
     arts = load_all(modal_grid_artifacts, "modal")
-    arts = sorted(arts, key=lambda a: float(a.summary.get("tool_mass", 0.0))) if labels is None else arts
-    masses = [float(a.summary.get("tool_mass", 0.0)) for a in arts]
+    arts = sorted(arts, key=lambda a: float(a.summary.get("payload", 0.0))) if labels is None else arts
+    masses = [float(a.summary.get("payload", 0.0)) for a in arts]
     names = list(labels) if labels is not None else [f"$m_{{tool}}$ = {m:g} kg" for m in masses]
     n = len(arts)
     fig = Figure(figsize=(max(9.0, 3.1 * n), 5.8), layout="constrained")
@@ -146,11 +146,11 @@ def _draw_tool_mass(modal_grid_artifacts, labels=None, *, mode: int = 0, figure:
     return fig
 
 
-@public(_draw_tool_mass, 1)
-def fig_tool_mass(modal_grid_artifacts, out, labels=None, *, mode: int = 0, figure: str | None = "2.13",
+@public(_draw_payload, 1)
+def fig_payload(modal_grid_artifacts, out, labels=None, *, mode: int = 0, figure: str | None = "2.13",
                   title: str | None = None) -> Path:
     """Effect of the tool mass on f1 (thesis figure 2.13) from ``modal --grid`` artefacts made
-    with ``--tool-mass`` 0, 1, 10, 100 kg: one f1 map per mass (each with its own colour
+    with ``--payload`` 0, 1, 10, 100 kg: one f1 map per mass (each with its own colour
     scale, so the shape of the field stays readable) above the distribution of f1 over the
     reachable grid points (log frequency axis; the thesis's "major frequencies" 130, 100, 40,
     15 Hz read as the modes of these histograms)."""

@@ -12,7 +12,7 @@ from typing import Callable
 
 from .common import preset
 from .joint_figures import fig_joint_space, fig_spectra_compare
-from .modal_figures import fig_frequencies_along, fig_frequency_map, fig_tool_mass
+from .modal_figures import fig_frequencies_along, fig_frequency_map, fig_payload
 from .path_figures import fig_blends, fig_profiles, fig_task_space
 from .sim.blends import fig_sim_blends_compare
 from .sim.elastic import fig_sim_elastic
@@ -28,7 +28,7 @@ FIGURES: dict[str, Callable[..., Path]] = {
     "fig_2_10": preset(fig_frequency_map, mode=0, figure="2.10"),
     "fig_2_11": preset(fig_frequency_map, mode=1, figure="2.11"),
     "fig_2_12": preset(fig_frequency_map, mode=2, figure="2.12"),
-    "fig_2_13": preset(fig_tool_mass, figure="2.13"),
+    "fig_2_13": preset(fig_payload, figure="2.13"),
     "fig_3_5": preset(fig_blends, figure="3.5"),
     "fig_3_6": preset(fig_blends, figure="3.6"),
     "fig_3_7": preset(fig_profiles, figure="3.7"),
@@ -50,7 +50,7 @@ FIGURE_INPUTS: dict[str, str] = {
     "fig_2_10": "one `modal --grid N` artefact (mode 0)",
     "fig_2_11": "one `modal --grid N` artefact (mode 1)",
     "fig_2_12": "one `modal --grid N` artefact (mode 2)",
-    "fig_2_13": "`modal --grid N --tool-mass M` artefacts for M = 0, 1, 10, 100 kg",
+    "fig_2_13": "`modal --grid N --payload M` artefacts for M = 0, 1, 10, 100 kg",
     "fig_3_5": "path artefacts: lame, clothoid, polar with d = e = 25 mm",
     "fig_3_6": "path artefacts: lame and clothoid with d = 25 mm, e = 44.5 mm (clothoid: e <= 44.49 mm)",
     "fig_3_7": "profile artefacts: poly7, bangbang, trapezoid 1/4, trapezoid 1/8 at t_f = 1 s",

@@ -34,8 +34,8 @@ def fecheck_key(case: Case, o: dict) -> dict:
     ne = int(o.get("n_elements") or DEFAULT_ELEMENTS)
     if o.get("points") is not None:
         pts = [list(map(float, p)) for p in np.atleast_2d(np.asarray(o["points"], dtype=float))]
-        m = case.payload if o.get("tool_mass") is None else float(o["tool_mass"])
-        return {"mode": "points", "points": pts, "n_elements": ne, "tool_mass": m}
+        m = case.payload if o.get("payload") is None else float(o["payload"])
+        return {"mode": "points", "points": pts, "n_elements": ne, "payload": m}
     key = {"mode": "replay", "n_elements": ne, "dt": None if o.get("dt") is None else float(o["dt"])}
     if o.get("nonlinear"):
         key["amm_formulation"] = "nonlinear"     # only when asked: the default replay keeps its identity
@@ -64,7 +64,7 @@ def amm_labels(mech, shapes: np.ndarray) -> tuple[list[str], np.ndarray]:
     return [CLASSES[int(k)] for k in np.argmax(shares, axis=1)], shares
 
 
-def _points(case: Case, pts, n_elements: int, tool_mass) -> StageResult:
+def _points(case: Case, pts, n_elements: int, payload) -> StageResult:
     from ..fe.model import build_fe
     from ..fe.modal import fe_modes
     from ..model.mechanism import build_mechanism
@@ -72,7 +72,7 @@ def _points(case: Case, pts, n_elements: int, tool_mass) -> StageResult:
     from .modal_stage import check_points
 
     robot = case.robot.to_core()
-    m = case.payload if tool_mass is None else float(tool_mass)
+    m = case.payload if payload is None else float(payload)
     pts = np.atleast_2d(np.asarray(pts, dtype=float))
     check_points(robot, pts, case.ik.singularity_margin)
     mech = build_mechanism(robot)
@@ -92,10 +92,10 @@ def _points(case: Case, pts, n_elements: int, tool_mass) -> StageResult:
     ds = {"points/position": Quantity(pts, "m"),
           "points/fe_frequencies": Quantity(f_fe, "Hz", "(npts, k) FE, lowest first"),
           "points/amm_frequencies": Quantity(f_amm, "Hz", "(npts, k) AMM, lowest first; NaN beyond n_e")}
-    out = {"mode": "points", "n_elements": n_elements, "tool_mass_kg": m,
+    out = {"mode": "points", "n_elements": n_elements, "payload_kg": m,
            "distal_bending_modes": robot.distal.n_bending_modes, "points": rows,
            "max_abs_rel_diff_first4": float(np.nanmax(np.abs(f_amm[:, :4] / f_fe[:, :4] - 1)))}
-    return StageResult(datasets=ds, summary={"tool_mass": Quantity(m, "kg")}, json=out)
+    return StageResult(datasets=ds, summary={"payload": Quantity(m, "kg")}, json=out)
 
 
 def compare(sim, rep, i_f: int) -> dict:
@@ -188,7 +188,7 @@ def _replay(case: Case, sim, n_elements: int, dt, progress, profile=None) -> Sta
 
 @register("fecheck", sections=SECTIONS, key=fecheck_key,
           option_upstream={"replay": ("simulate",), "nonlinear": ("profile",)}, variant=fecheck_variant)
-def run_fecheck(case: Case, upstream: dict, *, points=None, tool_mass=None, n_elements: int = DEFAULT_ELEMENTS,
+def run_fecheck(case: Case, upstream: dict, *, points=None, payload=None, n_elements: int = DEFAULT_ELEMENTS,
                 dt: float | None = None, replay: bool = False, nonlinear: bool = False, progress=None) -> StageResult:
     """``points`` (k, 2) [m]: FE and AMM frequencies there; else (``replay``) the time-domain comparison,
     with ``nonlinear`` against the nonlinear AMM (``simulate --nonlinear``) instead of the artefact's."""
@@ -199,7 +199,7 @@ def run_fecheck(case: Case, upstream: dict, *, points=None, tool_mass=None, n_el
     if not 1 <= ne <= 64:
         raise InputError("--elements", f"elements per link must be 1..64, got {n_elements!r}")
     if points is not None:
-        return _points(case, points, ne, tool_mass)
+        return _points(case, points, ne, payload)
     if dt is not None and not dt > 0:
         raise InputError("--dt", f"must be > 0 s, got {dt!r}")
     return _replay(case, upstream["simulate"], ne, dt, progress, upstream["profile"] if nonlinear else None)

@@ -46,7 +46,7 @@ def _band(f: np.ndarray) -> list:
 
 #: Bounds of the options: the tool mass has the range of the case's payload; a load beyond
 #: MAX_LOAD_N [N] is far outside the linear static model; at most MAX_POINTS points.
-MAX_TOOL_MASS_KG, MAX_LOAD_N, MAX_POINTS, GRID_RANGE = 1000.0, 1.0e6, 10_000, (2, 1000)
+MAX_PAYLOAD_KG, MAX_LOAD_N, MAX_POINTS, GRID_RANGE = 1000.0, 1.0e6, 10_000, (2, 1000)
 
 
 def _numbers(value, shape_text: str, flag: str) -> np.ndarray:
@@ -86,23 +86,23 @@ def _modal_key(case: Case, o: dict) -> dict:
     if o.get("load") is not None and (o.get("grid") is not None or o.get("along")):
         raise InputError("--load", "applies to --point only")
     m_tool = case.payload
-    if o.get("tool_mass") is not None:
-        m_tool = float(_numbers(o["tool_mass"], "a mass in kg", "--tool-mass"))
-        if not 0.0 <= m_tool <= MAX_TOOL_MASS_KG:
-            raise InputError("--tool-mass", f"must be >= 0 kg and <= {MAX_TOOL_MASS_KG:g} kg, got {m_tool:g}")
+    if o.get("payload") is not None:
+        m_tool = float(_numbers(o["payload"], "a mass in kg", "--payload"))
+        if not 0.0 <= m_tool <= MAX_PAYLOAD_KG:
+            raise InputError("--payload", f"must be >= 0 kg and <= {MAX_PAYLOAD_KG:g} kg, got {m_tool:g}")
     if o.get("grid") is not None:
         g = o["grid"]
         if isinstance(g, bool) or not isinstance(g, (int, np.integer)) or not GRID_RANGE[0] <= g <= GRID_RANGE[1]:
             raise InputError("--grid", f"an integer from {GRID_RANGE[0]} to {GRID_RANGE[1]} points per axis, got {g!r}")
-        return {"mode": "grid", "grid": int(g), "tool_mass": m_tool}
+        return {"mode": "grid", "grid": int(g), "payload": m_tool}
     if o.get("along"):
-        return {"mode": "along", "tool_mass": m_tool}
+        return {"mode": "along", "payload": m_tool}
     pts = o.get("points")
     arr = np.atleast_2d(_numbers(pts if pts is not None else [case.path.pick], "a list of [x, y] points [m]",
                                  "--point"))
     if arr.ndim != 2 or arr.shape[1] != 2 or not 1 <= arr.shape[0] <= MAX_POINTS:
         raise InputError("--point", f"1 to {MAX_POINTS} points [x, y] [m], got an array of shape {arr.shape}")
-    key = {"mode": "points", "points": [list(map(float, p)) for p in arr], "tool_mass": m_tool,
+    key = {"mode": "points", "points": [list(map(float, p)) for p in arr], "payload": m_tool,
            "margin": case.ik.singularity_margin}
     if o.get("load") is not None:
         F = _numbers(o["load"], "a load [fx, fy] [N]", "--load")
@@ -113,7 +113,7 @@ def _modal_key(case: Case, o: dict) -> dict:
 
 
 def modal_variant(key: dict) -> str:
-    m = f"{key['tool_mass']:g}kg" + (f"-{key['n_modes']}f" if "n_modes" in key else "")
+    m = f"{key['payload']:g}kg" + (f"-{key['n_modes']}f" if "n_modes" in key else "")
     if key["mode"] == "grid":
         return f"grid{key['grid']}-{m}"
     if key["mode"] == "along":
@@ -123,17 +123,17 @@ def modal_variant(key: dict) -> str:
 
 @register("modal", sections=("robot", "payload"), key=modal_key, option_upstream={"along": ("ik",)},
           variant=modal_variant)
-def run_modal(case: Case, upstream: dict, *, points=None, tool_mass=None, load=None,
+def run_modal(case: Case, upstream: dict, *, points=None, payload=None, load=None,
               grid: int | None = None, along: bool = False, n_modes: int | None = None) -> StageResult:
-    """``points`` (k, 2) [m], ``tool_mass`` [kg] (default: the case payload), ``load`` (2,) [N],
+    """``points`` (k, 2) [m], ``payload`` [kg] (default: the case payload), ``load`` (2,) [N],
     ``grid`` N for an N x N workspace map, ``along``: along the trajectory of the ``ik`` upstream;
     ``n_modes``: number of frequencies, lowest first (default ``N_FREQ``)."""
     robot = case.robot.to_core()
     n_modes = N_FREQ if n_modes is None else int(n_modes)     # checked by modal_key
-    m_tool = case.payload if tool_mass is None else float(tool_mass)
+    m_tool = case.payload if payload is None else float(payload)
     ds: dict[str, Quantity] = {}
-    out: dict = {"mode": modal_key(case, dict(grid=grid, along=along))["mode"], "tool_mass_kg": m_tool}
-    summary = {"tool_mass": Quantity(m_tool, "kg")}
+    out: dict = {"mode": modal_key(case, dict(grid=grid, along=along))["mode"], "payload_kg": m_tool}
+    summary = {"payload": Quantity(m_tool, "kg")}
     if grid is not None:
         reach = robot.proximal.length + robot.distal.length
         xs = np.linspace(-reach, reach, grid)

@@ -164,7 +164,7 @@ def evaluate(case: Any, *, overrides: list[str] | None = None, stage: str = "sim
     options : the stage's options as its command has them, by their Python names: the
         keyword-only parameters of the stage's ``run`` (:func:`adeptsim.stages.registry.options_of`),
         e.g. simulate ``{"nonlinear", "direct", "torques"}``; modal ``{"points": [[x, y]],
-        "tool_mass", "load": [fx, fy], "grid", "along", "n_modes"}``; ik ``{"workspace"}``
+        "payload", "load": [fx, fy], "grid", "along", "n_modes"}``; ik ``{"workspace"}``
         (the ``workspace`` stage, ``{"grid"}``).
     write : also write the artefacts (case folder under ``out_root`` and the store); the dict
         then has the key ``"artifact"`` (the path shown in the case folder).

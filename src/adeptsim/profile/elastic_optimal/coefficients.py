@@ -141,7 +141,7 @@ def path_model(path, robot, *, payload: float, gravity, damping_ratio: float, n_
                           a0 + l1 * np.cos(q[:, 2]), l1 * np.sin(q[:, 2]), q[:, 3], X[:, 0], X[:, 1]])
     qa, qs_a, qss_a = q[:, [0, 2]], qs[:, [0, 2]], qss[:, [0, 2]]
     g = np.asarray(gravity, dtype=float)
-    kw = dict(tool_mass=float(payload), gravity=g, closure_terms=False)
+    kw = dict(payload=float(payload), gravity=g, closure_terms=False)
     rest = reduced_dynamics(mech, qa, None, qp, np.zeros_like(qa), **kw)
     moving = reduced_dynamics(mech, qa, None, qp, qs_a, **kw)         # s_dot = 1
     M, H0 = rest.M, rest.H

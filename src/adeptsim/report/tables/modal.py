@@ -13,7 +13,7 @@ from .base import UM, Block, Cell, Table, flat, not_computed, within
 def _modal_entry(idx: Index, points, load=None):
     for e in reversed(idx.by_stage("modal")):
         j = e.art.json
-        if j.get("points") == points and j.get("tool_mass_kg") == 0.0 and j.get("load_n") == load:
+        if j.get("points") == points and j.get("payload_kg") == 0.0 and j.get("load_n") == load:
             return e
     return None
 
