@@ -50,7 +50,7 @@ def test_path_json_and_artifact(workdir, runner):
     with h5py.File(f) as h:
         assert h.attrs["stage"] == "path"
         assert int(h.attrs["schema_version"]) == SCHEMA_VERSION
-        for key in ("adeptsim_version", "case_yaml", "case_hash", "input_hash", "upstream_hashes"):
+        for key in ("adeptsim_version", "case_yaml", "case_hash", "identity", "upstream_hashes"):
             assert key in h.attrs
         per_dataset = {}
 
@@ -106,9 +106,9 @@ def test_stale_upstream_is_rerun(workdir, runner):
     assert res.exit_code == 0
     assert "held other inputs" in res.stderr
     with h5py.File(out / "path.h5") as f, h5py.File(out / "profile.h5") as g:
-        assert json.loads(g.attrs["upstream_hashes"])["path"] == f.attrs["input_hash"]
+        assert json.loads(g.attrs["upstream_hashes"])["path"] == f.attrs["identity"]
     with h5py.File("polar.h5") as f:
-        assert (workdir / "outputs/.store/path" / f"{f.attrs['input_hash']}.h5").is_file()
+        assert (workdir / "outputs/.store/path" / f"{f.attrs['identity']}.h5").is_file()
 
 
 def test_explicit_upstream_checked(workdir, runner):

@@ -23,7 +23,7 @@ FAST = ["--set", "sampling.rate=2000", "--set", "simulation.hold_time=0.02"]
 
 def _attrs(path) -> dict:
     with h5py.File(path, "r") as f:
-        return {k: f.attrs[k] for k in ("stage", "input_hash", "case_hash")} | {"json": json.loads(f.attrs["json"])}
+        return {k: f.attrs[k] for k in ("stage", "identity", "case_hash")} | {"json": json.loads(f.attrs["json"])}
 
 
 def test_identity_covers_each_result_changing_option():
@@ -66,7 +66,7 @@ def test_modal_options_keep_their_own_artefacts(workdir, runner):
         outs[" ".join(opts)] = json.loads(res.stdout)
     files = sorted(Path("outputs/set1").glob("modal*.h5"))
     assert len(files) == 5, files
-    ids = {_attrs(f)["input_hash"] for f in files}
+    ids = {_attrs(f)["identity"] for f in files}
     assert len(ids) == 5
     # every option is in the JSON: tool mass, points, load, mode
     assert outs["--payload 1"]["payload_kg"] == 1.0 and outs[""]["payload_kg"] == 0.1
@@ -86,7 +86,7 @@ def test_simulate_formulations_keep_their_own_artefacts(workdir, runner, counts)
     assert json.loads(nl.stdout)["formulation"] == "nonlinear"
     folder = next(Path("outputs").glob("set1-*"))
     a, b = _attrs(folder / "simulate.h5"), _attrs(folder / "simulate-nonlinear.h5")
-    assert a["input_hash"] != b["input_hash"] and a["json"]["formulation"] == "linearised"
+    assert a["identity"] != b["identity"] and a["json"]["formulation"] == "linearised"
     assert counts["simulate"] == 2 and counts["ik"] == 1 and counts["profile"] == 1 and counts["path"] == 1
 
 
@@ -100,7 +100,7 @@ def test_override_equal_to_the_base_value_reuses_the_base_artefact(workdir, runn
     assert sorted(p.name for p in Path("outputs").iterdir() if not p.name.startswith(".")) == ["set1"]
     assert counts == Counter({"path": 1, "profile": 1, "ik": 1})
     # one artefact: the view in the case folder is the stored file itself
-    ident = _attrs("outputs/set1/ik.h5")["input_hash"]
+    ident = _attrs("outputs/set1/ik.h5")["identity"]
     assert os.path.samefile("outputs/set1/ik.h5", f"outputs/.store/ik/{ident}.h5")
 
 
@@ -115,7 +115,7 @@ def test_damping_sweep_runs_path_profile_and_ik_once(workdir, runner, counts):
     # three case folders, each showing its upstream and its own simulate artefact
     folders = sorted(p for p in Path("outputs").iterdir() if not p.name.startswith("."))
     assert len(folders) == 3
-    ik_ids = {_attrs(f / "ik.h5")["input_hash"] for f in folders}
+    ik_ids = {_attrs(f / "ik.h5")["identity"] for f in folders}
     assert len(ik_ids) == 1
     # damping takes energy out of the residual vibration: it can only shrink
     res_vib = [m["residual_vibration_m"] for m in seen]
@@ -145,7 +145,7 @@ def test_views_are_restamped_for_another_case_with_the_same_inputs(workdir, runn
     res = run(runner, "path", "other.yaml", "--json")
     assert res.exit_code == 0 and "up to date" in res.stderr  # same inputs: not recomputed
     a, b = _attrs("outputs/set1/path.h5"), _attrs("outputs/other/path.h5")
-    assert a["input_hash"] == b["input_hash"] and a["case_hash"] != b["case_hash"]
+    assert a["identity"] == b["identity"] and a["case_hash"] != b["case_hash"]
     with h5py.File("outputs/other/path.h5") as f:
         assert "name: other" in f.attrs["case_yaml"]  # report/collect classify by the case shown
 

@@ -66,7 +66,7 @@ def arts(tmp_path_factory):
     by_hash = {}
     for p in (root / "outputs").rglob("*.h5"):
         art = read_artifact(p)
-        by_hash[(art.stage, art.input_hash)] = art
+        by_hash[(art.stage, art.identity)] = art
     profile = {k: by_hash[("profile", v.upstream["profile"])] for k, v in ik.items()}
     path = {k: by_hash[("path", v.upstream["path"])] for k, v in profile.items()}
     a.update(root=root, ik=ik, profile=profile, path=path,

@@ -113,7 +113,7 @@ def test_section_renders_the_artefacts_numbers(folder, tmp_path):
     assert eo["settling_time_s"] == 0.0 and rows[1][3] == rows[1][1]
     # the gap to the rigid bound, read from the profile artefact the simulation names as upstream
     prof = read_artifact(eo_path.parent / "profile.h5")
-    assert prof.input_hash == read_artifact(eo_path).upstream["profile"]
+    assert prof.identity == read_artifact(eo_path).upstream["profile"]
     rb, tf = prof.json["rigid_bound_s"], eo["cycle_time_s"]
     assert math.isclose(rb, read_artifact(to_path).json["cycle_time_s"], rel_tol=1e-9)  # the same TOPP-RA law
     sentence = next(ln for ln in text.splitlines() if ln.startswith("On set 2, elastic_optimal"))

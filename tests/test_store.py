@@ -45,7 +45,7 @@ def test_cases_that_share_an_artefact_link_or_stamp_it(workdir, link):
         assert os.path.samefile(views[0], sp) or os.path.samefile(views[1], sp)  # the first case's own
         assert all(os.path.samefile(v, sp) for v in views) == link
     with h5py.File(b["artifact"]) as f:
-        assert f.attrs["input_hash"] == ident
+        assert f.attrs["identity"] == ident
         assert (f.attrs["case_hash"] == case_b.full_hash()) != link  # stamped: this case's
     ra, rb = read_artifact(a["artifact"]), read_artifact(b["artifact"])
     assert ra.datasets.keys() == rb.datasets.keys()
@@ -77,7 +77,7 @@ def test_read_back_false_returns_what_reading_the_view_returns(workdir):
         art = store.run_stage("ik", case, root=workdir / "outputs",
                                  folder=pipeline.case_folder(case, workdir / "outputs", base), read_back=read_back)
         ref = read_artifact(art.path, "ik")
-        assert art.path == ref.path and art.json == ref.json and art.input_hash == ref.input_hash
+        assert art.path == ref.path and art.json == ref.json and art.identity == ref.identity
         assert art.case_hash == ref.case_hash and art.case_yaml == ref.case_yaml
         assert all(np.array_equal(art[k], ref[k]) for k in ref.datasets)
 
@@ -90,7 +90,7 @@ def test_a_store_file_is_created_only_if_absent(workdir):
 
     case = load_case(SET2)
     mem = store.obtain("path", case, store.Context(write=False))
-    dest = workdir / "outputs" / ".store" / "path" / f"{mem.input_hash}.h5"
+    dest = workdir / "outputs" / ".store" / "path" / f"{mem.identity}.h5"
     first = store._write("path", mem, dest)
     ino = dest.stat().st_ino
     again = store._write("path", mem, dest)  # the other worker, a moment later
@@ -103,4 +103,4 @@ def test_a_store_file_is_created_only_if_absent(workdir):
     store._write("path", other, stale)
     os.replace(stale, dest)  # a file of other inputs under this identity's name
     store._write("path", mem, dest)
-    assert read_artifact(dest, "path").input_hash == mem.input_hash
+    assert read_artifact(dest, "path").identity == mem.identity

@@ -97,7 +97,7 @@ def test_sweep_equals_one_by_one_records_failures_and_resumes(workdir, runner):
     for stage in ("path", "profile", "ik"):
         views = [Path(r["artifact"]).parent / f"{stage}.h5" for r in rows[:2]]
         with h5py.File(views[0]) as f0:
-            stored = Path("outputs/.store") / stage / f"{f0.attrs['input_hash']}.h5"
+            stored = Path("outputs/.store") / stage / f"{f0.attrs['identity']}.h5"
         assert all(os.path.samefile(v, stored) for v in views), stage
         assert stored.stat().st_nlink == 3, stage  # the store and two views
     for r in rows[:2]:

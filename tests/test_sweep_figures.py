@@ -41,7 +41,7 @@ def test_figures_from_a_table(tmp_path):
             for tf in (0.3, 0.4):
                 # a closed-form metric: m = payload / tf^2 (x2 for bang-bang)
                 t.add({"case": i, "payload": p, "profile.cycle_time": tf, "profile.law": law, "status": "ok",
-                       "error": "", "artifact": "a.h5", "wall_time_s": 0.1, "case_id": "x", "input_hash": "y",
+                       "error": "", "artifact": "a.h5", "wall_time_s": 0.1, "case_id": "x", "identity": "y",
                        "max_torque_nm_0": p / tf**2 * (2 if law == "bangbang" else 1)})
                 i += 1
     t.close()

@@ -14,7 +14,7 @@ from adeptsim.study.sweep_table import SweepTable, read_h5, read_rows
 def row(i, status="ok", **metrics):
     r = {"case": i, "payload": 0.5 * i, "profile.law": "poly7", "status": status,
          "error": "" if status == "ok" else "bad: thing", "artifact": f"/x/{i}.h5" if status == "ok" else None,
-         "wall_time_s": 0.1 * i, "case_id": f"{i:016d}", "input_hash": "0e12345678901234"}
+         "wall_time_s": 0.1 * i, "case_id": f"{i:016d}", "identity": "0e12345678901234"}
     r.update(metrics)
     return r
 
@@ -31,7 +31,7 @@ def test_each_row_is_on_disk_when_added_and_new_columns_rewrite(tmp_path):
     assert rows[1]["m_a"] == 1.5 and rows[1]["m_b_0"] is None and rows[0]["m_a"] is None
     assert rows[0]["error"] == "bad: thing" and rows[2]["m_b_0"] == 3.0
     # the hashes stay text even when they look like numbers
-    assert rows[0]["case_id"] == "0000000000000002" and rows[0]["input_hash"] == "0e12345678901234"
+    assert rows[0]["case_id"] == "0000000000000002" and rows[0]["identity"] == "0e12345678901234"
     t.close()
     rows = read_rows(tmp_path / "sweep.csv")
     assert [r["case"] for r in rows] == [0, 1, 2]   # case order at the end

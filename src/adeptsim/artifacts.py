@@ -22,7 +22,10 @@ from . import __version__
 from .canonical import jsonable
 from .errors import ArtifactError
 
-SCHEMA_VERSION = 1
+#: Version of the artefact layout; an artefact of another version is not read, and one of an
+#: older version is replaced when its stage runs again.  2: the root attribute ``identity``
+#: (was ``input_hash``), ``ik`` holds ``motion/*``, ``path`` its ``path_params``.
+SCHEMA_VERSION = 2
 
 
 @dataclass
@@ -52,7 +55,7 @@ class Artifact:
     path: Path | None
     stage: str
     schema_version: int
-    input_hash: str
+    identity: str
     case_hash: str
     case_yaml: str
     upstream: dict[str, str]
@@ -76,7 +79,7 @@ def write_artifact(
     stage: str,
     case_yaml: str,
     case_hash: str,
-    input_hash: str,
+    identity: str,
     upstream: dict[str, str],
     result: StageResult,
     options: dict[str, Any] | None = None,
@@ -92,7 +95,7 @@ def write_artifact(
             f.attrs["schema_version"] = SCHEMA_VERSION
             f.attrs["case_yaml"] = case_yaml
             f.attrs["case_hash"] = case_hash
-            f.attrs["input_hash"] = input_hash
+            f.attrs["identity"] = identity
             f.attrs["upstream_hashes"] = json.dumps(upstream, sort_keys=True)
             f.attrs["options"] = json.dumps(jsonable(options or {}), sort_keys=True, allow_nan=False)
             f.attrs["json"] = json.dumps(jsonable(result.json), allow_nan=False)
@@ -131,7 +134,7 @@ def read_artifact(path: Path, stage: str | None = None) -> Artifact:
     try:
         with h5py.File(path, "r") as f:
             attrs = dict(f.attrs)
-            for key in ("stage", "schema_version", "input_hash", "case_yaml"):
+            for key in ("stage", "schema_version", "identity", "case_yaml"):
                 if key not in attrs:
                     raise ArtifactError(f"{path}: not an adeptsim artefact (root attribute '{key}' missing)")
             if stage is not None and attrs["stage"] != stage:
@@ -164,12 +167,12 @@ def read_artifact(path: Path, stage: str | None = None) -> Artifact:
     except (OSError, KeyError, ValueError) as exc:
         raise ArtifactError(f"{path}: cannot read artefact ({exc})") from None
     known = {"adeptsim_version", "stage", "schema_version", "case_yaml", "case_hash",
-             "input_hash", "upstream_hashes", "json", "options", "units_json"}
+             "identity", "upstream_hashes", "json", "options", "units_json"}
     return Artifact(
         path=path,
         stage=str(attrs["stage"]),
         schema_version=int(attrs["schema_version"]),
-        input_hash=str(attrs["input_hash"]),
+        identity=str(attrs["identity"]),
         case_hash=str(attrs.get("case_hash", "")),
         case_yaml=str(attrs["case_yaml"]),
         upstream=json.loads(attrs.get("upstream_hashes", "{}")),
@@ -182,7 +185,7 @@ def read_artifact(path: Path, stage: str | None = None) -> Artifact:
     )
 
 
-def memory_artifact(*, stage: str, case_yaml: str, case_hash: str, input_hash: str, upstream: dict[str, str],
+def memory_artifact(*, stage: str, case_yaml: str, case_hash: str, identity: str, upstream: dict[str, str],
                     result: StageResult, options: dict[str, Any] | None = None) -> Artifact:
     """The artefact ``write_artifact`` would write, kept in memory (``path`` None): the same
     arrays, summary and JSON (non-finite -> None) as reading the file back."""
@@ -190,7 +193,7 @@ def memory_artifact(*, stage: str, case_yaml: str, case_hash: str, input_hash: s
         return np.asarray(q.value)
 
     return Artifact(
-        path=None, stage=stage, schema_version=SCHEMA_VERSION, input_hash=input_hash, case_hash=case_hash,
+        path=None, stage=stage, schema_version=SCHEMA_VERSION, identity=identity, case_hash=case_hash,
         case_yaml=case_yaml, upstream=dict(upstream),
         datasets={k: arr(q) for k, q in result.datasets.items()},
         units={**{k: q.units for k, q in result.datasets.items()},
@@ -233,31 +236,37 @@ def _peek_stage_attrs(path: Path, stage: str, *names: str) -> tuple[str, ...] | 
         return None
 
 
-def peek_input_hash(path: Path, stage: str) -> str | None:
+def peek_identity(path: Path, stage: str) -> str | None:
     """The input hash of an existing artefact of ``stage``, or None if missing/unreadable."""
-    found = _peek_stage_attrs(path, stage, "input_hash")
+    found = _peek_stage_attrs(path, stage, "identity")
     return found[0] if found else None
 
 
 def peek_attrs(path: Path) -> dict[str, str] | None:
-    """``stage``, ``input_hash`` and ``case_hash`` of an existing artefact of this schema (read
-    without loading its datasets), or None when ``path`` is missing or not such an artefact."""
+    """``stage``, ``identity`` and ``case_hash`` of an existing artefact of this schema (read
+    without loading its datasets), or None when ``path`` is missing or not such an artefact.
+    An artefact of an older schema gives its stage, an empty identity and ``outdated``."""
     try:
         if not Path(path).is_file():
             return None
         with h5py.File(path, "r") as f:
-            if int(f.attrs.get("schema_version", -1)) != SCHEMA_VERSION or "stage" not in f.attrs:
+            if "stage" not in f.attrs or "schema_version" not in f.attrs:
                 return None
-            return {k: str(f.attrs.get(k, "")) for k in ("stage", "input_hash", "case_hash")}
+            version = int(f.attrs["schema_version"])
+            if version > SCHEMA_VERSION:  # a newer adeptsim's: not ours to read or replace
+                return None
+            if version < SCHEMA_VERSION:  # an older adeptsim's: outdated, its stage replaces it
+                return {"stage": str(f.attrs["stage"]), "identity": "", "case_hash": "", "outdated": "1"}
+            return {k: str(f.attrs.get(k, "")) for k in ("stage", "identity", "case_hash")}
     except (OSError, KeyError, ValueError, TypeError):
         return None
 
 
 def peek_result(path: Path, stage: str) -> tuple[str, dict] | None:
-    """``(input_hash, json)`` of an existing artefact of ``stage`` and this schema (its identity
+    """``(identity, json)`` of an existing artefact of ``stage`` and this schema (its identity
     and the metrics its stage printed, read without loading its datasets), or None when
     ``path`` is missing or not such an artefact."""
-    found = _peek_stage_attrs(path, stage, "input_hash", "json")
+    found = _peek_stage_attrs(path, stage, "identity", "json")
     if found is None:
         return None
     try:

@@ -70,18 +70,18 @@ class Context:
             return None
         sp = store_path(self.root, stage, ident)
         a = self.peek(sp)
-        return sp if a is not None and a["stage"] == stage and a["input_hash"] == ident else None
+        return sp if a is not None and a["stage"] == stage and a["identity"] == ident else None
 
 
 def check_artifact(path: Path, stage: str, case: Case, options: dict | None = None) -> Artifact:
     """Read an artefact given explicitly and refuse it if it was made from other inputs."""
     art = read_artifact(path, stage)
     expected = identity(stage, case, options)
-    if art.input_hash != expected:
+    if art.identity != expected:
         secs = ", ".join(sections_of(stage, case))
         raise ArtifactError(
             f"{path}: this '{stage}' artefact was made from a different case or options "
-            f"(sections {secs}; identity {art.input_hash}, this case needs {expected}); "
+            f"(sections {secs}; identity {art.identity}, this case needs {expected}); "
             f"re-run `adeptsim {stage}` for this case or drop the option")
     return art
 
@@ -128,8 +128,8 @@ def _compute(stage: str, case: Case, options: dict, ctx: Context, dest: Path | N
             raise
         raise mapped from exc
     prov = dict(stage=stage, case_yaml=case.to_yaml(), case_hash=case.full_hash(),
-                input_hash=identity(stage, case, options), options=option_key(stage, case, options),
-                upstream={u: a.input_hash for u, a in upstream.items()})
+                identity=identity(stage, case, options), options=option_key(stage, case, options),
+                upstream={u: a.identity for u, a in upstream.items()})
     art = memory_artifact(result=result, **prov)
     if dest is None:
         return art
@@ -148,19 +148,19 @@ def _write(stage: str, art: Artifact, dest: Path, keep_existing: bool = True) ->
     other inputs under that name (a stale store) is replaced."""
     if not in_store(dest):
         path = write_artifact(dest, stage=stage, case_yaml=art.case_yaml, case_hash=art.case_hash,
-                              input_hash=art.input_hash, upstream=art.upstream, result=art.result,
+                              identity=art.identity, upstream=art.upstream, result=art.result,
                               options=art.options)
         return replace(art, path=path)
     new = dest.with_name(f".{dest.name}.new.tmp-{os.getpid()}")  # removed with the worker's temporaries
     try:
         write_artifact(new, stage=stage, case_yaml=art.case_yaml, case_hash=art.case_hash,
-                       input_hash=art.input_hash, upstream=art.upstream, result=art.result, options=art.options)
+                       identity=art.identity, upstream=art.upstream, result=art.result, options=art.options)
         new.chmod(0o444)  # a stored artefact (and its hard-linked views) is not written in place
         try:
             os.link(new, dest)
         except FileExistsError:
             found = peek_attrs(dest)
-            if not keep_existing or found is None or found["stage"] != stage or found["input_hash"] != art.input_hash:
+            if not keep_existing or found is None or found["stage"] != stage or found["identity"] != art.identity:
                 os.replace(new, dest)
     finally:
         if new.exists():
@@ -216,9 +216,9 @@ def guard_target(target: Path, ident: str | None = None) -> None:
     found = peek_attrs(target)
     if found is None:
         raise ArtifactError(f"{target}: exists and is not an adeptsim artefact; refusing to overwrite it")
-    if ident is not None and found["input_hash"] != ident:
+    if ident is not None and found["identity"] != ident and not found.get("outdated"):
         raise ArtifactError(f"{target}: holds a '{found['stage']}' artefact of other inputs (identity "
-                            f"{found['input_hash']}); refusing to replace it: choose another -o or remove the file")
+                            f"{found['identity']}); refusing to replace it: choose another -o or remove the file")
 
 
 def _link_or_copy(src: Path, dst: Path) -> None:
@@ -237,8 +237,8 @@ def _link_or_copy(src: Path, dst: Path) -> None:
 def _adopt(path: Path, ctx: Context) -> None:
     """Keep the artefact at ``path`` in the store before its name is reused (nothing is lost)."""
     a = ctx.peek(path)
-    if a is not None:
-        sp = store_path(ctx.root, a["stage"], a["input_hash"])
+    if a is not None and not a.get("outdated"):  # an older schema's artefact is not kept
+        sp = store_path(ctx.root, a["stage"], a["identity"])
         if not sp.exists():
             sp.parent.mkdir(parents=True, exist_ok=True)
             ctx.forget(sp)
@@ -262,14 +262,16 @@ def link_view(src: Path, target: Path, case: Case, ctx: Context) -> None:
         raise ArtifactError(f"{src}: cannot read artefact")
     link = ctx.link_views or a["case_hash"] == case.full_hash()
     t = ctx.peek(target)
-    if t is not None and t["input_hash"] == a["input_hash"] and (
+    if t is not None and t["identity"] == a["identity"] and (
             t["case_hash"] == case.full_hash() or (link and _same_file(src, target))):
         return
     if target.exists():
         guard_target(target)  # a user's file or a folder is never replaced
         _adopt(target, ctx)
-        if t is not None and t["input_hash"] != a["input_hash"]:
-            ctx.say(f"{target} held other inputs (kept in {ctx.root / STORE}); it now shows {a['input_hash']}")
+        if t is not None and t.get("outdated"):
+            ctx.say(f"{target} held an artefact of an older adeptsim; replaced by {a['identity']}")
+        elif t is not None and t["identity"] != a["identity"]:
+            ctx.say(f"{target} held other inputs (kept in {ctx.root / STORE}); it now shows {a['identity']}")
     target.parent.mkdir(parents=True, exist_ok=True)
     ctx.forget(target)
     if link:
@@ -324,7 +326,8 @@ def run_stage(stage: str, case: Case, *, root: Path = Path("outputs"), folder: P
         art = obtain(stage, case, ctx, options, reuse=reuse, **run_options)
         link_view(art.path, target, case, ctx)
     else:
-        if reuse and peek_attrs(target) is not None:
+        shown_now = peek_attrs(target)
+        if reuse and shown_now is not None and not shown_now.get("outdated"):
             ctx.say(f"up to date: {target} (identity {ident}, same inputs)")
         elif stored is not None:
             ctx.say(f"{target}: copied from {stored} (identity {ident}, same inputs)")

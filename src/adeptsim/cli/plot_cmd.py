@@ -36,7 +36,7 @@ def _default_png(artefact: Path, art) -> Path:
     from ..pipeline import in_store
 
     if in_store(artefact):
-        return Path(f"{art.stage}-{art.input_hash[:12]}.png")
+        return Path(f"{art.stage}-{art.identity[:12]}.png")
     return artefact.with_suffix(".png")
 
 

@@ -86,13 +86,13 @@ def collect_rows(inputs: list[Path], stage: str | None = None) -> tuple[list[str
         blend, prof = (case.get("path") or {}).get("blend"), case.get("profile")
         row.update({"path_label": path_label(blend) if blend else None,
                     "law_label": law_label(prof) if prof else None,
-                    "case_hash": a.case_hash, "input_hash": a.input_hash})
+                    "case_hash": a.case_hash, "identity": a.identity})
         metrics: dict = {}
         _flatten("", a.json, metrics)
         row.update({k: v for k, v in metrics.items() if k not in row})
         rows.append(row)
     columns = ["artefact", "stage", "name", *differing, *(f"option.{k}" for k in opt_keys),
-               "path_label", "law_label", "case_hash", "input_hash"]
+               "path_label", "law_label", "case_hash", "identity"]
     for r in rows:
         columns += [k for k in r if k not in columns]
     sort_cols = ["name", *differing, *(f"option.{k}" for k in opt_keys), "artefact"]

@@ -124,14 +124,14 @@ def collect(idx: Index) -> dict[tuple, list[Row]]:
     A table is made for each motor limit given to a time_optimal or elastic_optimal run of the
     set; the reference (the set's 7th-degree law, with or without motors in its case) joins every
     table of the same simulation settings and is judged against that table's limit."""
-    profiles = {e.art.input_hash: e for e in idx.by_stage("profile")}
+    profiles = {e.art.identity: e for e in idx.by_stage("profile")}
     out: dict[tuple, list[Row]] = {}
     for s in SETS:
         best = [e for e in idx.by_stage("simulate") if e.case.get("name") == f"{s}{BEST_SUFFIX}"]
-        unique = {e.art.input_hash: e for e in idx.find("simulate", study=s, path=PATH)  # one row per identity
+        unique = {e.art.identity: e for e in idx.find("simulate", study=s, path=PATH)  # one row per identity
                   if not any(e is b for b in best)}  # (the best may share the identity of the elastic row)
         # optimize's best: any path (the study searches the blend), recognised by its case name
-        unique.update({e.art.input_hash + BEST_SUFFIX: e for e in best})
+        unique.update({e.art.identity + BEST_SUFFIX: e for e in best})
         trials = {(json.dumps(_motors(e), sort_keys=True), _sim_settings(e)): e.art.json.get("n_trials")
                   for e in idx.by_stage("optimize") if e.case.get("name") == f"{s}{STUDY_SUFFIX}"}
         entries = [(k, e) for e in unique.values() if (k := _kind(e)) is not None]

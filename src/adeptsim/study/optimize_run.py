@@ -256,7 +256,7 @@ def write_outputs(case, res: Results, refs: list[dict], summary: dict, out_dir: 
                                 "constraint_names": list(res.constraint_names), "fingerprint": fingerprint(case)})
     out_dir = Path(out_dir)
     write_artifact(out_dir / "optimize.h5", stage="optimize", case_yaml=case.to_yaml(),
-                   case_hash=case.full_hash(), input_hash=fingerprint(case), upstream={}, result=result)
+                   case_hash=case.full_hash(), identity=fingerprint(case), upstream={}, result=result)
     write_text_atomic(out_dir / "pareto.csv", pareto_csv(res))
     if res.best is not None:
         write_text_atomic(out_dir / "best.yaml", best_case_yaml(case, res.best))

@@ -79,13 +79,13 @@ def evaluate_case(case_data: dict, overrides: list[str], stage: str, options: di
                              write=True, out_root=out_root, link_views=True))
         art = res.pop("artifact", None)
         ih = artifact_identity(art, stage, options) if art else None
-        return {"status": "ok", "error": "", "artifact": art, "input_hash": ih, "metrics": res,
+        return {"status": "ok", "error": "", "artifact": art, "identity": ih, "metrics": res,
                 "wall_time_s": time.perf_counter() - t0}
     except AdeptError as exc:
         msg = str(exc)
     except Exception as exc:  # noqa: BLE001  a numerical failure of one case must not end the sweep
         msg = f"{type(exc).__name__}: {exc}"
-    return {"status": "failed", "error": " ".join(msg.split()), "artifact": None, "input_hash": None,
+    return {"status": "failed", "error": " ".join(msg.split()), "artifact": None, "identity": None,
             "metrics": {}, "wall_time_s": time.perf_counter() - t0}
 
 
@@ -160,7 +160,7 @@ def _row(case: SweepCase, case_id: str, res: dict) -> dict:
     row: dict[str, Any] = {"case": case.index}
     row.update(case.keys)
     row.update(status=res["status"], error=res["error"], artifact=res["artifact"],
-               wall_time_s=res["wall_time_s"], case_id=case_id, input_hash=res["input_hash"])
+               wall_time_s=res["wall_time_s"], case_id=case_id, identity=res["identity"])
     metrics: dict = {}
     flatten("", res["metrics"], metrics)
     row.update({k: v for k, v in metrics.items() if k not in row})
@@ -169,9 +169,9 @@ def _row(case: SweepCase, case_id: str, res: dict) -> dict:
 
 def artifact_identity(path: str, stage: str, options: dict) -> str | None:
     """The identity (input hash) recorded in the artefact at ``path``, None if it is missing."""
-    from ..artifacts import peek_input_hash
+    from ..artifacts import peek_identity
 
-    return peek_input_hash(Path(path), stage_options(stage, options)[0])
+    return peek_identity(Path(path), stage_options(stage, options)[0])
 
 
 def identity_of(sweep: Sweep, case: SweepCase) -> str | None:
@@ -224,7 +224,7 @@ def fresh_rows(sweep: Sweep, out_dir: Path, ids: dict[int, str]) -> list[dict]:
         if case is None or r.get("status") != "ok" or not r.get("artifact"):
             continue
         found = artifact_identity(str(r["artifact"]), sweep.stage, sweep.options)
-        if found is None or found != r.get("input_hash") or found != identity_of(sweep, case):
+        if found is None or found != r.get("identity") or found != identity_of(sweep, case):
             continue
         r["case"] = case.index
         kept.append(r)
@@ -253,13 +253,13 @@ def found_row(sweep: Sweep, case: SweepCase, case_id: str, out_root: Path, resol
     found = peek_result(path, st)
     if found is None or found[0] != ident:
         return None
-    res = {"status": "ok", "error": "", "artifact": str(path), "input_hash": ident, "metrics": found[1],
+    res = {"status": "ok", "error": "", "artifact": str(path), "identity": ident, "metrics": found[1],
            "wall_time_s": None}
     return _row(case, case_id, res)
 
 
 def _failed(error: str) -> dict:
-    return {"status": "failed", "error": error, "artifact": None, "input_hash": None, "metrics": {},
+    return {"status": "failed", "error": error, "artifact": None, "identity": None, "metrics": {},
             "wall_time_s": None}
 
 

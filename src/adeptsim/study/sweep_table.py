@@ -3,7 +3,7 @@
 One row per case: ``case`` (its index in the sweep), the swept keys, ``status`` (``ok`` or
 ``failed``), ``error`` (the one-line message of a failed case), ``artifact`` (path of the
 case's artefact), ``wall_time_s`` (time of the evaluation on its worker), ``case_id`` and
-``input_hash`` (what resuming compares), then the stage's ``--json`` metrics flattened as
+``identity`` (what resuming compares), then the stage's ``--json`` metrics flattened as
 ``adeptsim collect`` does (``max_torque_nm_0``, ``max_torque_nm_1``, ...).
 
 Rows are written as they arrive: each row is appended to ``sweep.csv`` with one ``write`` and
@@ -27,8 +27,8 @@ from typing import Any, Iterable
 
 from ..errors import InputError
 
-FIXED = ("case", "status", "error", "artifact", "wall_time_s", "case_id", "input_hash")
-TEXT = ("status", "error", "artifact", "case_id", "input_hash")
+FIXED = ("case", "status", "error", "artifact", "wall_time_s", "case_id", "identity")
+TEXT = ("status", "error", "artifact", "case_id", "identity")
 
 
 def flatten(prefix: str, value: Any, out: dict) -> None:
