@@ -157,12 +157,12 @@ def test_front_is_the_set_of_non_dominated_points():
     assert all(a[1] > b[1] for a, b in zip(f, f[1:]))
 
 
-def test_fingerprint_changes_with_the_problem_not_with_trials_or_seed():
+def test_problem_identity_changes_with_the_problem_not_with_trials_or_seed():
     a = load_case(CASE)
-    assert opt.fingerprint(a) == opt.fingerprint(load_case(CASE, ["optimize.trials=5", "optimize.seed=9"]))
-    assert opt.fingerprint(a) != opt.fingerprint(load_case(CASE, ["optimize.space={profile.law: [poly7]}"]))
-    assert opt.fingerprint(a) != opt.fingerprint(load_case(CASE, ["payload=5.0"]))
-    assert opt.fingerprint(a) != opt.fingerprint(load_case(CASE, ["optimize.objectives=[total_time, max_torque]"]))
+    assert opt.problem_identity(a) == opt.problem_identity(load_case(CASE, ["optimize.trials=5", "optimize.seed=9"]))
+    assert opt.problem_identity(a) != opt.problem_identity(load_case(CASE, ["optimize.space={profile.law: [poly7]}"]))
+    assert opt.problem_identity(a) != opt.problem_identity(load_case(CASE, ["payload=5.0"]))
+    assert opt.problem_identity(a) != opt.problem_identity(load_case(CASE, ["optimize.objectives=[total_time, max_torque]"]))
 
 
 def test_thesis_designs_are_the_twelve_of_chapter_4():

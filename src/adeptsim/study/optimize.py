@@ -23,8 +23,8 @@ not fit, a clothoid pair beyond its ratio limit) or that leaves the workspace or
 its loops is pruned with the reason in its user attributes: it never stops the study.
 
 The study lives in an Optuna storage (SQLite by default).  It is named after the case and
-stamped with a fingerprint of the problem (base case, space, objectives, constraints); a
-storage whose study of that name has another fingerprint is refused before anything is written.
+stamped with the identity of the problem (base case, space, objectives, constraints); a
+storage whose study of that name has another identity is refused before anything is written.
 Running the same command again resumes: only the trials still missing to reach
 ``optimize.trials`` finished (complete or pruned) trials are run.
 
@@ -118,7 +118,7 @@ def base_data(case) -> dict:
     return data
 
 
-def fingerprint(case) -> str:
+def problem_identity(case) -> str:
     """Hash of the problem: the base case and the space, objectives and constraints (not the
     trial count, seed or sampler, which a resumed study may change)."""
     opt = case.optimize
@@ -354,16 +354,17 @@ def _sqlite_pragmas(engine) -> None:
 
 
 def check_study(storage, name: str, fp: str, url: str) -> bool:
-    """True if study ``name`` exists in ``storage`` with fingerprint ``fp``, False if absent;
+    """True if study ``name`` exists in ``storage`` with the problem identity ``fp``, False if absent;
     :class:`InputError` if it exists with another problem (nothing is written)."""
     try:
         sid = storage.get_study_id_from_name(name)
     except KeyError:
         return False
     attrs = storage.get_study_user_attrs(sid)
-    if attrs.get("fingerprint") != fp:
+    found = attrs.get("identity", attrs.get("fingerprint"))  # "fingerprint": a study of an older adeptsim
+    if found != fp:
         raise InputError("--storage", f"{url}: study '{name}' was created with another problem "
-                                      f"(fingerprint {attrs.get('fingerprint')}, this case {fp}: the space, "
+                                      f"(identity {found}, this case {fp}: the space, "
                                       f"objectives, constraints or base case differ); give another --storage or --study")
     return True
 
@@ -375,7 +376,7 @@ START_ATTR = "start"
 def open_study(case, storage, name: str, worker: int = 0):
     """Study ``name`` of ``case`` in ``storage``, created if absent; returns (study, created).
     The creator (creation is atomic in the storage: of several processes exactly one creates)
-    stamps the fingerprint and enqueues the start trial (:func:`enqueue_start`)."""
+    stamps the problem identity and enqueues the start trial (:func:`enqueue_start`)."""
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.ERROR)
@@ -388,8 +389,8 @@ def open_study(case, storage, name: str, worker: int = 0):
     except optuna.exceptions.DuplicatedStudyError:
         study = optuna.load_study(study_name=name, storage=storage, sampler=sampler)
         created = False
-    if "fingerprint" not in study.user_attrs:
-        study.set_user_attr("fingerprint", fingerprint(case))
+    if "identity" not in study.user_attrs and "fingerprint" not in study.user_attrs:
+        study.set_user_attr("identity", problem_identity(case))
         study.set_user_attr("objectives", list(opt.objectives))
         study.set_user_attr("constraints", constraint_names(opt.constraints))
     if created:

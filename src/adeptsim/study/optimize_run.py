@@ -15,7 +15,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import ArtifactError, InputError
-from .optimize import (METRICS, START_ATTR, check_problem, check_study, ensure_start, finished, fingerprint,
+from .optimize import (METRICS, START_ATTR, check_problem, check_study, ensure_start, finished, problem_identity,
                        open_storage, open_study, run_trials, start_workers)
 from .optimize_results import Results, best_case_yaml, collect, dominated_by_front, evaluate_references, row_json
 
@@ -65,7 +65,7 @@ def guard_outputs(out_dir: Path) -> None:
 
 def prepare(case, out_dir: Path, storage_url: str | None, study_name: str | None):
     """Check everything a run needs before anything is written: the outputs, the storage and
-    the study's fingerprint.  Returns (storage, url, name)."""
+    the study's problem identity.  Returns (storage, url, name)."""
     guard_outputs(out_dir)
     name = study_name or case.name
     if storage_url is None:
@@ -77,7 +77,7 @@ def prepare(case, out_dir: Path, storage_url: str | None, study_name: str | None
     else:
         url = storage_url
     storage = open_storage(url)
-    check_study(storage, name, fingerprint(case), url)
+    check_study(storage, name, problem_identity(case), url)
     return storage, url, name
 
 
@@ -253,10 +253,10 @@ def write_outputs(case, res: Results, refs: list[dict], summary: dict, out_dir: 
             summ[f"best_{o}"] = Quantity(res.best.metrics[o], METRICS[o])
     result = StageResult(datasets=ds, summary=summ, json=summary,
                          attrs={"study": name, "storage": url, "objectives": list(res.objectives),
-                                "constraint_names": list(res.constraint_names), "fingerprint": fingerprint(case)})
+                                "constraint_names": list(res.constraint_names), "identity": problem_identity(case)})
     out_dir = Path(out_dir)
     write_artifact(out_dir / "optimize.h5", stage="optimize", case_yaml=case.to_yaml(),
-                   case_hash=case.full_hash(), identity=fingerprint(case), upstream={}, result=result)
+                   case_hash=case.full_hash(), identity=problem_identity(case), upstream={}, result=result)
     write_text_atomic(out_dir / "pareto.csv", pareto_csv(res))
     if res.best is not None:
         write_text_atomic(out_dir / "best.yaml", best_case_yaml(case, res.best))
