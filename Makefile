@@ -35,7 +35,6 @@ demo: $(STAMP)
 	bash cases/demo.sh $(VENV)/bin/adeptsim
 
 thesis: $(STAMP)
-	$(PY) -m adeptsim.report.shaping --out outputs/thesis/artefacts/shaping
 	$(VENV)/bin/adeptsim reproduce --studies --out outputs/thesis
 
 bench: $(STAMP)

@@ -36,8 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
-from adeptsim.report.reproduce import LAWS as _LAWS
-from adeptsim.report.reproduce import PATHS
+from adeptsim.study.reproduce import LAWS as _LAWS
+from adeptsim.study.reproduce import PATHS
 
 REPO = Path(__file__).resolve().parents[1]
 CASES = REPO / "cases" / "thesis"

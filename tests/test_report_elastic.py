@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 
 from adeptsim.artifacts import read_artifact
-from adeptsim.report import reproduce
+from adeptsim.study import reproduce
 from adeptsim.report.elastic_section import CSV_NAME, HEADER, TITLE
 
 CASES = Path(__file__).resolve().parents[1] / "cases" / "thesis"

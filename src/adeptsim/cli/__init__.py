@@ -289,27 +289,24 @@ def reproduce_cmd(
     cases_dir: Annotated[Path, typer.Option("--cases", metavar="DIR", help="folder of the thesis base cases")] = Path("cases/thesis"),
     figures: Annotated[bool, typer.Option("--figures/--no-figures", help="draw the figures (matplotlib)")] = True,
     studies: Annotated[bool, typer.Option("--studies", help="also run a small optimize study per set 1-3 (elastic_optimal, blend searched) and simulate its best design")] = False,
+    fecheck: Annotated[bool, typer.Option("--fecheck", help="also replay sets 1-2 (poly7, 1/8 trapezoid) on the FE model (adeptsim[fe]; 12 FE replays)")] = False,
 ) -> None:
     """Run every case of chapters 2-4 and write OUT/REPORT.md (make thesis)."""
     import time
 
     from ..report.build import write_report
-    from ..report.reproduce import execute, thesis_runs
+    from ..study.reproduce import execute_all, fecheck_runs, thesis_runs
     from .progress import ProgressBar
 
     t0 = time.monotonic()
     with user_errors():
         _guards.check_writable(out, kind="folder", option="--out")
-        runs = thesis_runs()
+        runs = thesis_runs() + (fecheck_runs() if fecheck else [])
         root = out / "artefacts"
-        n = len(runs)
         with ProgressBar("reproduce", lines=True) as bar:
-            for i, run in enumerate(runs):
-                bar(i / n, note=f"run {i + 1}/{n}: {run.stage} {run.label}")
-                execute(run, cases_dir, root)
-                bar((i + 1) / n, note=f"{i + 1}/{n} runs done")
+            execute_all(runs, cases_dir, root, progress=bar)
         if studies:
-            from ..report.reproduce import elastic_studies, execute_study
+            from ..study.reproduce import elastic_studies, execute_study
 
             for st in elastic_studies():
                 t1 = time.monotonic()

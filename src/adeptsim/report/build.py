@@ -55,12 +55,12 @@ def write_report(inputs: list[Path], out_dir: Path, *, figures: bool = True, tit
         lines += ["## Other figures", ""]
         for fid in extra:
             lines += [f"![{fid}]({fig_paths[fid]})", ""]
-    from .fe_check import fe_check_section  # issue 14: rendered when bench_fecheck output is an input
+    from .fe_check import fe_check_section  # rendered when fecheck --replay artefacts are inputs
 
-    lines += fe_check_section(inputs, out_dir, figures=figures, log=log)
-    from .shaping import shaping_section  # issue 10: rendered when a shaping.json is among the inputs
+    lines += fe_check_section(idx, out_dir, figures=figures, log=log)
+    from .shaping import shaping_section  # rendered when shaping artefacts are inputs
 
-    lines += shaping_section(inputs, out_dir, figures=figures, log=log)
+    lines += shaping_section(idx, out_dir, figures=figures, log=log)
     from .elastic_section import elastic_section  # rendered when motor-limited simulate artefacts are inputs
 
     lines += elastic_section(idx, out_dir, log=log)

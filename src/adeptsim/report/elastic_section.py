@@ -8,7 +8,7 @@ reference.  With ``adeptsim reproduce --studies``, one more row: the best design
 ``adeptsim optimize`` study of the same problem (blend searched, elastic_optimal), read from the
 simulate artefact of its ``best.yaml`` (case ``<set>-optimize-best``; the number of trials from
 the study's ``optimize.h5`` when it is among the inputs).  Every number comes from the artefacts (``adeptsim reproduce`` runs the cases, see
-:func:`adeptsim.report.reproduce.elastic_runs`); the rigid bound of ``elastic_optimal`` is read
+:func:`adeptsim.study.reproduce.elastic_runs`); the rigid bound of ``elastic_optimal`` is read
 from the profile artefact its simulate artefact names as upstream.  Nothing here simulates.
 """
 
@@ -34,7 +34,7 @@ SETS = ("set1", "set2", "set3")
 PATH = "lame"
 #: the order of the rows in a set's table
 KINDS = ("time_optimal", "shaped", "jerk", "elastic", "optimized", "reference")
-#: case names of an optimize study of a set and of its best design's simulation (report/reproduce.py)
+#: case names of an optimize study of a set and of its best design's simulation (study/reproduce.py)
 STUDY_SUFFIX, BEST_SUFFIX = "-optimize", "-optimize-best"
 
 

@@ -1,41 +1,48 @@
-"""Report section "The model against finite elements" (issue 14).
+"""Report section "The model against finite elements", rendered from ``fecheck`` artefacts only.
 
-Rendered from the output of ``bench/bench_fecheck.py`` (``fe_check.json`` and the
-``histories_<run>.npz`` files next to it), found in the report's input folders: for sets 1
-and 2 with the 7th-degree law and the 1/8 trapezoid, the AMM without (the thesis's model) and
-with two distal bending modes (linearised, the default of ``simulate``, and nonlinear) against
-one FE replay of the same actuated angles; with ``--diagnose`` output, the split of the
-set-2 trapezoid's AMM-FE gap into the AMM's modes, step and formulation and the FE model's
-axially flexible proximal links; the FE convergence tables.  Beyond the thesis, whose FEA
-checked frequencies and static deflections only.
+``adeptsim reproduce --fecheck`` runs them (:func:`adeptsim.study.reproduce.fecheck_runs`): for
+sets 1 and 2 with the 7th-degree law and the 1/8 trapezoid, the AMM without (the thesis's
+model) and with two distal bending modes (linearised, the default of ``simulate``, and
+nonlinear), each one ``fecheck --replay`` artefact: the FE replay of the same actuated angles
+next to that AMM.  The section is rendered whenever such artefacts are among the report's
+inputs.  Beyond the thesis, whose FEA checked frequencies and static deflections only.
+(``bench/bench_fecheck.py`` times the same comparison and, with ``--diagnose`` and
+``--convergence``, writes the studies of ``docs/convergence.md`` into its own output.)
 """
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-__all__ = ["find_results", "fe_check_section"]
+from .index import Entry, Index
+
+__all__ = ["fe_check_section", "fe_runs"]
 
 TITLE = "The model against finite elements"
 RUN_TITLES = {"set1-poly7": "set 1, poly7", "set1-trap8": "set 1, trapezoid 1/8",
               "set2-poly7": "set 2, poly7", "set2-trap8": "set 2, trapezoid 1/8"}
+_LAW_TAGS = {"trapezoid_1_8": "trap8"}
 
 
-def find_results(inputs: list[Path]) -> Path | None:
-    """The first ``fe_check.json`` in (or under) the input folders, or None."""
-    for p in inputs:
-        p = Path(p)
-        if p.is_file() and p.name == "fe_check.json":
-            return p
-        if p.is_dir():
-            hits = sorted(p.rglob("fe_check.json"))
-            if hits:
-                return hits[0]
-    return None
+def _model_key(e: Entry) -> str:
+    nb = int(e.case["robot"]["distal"].get("bending_modes", 0))
+    return f"bending_{nb}" + ("_nonlinear" if e.art.json.get("amm_formulation") == "nonlinear" else "")
+
+
+def fe_runs(idx: Index) -> dict[str, dict[str, Entry]]:
+    """The ``fecheck --replay`` artefacts of ``idx`` by run (``set1-poly7``, ...) and AMM variant
+    (``bending_0``, ``bending_2``, ``bending_2_nonlinear``); runs in :data:`RUN_TITLES` order."""
+    out: dict[str, dict[str, Entry]] = {}
+    for e in idx.by_stage("fecheck"):
+        if e.art.json.get("mode") != "replay":
+            continue
+        run = f"{e.case['name']}-{_LAW_TAGS.get(e.law, e.law)}"
+        out.setdefault(run, {})[_model_key(e)] = e
+    order = list(RUN_TITLES)
+    return {k: out[k] for k in sorted(out, key=lambda k: (order.index(k) if k in order else len(order), k))}
 
 
 def _pct(v) -> str:
@@ -110,83 +117,20 @@ def _verdict(runs: dict) -> list[str]:
     ]
 
 
-def _diagnosis(d: dict) -> list[str]:
-    """The set-2 trapezoid split: AMM variants against the FE model, physical and with rigid axial proximal links."""
-    fe = d["fe"]
-    labels = list(fe)
-    name = RUN_TITLES.get(d["run"], d["run"])
-    f0 = fe[labels[0]]
-    lines = [f"Which model is not converged, or not solving the same problem ({name}, `bench_fecheck.py "
-             f"--diagnose`): the FE model at {1e6 * f0['dt_s']:.1f} us ({f0['n_elements']} elements per link; "
-             "converged, table below) as it is and with its proximal links axially rigid like the AMM's "
-             f"(EA x {fe[labels[-1]]['proximal_axial_factor']:g}), against the AMM as it converges in its modes "
-             "(proximal bending / distal axial / distal bending), its step and its formulation.", "",
-             "| AMM modes p / a / b | AMM step [us] | formulation | peak torque L / R [N m] | "
-             + " | ".join(f"vs {k}: L / R, residual" for k in labels) + " |",
-             "|---|---|---|---|" + "---|" * len(labels)]
-    for r in d["amm"]:
-        a = r["amm"]["peak_torque_nm"]
-        cells = [f"{_pct(v['rel_peak_torque'][0])} / {_pct(v['rel_peak_torque'][1])}, "
-                 f"{_pct(v['rel_residual_vibration'])}" for v in r["vs"].values()]
-        lines.append(f"| {r['proximal_modes']} / {r['distal_axial_modes']} / {r['distal_bending_modes']} | "
-                     f"{1e6 * r['dt_s']:.1f} | {r['formulation']} | {a[0]:.2f} / {a[1]:.2f} | " + " | ".join(cells) + " |")
-    lines.append("")
-    lines.append("The two FE references: " + "; ".join(f"{k}: peak {v['peak_torque_nm'][0]:.2f} / {v['peak_torque_nm'][1]:.2f} N m, "
-                                     f"residual {1e6 * v['residual_vibration_m']:.2f} um" for k, v in fe.items()) + ".")
-
-    h0 = max(r["dt_s"] for r in d["amm"])               # the case's step
-
-    def pick(p, a, b, form):
-        for r in d["amm"]:
-            if (r["proximal_modes"], r["distal_axial_modes"], r["distal_bending_modes"], r["formulation"]) == (p, a, b, form) \
-                    and r["dt_s"] == h0:
-                return r
+def _histories(per: dict[str, Entry]) -> dict | None:
+    """The figure's histories from the artefacts of one run (None without ``bending_0`` and ``bending_2``)."""
+    if "bending_0" not in per or "bending_2" not in per:
         return None
-
-    base, nl, conv, conv_nl = (pick(3, 3, 2, "linearised"), pick(3, 3, 2, "nonlinear"), pick(8, 8, 4, "linearised"),
-                               pick(8, 8, 4, "nonlinear"))
-    if None not in (base, nl, conv, conv_nl):
-        j = int(np.argmax(np.abs(base["vs"][labels[0]]["rel_peak_torque"])))
-        side = ("left", "right")[j]
-
-        def v(r, k=0):
-            return _pct(r["vs"][labels[k]]["rel_peak_torque"][j])
-
-        lines += ["", (
-            f"Reading ({side} motor, the one beyond 5 %): the FE model is converged (its elements and step move "
-            f"that peak by about 0.1 %).  The AMM is converged in its step, but three things each take a part "
-            f"of the gap ({v(base)} for the default model against the physical FE model): (1) its formulation: "
-            f"the linearised model drops the gyroscopic terms linear in the elastic rates "
-            f"(`adeptsim.dynamics.idm`), which the "
-            f"geometrically exact FE model keeps; with the 6 kg payload and the ringing that the acceleration "
-            f"jumps excite (q_e about 0.2 mm, joint rates up to 2.6 rad/s) they are about 0.5 % of the elastic "
-            f"forces and act in step with the ringing, so they change q_e by about 3 % at the peak; "
-            f"`--nonlinear`: {v(nl)}; (2) its modes: with three proximal bending modes f1, f2 at the pick pose "
-            f"are 0.08 % above their converged values (58.90 / 72.61 Hz against 58.86 / 72.56 Hz with 8 / 8 / 4 "
-            f"modes), which over about 29 undamped periods shifts the ringing by about 0.2 ms at the peak (8 / 8 / 4 modes: {v(conv)}, nonlinear {v(conv_nl)}); (3) the problem: the AMM's proximal "
-            f"links are axially rigid (eq. 2.4), the FE model's are not, which lowers f2 by another 0.05 %: "
-            f"against the FE model with axially rigid proximal links the default AMM is at {v(base, -1)}, the "
-            f"nonlinear one at {v(nl, -1)} and the converged nonlinear one at {v(conv_nl, -1)}.")]
-    return lines
+    a2 = per["bending_2"].art
+    h = {"t": a2["replay/t"], "i_f": int(a2.attrs["i_f"]), "fe_tau": a2["replay/fe_tau"], "fe_X": a2["replay/fe_X"],
+         "X_desired": a2["replay/X_desired"]}
+    for key, tag in (("bending_0", "amm0"), ("bending_2", "amm2"), ("bending_2_nonlinear", "amm2nl")):
+        if key in per:
+            h[f"{tag}_tau"], h[f"{tag}_X"] = per[key].art["replay/amm_tau"], per[key].art["replay/amm_X"]
+    return h
 
 
-def _convergence(conv: dict) -> list[str]:
-    if conv and all("fe_peak_torque_nm" in v for v in conv.values()):   # older outputs: set 1 / poly7 only
-        conv = {"set1-poly7": conv}
-    lines = []
-    for run, rows in conv.items():
-        lines += [f"FE convergence, {RUN_TITLES.get(run, run)} (2 distal bending modes' q_a):", "",
-                  "| FE mesh, step | peak torque L / R [N m] | residual vibration [um] | RMS accel error [m/s^2] |",
-                  "|---|---|---|---|"]
-        for k, v in rows.items():
-            tq = v["fe_peak_torque_nm"]
-            lines.append(f"| {k} ({1e6 * v['dt_s']:.1f} us) | {tq[0]:.3f} / {tq[1]:.3f} | "
-                         f"{1e6 * v['fe_residual_vibration_m']:.2f} | {v.get('fe_rms_accel_error_m_s2', float('nan')):.3f} |")
-        lines.append("")
-    return lines
-
-
-def _figure(hist_path: Path, out: Path, title: str) -> None:
+def _figure(h: dict, out: Path, title: str) -> None:
     """Torques and end-effector error of FE and AMM overlaid; with the nonlinear AMM in the
     histories, a third panel zooms on the peak torque of the motor where AMM and FE differ most."""
     import matplotlib
@@ -194,9 +138,8 @@ def _figure(hist_path: Path, out: Path, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    h = np.load(hist_path)
     t = h["t"]
-    nl = "amm2nl_tau" in h.files
+    nl = "amm2nl_tau" in h
     fig, ax = plt.subplots(3 if nl else 2, 1, figsize=(8, 9.2 if nl else 6.4))
     for j, side in enumerate(("left", "right")):
         ls = "-" if j == 0 else "--"
@@ -240,32 +183,27 @@ def _figure(hist_path: Path, out: Path, title: str) -> None:
     tmp.replace(out)
 
 
-def fe_check_section(inputs: list[Path], out_dir: Path, *, figures: bool = True,
+def fe_check_section(idx: Index, out_dir: Path, *, figures: bool = True,
                      log: Callable[[str], None] | None = None) -> list[str]:
-    """Markdown lines of the section, or ``[]`` when no ``fe_check.json`` is among the inputs."""
-    path = find_results(inputs)
-    if path is None:
+    """Markdown lines of the section, or ``[]`` without ``fecheck --replay`` artefacts of the
+    linearised AMM with two distal bending modes (each run's FE reference) in ``idx``."""
+    found = {run: per for run, per in fe_runs(idx).items() if "bending_2" in per and "bending_0" in per}
+    if not found:
         return []
-    data = json.loads(path.read_text())
-    runs = {k: dict(v, n_elements=f"{data.get('n_elements', '?')} el/link") for k, v in data.get("runs", {}).items()}
-    if not runs:
-        return []
+    runs = {run: {**{k: e.art.json for k, e in per.items()},
+                  "n_elements": f"{per['bending_2'].art.json['n_elements']} el/link"} for run, per in found.items()}
     lines = [f"## {TITLE}", "",
              "Beyond the thesis (its FEA checked frequencies and static deflections only): the actuated angles "
              "q_a(t) of each cycle are imposed on an Exudyn FE model of the five-bar (ANCF cable elements, pins, "
-             f"payload point mass, gravity, started from static equilibrium; `adeptsim fecheck`), from `{path}`.  "
-             "'vs FE' is AMM / FE - 1.", ""]
+             "payload point mass, gravity, started from static equilibrium; `adeptsim fecheck --replay`, one "
+             "artefact per case and AMM variant).  'vs FE' is AMM / FE - 1.", ""]
     lines += _table(runs) + [""] + _verdict(runs) + [""]
-    if data.get("diagnosis"):
-        lines += _diagnosis(data["diagnosis"]) + [""]
-    lines += _convergence(data.get("convergence") or {})
     if figures:
-        for run in runs:
-            hp = path.parent / f"histories_{run}.npz"
-            if hp.exists():
-                fig = out_dir / "figures" / f"fe_check_{run}.png"
-                _figure(hp, fig, RUN_TITLES.get(run, run))
-                lines += [f"![FE check {run}]({fig.relative_to(out_dir)})", ""]
-                if log:
-                    log(f"figure {fig}")
+        for run, per in found.items():
+            h = _histories(per)
+            fig = out_dir / "figures" / f"fe_check_{run}.png"
+            _figure(h, fig, RUN_TITLES.get(run, run))
+            lines += [f"![FE check {run}]({fig.relative_to(out_dir)})", ""]
+            if log:
+                log(f"figure {fig}")
     return lines

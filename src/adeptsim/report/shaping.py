@@ -1,106 +1,77 @@
-"""Report chapter "Beyond the thesis: vibration suppression" (issue 10; docs/shaping.md).
+"""Report chapter "Beyond the thesis: vibration suppression" (docs/shaping.md), rendered from
+artefacts only.
 
-:func:`compute` runs, for sets 1-3 (Lame path), each law (7th degree, 1/8 trapezoid,
-bang-bang) without and with each input shaper (modes 1 and 2, ``frequency: auto``), through
-the full elastic simulation twice: undamped (residual vibration about the static
-equilibrium after ``t_f``, peak elastic torque) and with 1 % modal damping (settling time
-into a 20 um band, a 1 s hold); plus the sensitivity curves of set 2's bang-bang law
-(:func:`adeptsim.stages.shape_stage.sensitivity_curves`).  It writes ``shaping.json`` (and
-the residual histories of set 2, ``shaping_histories.json``) into a folder;
-:func:`shaping_section` renders the chapter from the first ``shaping.json`` found under the
-report's inputs (``make thesis`` computes it into ``outputs/thesis/artefacts/shaping``).
-
-Run ``python -m adeptsim.report.shaping --out DIR [--quick]``.
+For sets 1-3 (Lame path), each law (7th degree, 1/8 trapezoid, bang-bang) without and with each
+input shaper (modes 1 and 2, ``frequency: auto``) is one ``shaping`` artefact
+(:mod:`adeptsim.stages.shaping_stage`: the full elastic simulation undamped, residual
+vibration about the static equilibrium after ``t_f`` and peak elastic torque, and with 1 %
+modal damping, the settling time into a 20 um band held for 1 s; set 2's unshaped and ZVD rows
+keep their residual history); the sensitivity curves of set 2's bang-bang law are its ``shape``
+artefact.  ``adeptsim reproduce`` runs them (:func:`adeptsim.study.reproduce.shaping_runs`);
+:func:`shaping_section` renders the chapter from those found among the report's artefacts.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import os
+import math
 from pathlib import Path
 from typing import Callable
 
-__all__ = ["TITLE", "compute", "shaping_section", "find_results", "table_lines", "VARIANTS", "LAWS", "SETS"]
+from .index import Entry, Index
+
+__all__ = ["TITLE", "shaping_section", "chapter_rows", "sensitivity_of", "table_lines", "LAW_ORDER",
+           "SHAPER_ORDER"]
 
 TITLE = "Beyond the thesis: vibration suppression"
-SETS = ("set1", "set2", "set3")
-LAWS = {"poly7": ["profile.law=poly7"],
-        "trapezoid_1_8": ["profile.law=trapezoid", "profile.accel_fraction=0.125"],
-        "bangbang": ["profile.law=bangbang"]}
-#: (label, shaper type or None, space)
-VARIANTS = (("none", None, None), ("zv", "zv", "task"), ("zvd", "zvd", "task"), ("mzv", "mzv", "task"),
-            ("ei", "ei", "task"), ("2hump_ei", "2hump_ei", "task"), ("zvd (path space)", "zvd", "path"))
-DAMPED = ["simulation.damping_ratio=0.01", "simulation.settle_band=2e-5", "simulation.settle_time=1.0"]
-RATIOS = (0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3)
+#: Display order of the laws and of the shaper rows in a set's table (others follow, by name).
+LAW_ORDER = ("poly7", "trapezoid_1_8", "bangbang")
+SHAPER_ORDER = ("none", "zv", "zvd", "mzv", "ei", "2hump_ei", "zvd (path space)")
+METRICS = ("residual_vibration_m", "max_torque_nm", "settling_time_s", "cycle_time_s", "shaper_duration_s",
+           "path_deviation_m", "settling_time_1pct_s")
 
 
-def _overrides(law: str, shaper, space) -> list[str]:
-    out = list(LAWS[law])
-    if shaper is not None:
-        out.append(f"profile.shaper={{type: {shaper}, modes: [1, 2], space: {space}}}")
-    return out
+def _rank(order, v) -> tuple:
+    return (order.index(v), "") if v in order else (len(order), str(v))
 
 
-def compute(out: Path, *, cases_dir: Path = Path("cases/thesis"), sets=SETS, laws=tuple(LAWS),
-            variants=VARIANTS, damped: bool = True, ratios=RATIOS, sensitivity_shapers=("zv", "zvd", "ei"),
-            progress: Callable[[float], None] | None = None, log: Callable[[str], None] | None = None) -> Path:
-    """Run the chapter's simulations and write ``out/shaping.json`` atomically (module doc)."""
-    from ..errors import AdeptError
-    from ..spec import load_case
-    from ..stages.shape_stage import run_case, sensitivity_curves
-
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    rows, hist = [], {}
-    jobs = [(s, law, v) for s in sets for law in laws for v in variants]
-    for k, (s, law, (label, shaper, space)) in enumerate(jobs):
-        case_file = Path(cases_dir) / f"{s}.yaml"
-        ov = _overrides(law, shaper, space)
-        keep = s == "set2" and label in ("none", "zvd")
-        row = {"set": s, "law": law, "shaper": label, "overrides": ov}
-        try:  # a case the model refuses is reported in its row, the others still run
-            r = run_case(load_case(case_file, ov), damping_ratio=0.0, history=keep)
-            if keep:
-                hist[f"{s}/{law}/{label}"] = r.pop("history")
-            row.update(r)
-            if damped:
-                row["settling_time_1pct_s"] = run_case(load_case(case_file, ov + DAMPED))["settling_time_s"]
-        except AdeptError as exc:
-            row["error"] = str(exc)
-        rows.append(row)
-        if log:
-            log(f"shaping: {s} {law} {label}: " + (row["error"] if "error" in row else
-                                                   f"residual {1e6 * row['residual_vibration_m']:.3g} um"))
-        if progress:
-            progress((k + 1) / (len(jobs) + (1 if ratios else 0)))
-    sens = None
-    if ratios and sensitivity_shapers:
-        case = load_case(Path(cases_dir) / "set2.yaml", LAWS["bangbang"])
-        sens = sensitivity_curves(case, list(sensitivity_shapers), list(ratios), modes=(1, 2), space="task")
-        sens["case"] = "set2, bangbang"
-    if progress:
-        progress(1.0)
-    data = {"title": TITLE, "rows": rows, "sensitivity": sens,
-            "settings": {"modes": [1, 2], "frequency": "auto", "damped": DAMPED if damped else None}}
-    for name, obj in (("shaping_histories.json", hist), ("shaping.json", data)):
-        tmp = out / f".{name}.tmp"
-        tmp.write_text(json.dumps(obj, allow_nan=True))
-        os.replace(tmp, out / name)
-    return out / "shaping.json"
+def _row(e: Entry) -> dict:
+    """One table row of a ``shaping`` artefact: its set, law and shaper label, and its metrics
+    from the summary (exact floats, non-finite values kept)."""
+    j = e.art.json
+    row = {"set": j.get("set", e.case["name"]), "law": e.law, "shaper": j["shaper"]}
+    if "error" in j:
+        row["error"] = j["error"]
+        return row
+    for k in METRICS:
+        if k in e.art.summary:
+            v = float(e.art.summary[k])
+            row[k] = None if k == "path_deviation_m" and math.isnan(v) else v
+    if "history/t" in e.art.datasets:
+        row["history"] = {"t": e.art["history/t"].tolist(), "deviation": e.art["history/deviation"].tolist()}
+    return row
 
 
-def find_results(inputs: list[Path]) -> Path | None:
-    """The first ``shaping.json`` in (or under) the input folders, or None."""
-    for p in inputs:
-        p = Path(p)
-        if p.is_file() and p.name == "shaping.json":
-            return p
-        if p.is_dir():
-            hits = sorted(p.rglob("shaping.json"))
-            if hits:
-                return hits[0]
-    return None
+def chapter_rows(idx: Index) -> list[dict]:
+    """The rows of every ``shaping`` artefact, ordered by set, law and shaper (one per row: the
+    last found of equal keys)."""
+    rows = {}
+    for e in idx.by_stage("shaping"):
+        r = _row(e)
+        rows[(r["set"], r["law"], r["shaper"])] = r
+    return sorted(rows.values(), key=lambda r: (str(r["set"]), _rank(LAW_ORDER, r["law"]),
+                                                _rank(SHAPER_ORDER, r["shaper"])))
+
+
+def sensitivity_of(idx: Index) -> dict | None:
+    """The sensitivity curves of the last ``shape`` artefact (ratios and residual ratios from its
+    datasets), or None."""
+    e = idx.one("shape")
+    if e is None:
+        return None
+    a, j = e.art, e.art.json
+    return {"ratios": a["sensitivity/ratios"].tolist(), "modes": j["modes"], "space": j["space"],
+            "case": f"{e.case['name']}, {e.law}",
+            "shapers": {s: {"residual_ratio": a[f"sensitivity/{s}/residual_ratio"].tolist()} for s in j["shapers"]}}
 
 
 def _num(v, scale=1.0, fmt="{:.3g}") -> str:
@@ -142,14 +113,13 @@ def sensitivity_lines(sens: dict) -> list[str]:
     return lines
 
 
-def shaping_section(inputs: list[Path], out_dir: Path, *, figures: bool = True,
+def shaping_section(idx: Index, out_dir: Path, *, figures: bool = True,
                     log: Callable[[str], None] | None = None) -> list[str]:
-    """The chapter's Markdown lines (empty without a ``shaping.json`` among the inputs)."""
-    src = find_results(inputs)
-    if src is None:
+    """The chapter's Markdown lines (empty without ``shaping`` artefacts in ``idx``)."""
+    rows = chapter_rows(idx)
+    if not rows:
         return []
-    data = json.loads(src.read_text())
-    rows = data["rows"]
+    sens = sensitivity_of(idx)
     lines = [f"## {TITLE}", "",
              "The thesis names input shaping and optimal trajectories as future work. Each law of sets 1-3 "
              "(Lame path) is run through the elastic model without and with an input shaper for modes 1 and 2 "
@@ -161,33 +131,19 @@ def shaping_section(inputs: list[Path], out_dir: Path, *, figures: bool = True,
              "excitation unshaped, which is why it cancels far less.", ""]
     for s in dict.fromkeys(r["set"] for r in rows):
         lines += [f"### {s}", ""] + table_lines(rows, s) + [""]
-    if data.get("sensitivity"):
-        lines += sensitivity_lines(data["sensitivity"]) + [""]
+    if sens:
+        lines += sensitivity_lines(sens) + [""]
     if figures:
         from ..plot.shaping_figures import draw_residuals, draw_sensitivity
 
         fig_dir = Path(out_dir) / "figures"
-        hist_file = src.parent / "shaping_histories.json"
-        if data.get("sensitivity"):
-            p = draw_sensitivity(data["sensitivity"], fig_dir / "shaping_sensitivity.png")
+        hist = {f"{r['set']}/{r['law']}/{r['shaper']}": r["history"] for r in rows if "history" in r}
+        if sens:
+            p = draw_sensitivity(sens, fig_dir / "shaping_sensitivity.png")
             lines += [f"![sensitivity]({p.relative_to(out_dir)})", ""]
-        if hist_file.exists():
-            p = draw_residuals(json.loads(hist_file.read_text()), fig_dir / "shaping_residuals.png")
+        if hist:
+            p = draw_residuals(hist, fig_dir / "shaping_residuals.png")
             lines += [f"![residual vibration]({p.relative_to(out_dir)})", ""]
     if log:
-        log(f"report: chapter '{TITLE}' from {src}")
+        log(f"report: chapter '{TITLE}' from {len(rows)} shaping artefacts")
     return lines
-
-
-def main(argv=None) -> None:
-    ap = argparse.ArgumentParser(description=f"Compute the report chapter '{TITLE}'.")
-    ap.add_argument("--out", type=Path, required=True, help="folder for shaping.json")
-    ap.add_argument("--cases", type=Path, default=Path("cases/thesis"))
-    ap.add_argument("--quick", action="store_true", help="set 2 only, no damping, no sensitivity (a check)")
-    a = ap.parse_args(argv)
-    kw = dict(sets=("set2",), damped=False, ratios=()) if a.quick else {}
-    print(compute(a.out, cases_dir=a.cases, log=lambda m: print(m, flush=True), **kw))
-
-
-if __name__ == "__main__":
-    main()

@@ -1,9 +1,11 @@
-"""Every run of the thesis's chapters 2-4 and of the report section "Time-optimal on the
-elastic robot", as (stage, base case, overrides, options).
+"""Every run of the thesis's chapters 2-4 and of the report's own chapters ("Time-optimal on
+the elastic robot", "Beyond the thesis: vibration suppression", and with ``--fecheck`` "The
+model against finite elements"), as (stage, base case, overrides, options), and their
+execution.
 
 ``adeptsim reproduce`` executes this list in-process (each run through the same pipeline as
 the CLI: artefact identity, atomic writes) into ``<out>/artefacts/`` and then builds the
-report over that folder.  A run (or an upstream stage) whose identity is already stored is
+report over that folder (:mod:`adeptsim.report` only reads the artefacts).  A run (or an upstream stage) whose identity is already stored is
 not computed again, so a second ``make thesis`` only redoes what changed, and runs that share
 a path and a law compute them once.
 """
@@ -187,7 +189,75 @@ def thesis_runs(include_simulation: bool = True) -> list[Run]:
             for law, sets in LAWS.items():
                 runs.append(Run("simulate", "set4.yaml", PATHS[p] + sets, label=f"set4 {p} {law}"))
         runs += elastic_runs()
+        runs += shaping_runs()
     return runs
+
+
+# "Beyond the thesis: vibration suppression" (report/shaping.py, docs/shaping.md): for sets 1-3
+# (Lamé path), each law without and with each input shaper (modes 1 and 2, `frequency: auto`),
+# one `shaping` artefact each (undamped residual, peak torque, ...; settling with 1 % damping);
+# the residual histories of set 2's unshaped and ZVD rows; the sensitivity curves of set 2's
+# bang-bang law (the `shape` stage with its defaults: ZV, ZVD, EI at r = 0.7 ... 1.3).
+SHAPING_FOLDER = "shaping"
+SHAPING_SETS = ("set1", "set2", "set3")
+SHAPING_LAWS = ("poly7", "trapezoid_1_8", "bangbang")
+#: (label, shaper type or None, space)
+SHAPING_VARIANTS = (("none", None, None), ("zv", "zv", "task"), ("zvd", "zvd", "task"), ("mzv", "mzv", "task"),
+                    ("ei", "ei", "task"), ("2hump_ei", "2hump_ei", "task"), ("zvd (path space)", "zvd", "path"))
+#: rows whose residual history the chapter's figure shows: (set, labels)
+SHAPING_HISTORIES = ("set2", ("none", "zvd"))
+
+
+def shaping_overrides(law: str, shaper: str | None, space: str | None) -> list[str]:
+    """``--set`` overrides of one row: the law of :data:`LAWS`, and the shaper on modes 1 and 2."""
+    out = list(LAWS[law])
+    if shaper is not None:
+        out.append(f"profile.shaper={{type: {shaper}, modes: [1, 2], space: {space}}}")
+    return out
+
+
+def shaping_runs(sets=SHAPING_SETS, laws=SHAPING_LAWS, variants=SHAPING_VARIANTS, *, damped: bool = True,
+                 sensitivity: bool = True) -> list[Run]:
+    """The chapter's runs (``damped=False``: no settling run; ``sensitivity=False``: no curves);
+    arguments other than the defaults let tests shrink it."""
+    runs = []
+    for s in sets:
+        for law in laws:
+            for label, shaper, space in variants:
+                opts = {} if damped else {"damping_ratio": 0.0}
+                if s == SHAPING_HISTORIES[0] and label in SHAPING_HISTORIES[1]:
+                    opts["history"] = True
+                runs.append(Run("shaping", f"{s}.yaml", shaping_overrides(law, shaper, space), opts,
+                                label=f"shaping {s} {law} {label}", folder=SHAPING_FOLDER))
+    if sensitivity:
+        runs.append(Run("shape", "set2.yaml", list(LAWS["bangbang"]), label="shaping sensitivity set2 bangbang",
+                        folder=SHAPING_FOLDER))
+    return runs
+
+
+# "The model against finite elements" (report/fe_check.py; `adeptsim reproduce --fecheck`):
+# sets 1 and 2 with the 7th-degree law and the 1/8 trapezoid; the AMM without (the thesis's
+# model) and with two distal bending modes, linearised and nonlinear, each against the FE
+# replay (4 elements per link) of its actuated angles (the same q_a(t) for all three: the
+# rigid inverse kinematics of the desired trajectory).
+FECHECK_FOLDER = "fecheck"
+FECHECK_RUNS = {"set1-poly7": ("set1", LAWS["poly7"]), "set1-trap8": ("set1", LAWS["trapezoid_1_8"]),
+                "set2-poly7": ("set2", LAWS["poly7"]), "set2-trap8": ("set2", LAWS["trapezoid_1_8"])}
+#: AMM variant -> (distal bending modes, nonlinear)
+FECHECK_MODELS = {"bending_0": (0, False), "bending_2": (2, False), "bending_2_nonlinear": (2, True)}
+FECHECK_ELEMENTS = 4
+
+
+def fecheck_runs(runs=tuple(FECHECK_RUNS), models=tuple(FECHECK_MODELS), n_elements: int = FECHECK_ELEMENTS) -> list[Run]:
+    out = []
+    for run in runs:
+        s, law = FECHECK_RUNS[run]
+        for key in models:
+            nb, nl = FECHECK_MODELS[key]
+            opts = {"replay": True, "n_elements": int(n_elements), **({"nonlinear": True} if nl else {})}
+            out.append(Run("fecheck", f"{s}.yaml", list(law) + [f"robot.distal.bending_modes={nb}"], opts,
+                           label=f"fecheck {run} {key}", folder=FECHECK_FOLDER))
+    return out
 
 
 def execute(run: Run, cases_dir: Path, root: Path, log: Callable[[str], None] | None = None) -> Path:
@@ -199,3 +269,16 @@ def execute(run: Run, cases_dir: Path, root: Path, log: Callable[[str], None] | 
     art = run_stage(run.stage, case, root=root, folder=case_folder(case, parent, base), options=dict(run.options),
                     log=log)
     return art.path
+
+
+def execute_all(runs: list[Run], cases_dir: Path, root: Path, progress: Callable[..., None] | None = None,
+                log: Callable[[str], None] | None = None) -> list[Path]:
+    """:func:`execute` every run in order; ``progress(fraction, note=...)`` before and after each."""
+    n, paths = len(runs), []
+    for i, run in enumerate(runs):
+        if progress:
+            progress(i / n, note=f"run {i + 1}/{n}: {run.stage} {run.label}")
+        paths.append(execute(run, cases_dir, root, log=log))
+        if progress:
+            progress((i + 1) / n, note=f"{i + 1}/{n} runs done")
+    return paths
