@@ -3,7 +3,8 @@ the thesis's twelve trajectories of the same case, the optimisation history, and
 vibration of the best design with and without its input shaper.
 
 Plotting only: the numbers come from the study (:mod:`adeptsim.study.optimize_results`); the
-residual figure re-simulates the best design in memory to get its time series.
+residual figure reads the ``simulate`` artefacts of the designs it shows, which the study
+writes (:func:`adeptsim.study.optimize_run.residual_designs`).
 """
 
 from __future__ import annotations
@@ -136,60 +137,36 @@ def draw_history(case, res, refs):
     return fig
 
 
-def _residual(data: dict):
-    """(t - t_f [s], |X - X_static| [m]) of a design, simulated in memory."""
-    from ..pipeline import Context, obtain
-    from ..spec import Case
+def _residual(path: Path):
+    """(t - t_f [s], |X - X_static| [m]) of a design, from its ``simulate`` artefact."""
+    from ..artifacts import case_data, read_artifact
 
-    case = Case.model_validate(data)
-    art = obtain("simulate", case, Context(write=False), {})
+    art = read_artifact(path, "simulate")
     t = np.asarray(art["sim/t"])
     dev = np.linalg.norm(np.asarray(art["sim/X_actual"]) - np.asarray(art["sim/X_static"]).reshape(-1, 2)[-1], axis=1)
-    t_f = float(art.attrs.get("cycle_time_s", case.profile.cycle_time))
+    t_f = float(art.attrs.get("cycle_time_s", case_data(art.case_yaml)["profile"]["cycle_time"]))
     return t - t_f, dev
 
 
-def shaper_counterpart(case, params: dict) -> tuple[dict | None, str]:
-    """The best design's counterpart for the residual figure: without its shaper when it has
-    one, else with the first shaper the schema offers; (None, why) if the schema has none."""
-    from ..study.optimize_space import _leaf_kind, resolve_key
-
-    try:
-        field = resolve_key("profile.shaper.type")
-    except ValueError:
-        return None, "this schema has no profile.shaper"
-    kinds = [v for v in _leaf_kind(field.annotation)[1] if v not in (None, "none")]
-    current = params.get("profile.shaper.type")
-    if current not in (None, "none"):
-        return {**params, "profile.shaper.type": "none"}, "unshaped"
-    if not kinds:
-        return None, "no shaper type in the schema"
-    return {**params, "profile.shaper.type": kinds[0]}, f"with a {kinds[0]} shaper"
-
-
-def draw_residual(case, res, refs):
-    """|X - X_static| after t_f of the best design, shaped and unshaped."""
-    from ..errors import AdeptError
-    from ..study.optimize_results import design_data
-
+def draw_residual(case, res, refs, designs=()):
+    """|X - X_static| after t_f of the best design, shaped and unshaped: ``designs`` are
+    ``(label, simulate artefact path or None, why)``, the best design first (path None: it
+    could not be simulated, ``why`` says why; label None: it has no counterpart, ``why``)."""
     fig = _figure(7.0, 4.0)
     ax = fig.add_subplot()
     band = case.simulation.settle_band
     if res.best is None:
         ax.text(0.5, 0.5, "no feasible design", ha="center", transform=ax.transAxes)
         return fig
-    shaped = res.best.params.get("profile.shaper.type") not in (None, "none")
-    lines = [("best design" + (f" ({res.best.params['profile.shaper.type']} shaper)" if shaped else " (unshaped)"),
-              res.best.params, "C0", "-")]
-    other, why = shaper_counterpart(case, res.best.params)
-    if other is not None:
-        lines.append((f"same design, {why}", other, "C1", "--"))
-    for label, params, col, ls in lines:
-        try:
-            t, dev = _residual(design_data(case, params))
-        except AdeptError as exc:
-            ax.plot([], [], color=col, ls=ls, label=f"{label}: {str(exc)[:60]}")
+    why = ""
+    for (label, path, reason), (col, ls) in zip(designs, (("C0", "-"), ("C1", "--"))):
+        if label is None:
+            why = reason
             continue
+        if path is None:
+            ax.plot([], [], color=col, ls=ls, label=f"{label}: {str(reason)[:60]}")
+            continue
+        t, dev = _residual(path)
         sel = t >= -0.02
         ax.plot(1e3 * t[sel], 1e6 * dev[sel], color=col, ls=ls, lw=1.1, label=label)
     ax.axhline(1e6 * band, color="C3", lw=0.9, ls=":", label=f"settle band {1e6 * band:g} um")
@@ -197,7 +174,7 @@ def draw_residual(case, res, refs):
     ax.set_xlabel("time after the design's t_f (end of its motion) [ms]")
     ax.set_ylabel("|X - X_static| [um]")
     title = f"{case.name}: residual vibration of the best design"
-    if other is None:
+    if why:
         title += f" ({why})"
     ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3)
@@ -205,9 +182,10 @@ def draw_residual(case, res, refs):
     return fig
 
 
-def draw_all(case, res, refs, out_dir: Path) -> list[Path]:
-    """Write ``figures/pareto.png``, ``history.png`` and ``residual.png`` in ``out_dir``."""
+def draw_all(case, res, refs, out_dir: Path, designs=()) -> list[Path]:
+    """Write ``figures/pareto.png``, ``history.png`` and ``residual.png`` in ``out_dir``
+    (``designs``: see :func:`draw_residual`)."""
     figs = Path(out_dir) / "figures"
     return [_save(draw_pareto(case, res, refs), figs / "pareto.png"),
             _save(draw_history(case, res, refs), figs / "history.png"),
-            _save(draw_residual(case, res, refs), figs / "residual.png")]
+            _save(draw_residual(case, res, refs, designs), figs / "residual.png")]

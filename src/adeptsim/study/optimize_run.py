@@ -141,8 +141,63 @@ def run(case, out_dir: Path, *, storage_url: str | None = None, study_name: str 
     if figures:
         from ..plot.optimize_figures import draw_all
 
-        summary["figures"] = [str(p) for p in draw_all(case, res, refs, out_dir)]
+        designs = residual_designs(case, res, out_dir, log)
+        summary["figures"] = [str(p) for p in draw_all(case, res, refs, out_dir, designs)]
     return summary
+
+
+#: Folder (in the study's out dir) of the artefact store of the designs its figures show.
+DESIGNS = "designs"
+
+
+def shaper_counterpart(case, params: dict) -> tuple[dict | None, str]:
+    """The best design's counterpart for the residual figure: without its shaper when it has
+    one, else with the first shaper the schema offers; (None, why) if the schema has none."""
+    from ..study.optimize_space import _leaf_kind, resolve_key
+
+    try:
+        field = resolve_key("profile.shaper.type")
+    except ValueError:
+        return None, "this schema has no profile.shaper"
+    kinds = [v for v in _leaf_kind(field.annotation)[1] if v not in (None, "none")]
+    current = params.get("profile.shaper.type")
+    if current not in (None, "none"):
+        return {**params, "profile.shaper.type": "none"}, "unshaped"
+    if not kinds:
+        return None, "no shaper type in the schema"
+    return {**params, "profile.shaper.type": kinds[0]}, f"with a {kinds[0]} shaper"
+
+
+def residual_designs(case, res: Results, out_dir: Path, log: Callable[[str], None] | None = None) -> list[tuple]:
+    """The ``simulate`` artefacts of the best design and of its shaper counterpart
+    (:func:`shaper_counterpart`), written through the pipeline into ``out_dir/designs`` (case
+    folders and their store; a design already there is not simulated again), for the residual
+    figure: ``[(label, path or None, why)]`` (path None: the design cannot be simulated, why;
+    label None: no counterpart, why)."""
+    from ..errors import AdeptError
+    from .evaluate import evaluate
+    from .optimize_results import design_data
+
+    if res.best is None:
+        return []
+    params = res.best.params
+    shaped = params.get("profile.shaper.type") not in (None, "none")
+    todo = [("best design" + (f" ({params['profile.shaper.type']} shaper)" if shaped else " (unshaped)"), params)]
+    other, why = shaper_counterpart(case, params)
+    if other is not None:
+        todo.append((f"same design, {why}", other))
+    out = []
+    for label, p in todo:
+        try:
+            art = evaluate(design_data(case, p), stage="simulate", write=True, out_root=Path(out_dir) / DESIGNS)
+            out.append((label, Path(art["artifact"]), ""))
+        except AdeptError as exc:
+            out.append((label, None, str(exc)))
+    if other is None:
+        out.append((None, None, why))
+    if log:
+        log(f"optimize: residual figure from {', '.join(str(o[1]) for o in out if o[1] is not None)}")
+    return out
 
 
 def create(case, storage, name: str, log: Callable[[str], None] | None = None):
