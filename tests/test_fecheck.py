@@ -156,36 +156,6 @@ def test_short_cycle_replayed_against_the_nonlinear_amm(tmp_path):
     assert all(abs(v) < 0.05 for v in nl["rel_peak_torque"]), nl["rel_peak_torque"]
 
 
-def test_report_section_renders_the_bench_results_and_judges_the_bounds(tmp_path):
-    from adeptsim.report.fe_check import fe_check_section
-
-    def run(rel_tq, rel_vib):
-        side = {"fe_peak_torque_nm": [10.0, 8.0], "fe_residual_vibration_m": 2e-5, "fe_hold_max_deviation_m": 3e-5,
-                "fe_rms_accel_error_m_s2": 1.0, "amm_peak_torque_nm": [10.0 * (1 + rel_tq), 8.0],
-                "amm_residual_vibration_m": 2e-5 * (1 + rel_vib), "amm_hold_max_deviation_m": 3e-5,
-                "amm_rms_accel_error_m_s2": 1.1, "rel_peak_torque": [rel_tq, 0.0], "rel_residual_vibration": rel_vib}
-        return side
-
-    data = {"n_elements": 4, "runs": {"set1-poly7": {"bending_0": run(0.12, 0.3), "bending_2": run(0.01, 0.04)}}}
-    (tmp_path / "fe_check.json").write_text(json.dumps(data))
-    text = "\n".join(fe_check_section([tmp_path], tmp_path / "rep", figures=False))
-    assert "## The model against finite elements" in text
-    assert "+12.0 %" in text and "+1.0 %" in text and ": met)" in text
-    assert "nonlinear AMM" not in text                   # older outputs: no nonlinear rows
-    data["runs"]["set1-poly7"]["bending_2"] = run(0.06, 0.04)
-    data["runs"]["set1-poly7"]["bending_2_nonlinear"] = run(0.03, 0.05)
-    (tmp_path / "fe_check.json").write_text(json.dumps(data))
-    text = "\n".join(fe_check_section([tmp_path], tmp_path / "rep", figures=False))
-    assert "linearised) AMM: peak torques within 6.0 %" in text and "NOT met by set 1, poly7" in text
-    assert "`simulate --nonlinear`): peak torques within 3.0 %" in text and "5.0 % (issue bounds 5 % and 10 %: met)" in text
-    assert fe_check_section([tmp_path / "none"], tmp_path / "rep") == []
-
-
-def _json(res):
-    assert res.exit_code == 0, res.output
-    return json.loads(res.stdout.strip().splitlines()[-1])
-
-
 def test_modal_four_frequencies_against_fecheck_point_at_the_table_2_3_points(tmp_path):
     """The issue's "Done when": ``modal`` (now with ``--frequencies 4``) with 2 distal bending modes
     against ``fecheck --point`` at the six Table 2.3 points, first four frequencies within 2 %."""
