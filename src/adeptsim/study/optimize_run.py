@@ -182,14 +182,17 @@ def residual_designs(case, res: Results, out_dir: Path, log: Callable[[str], Non
         return []
     params = res.best.params
     shaped = params.get("profile.shaper.type") not in (None, "none")
-    todo = [("best design" + (f" ({params['profile.shaper.type']} shaper)" if shaped else " (unshaped)"), params)]
+    todo = [("best design" + (f" ({params['profile.shaper.type']} shaper)" if shaped else " (unshaped)"), params,
+             "best")]
     other, why = shaper_counterpart(case, params)
     if other is not None:
-        todo.append((f"same design, {why}", other))
+        todo.append((f"same design, {why}", other, f"best-{other.get('profile.shaper.type') or 'none'}"))
     out = []
-    for label, p in todo:
+    for label, p, suffix in todo:
+        data = design_data(case, p)
+        data["name"] = f"{case.name}-{suffix}"   # one case folder per design
         try:
-            art = evaluate(design_data(case, p), stage="simulate", write=True, out_root=Path(out_dir) / DESIGNS)
+            art = evaluate(data, stage="simulate", write=True, out_root=Path(out_dir) / DESIGNS)
             out.append((label, Path(art["artifact"]), ""))
         except AdeptError as exc:
             out.append((label, None, str(exc)))
