@@ -19,7 +19,10 @@ kinematics of the desired trajectory) are replayed once in the FE model
 * ``--points``: the first four frequencies of ``modal --frequencies 4`` with 2 distal bending
   modes against ``fecheck --point`` at the six points of Table 2.3 (no tool mass).
 
-Writes ``<out>/fe_check.json`` and ``<out>/histories_<case>.npz`` (for the report's figure).
+Writes ``<out>/fe_check.json`` (with the timings) and ``<out>/histories_<case>.npz``, its own
+record; the report's section "The model against finite elements" is rendered from the
+``fecheck --replay`` artefacts of the same comparison that ``adeptsim reproduce --fecheck``
+runs (:func:`adeptsim.study.reproduce.fecheck_runs`), not from this output.
 Run: ``.venv/bin/python bench/bench_fecheck.py [--out outputs/fe_check] [--elements 4]
 [--convergence] [--diagnose] [--points] [--only RUN ...]``; the four replays take 2-4 minutes,
 ``--convergence`` about 10 and ``--diagnose`` about 5 more on one core.
