@@ -21,7 +21,7 @@ kinematics of the desired trajectory) are replayed once in the FE model
 
 Writes ``<out>/fe_check.json`` (with the timings) and ``<out>/histories_<case>.npz``, its own
 record; the report's section "The model against finite elements" is rendered from the
-``fecheck --replay`` artefacts of the same comparison that ``adeptsim reproduce --fecheck``
+``fecheck --replay`` artefacts of the same comparison that ``adeptsim reproduce``
 runs (:func:`adeptsim.study.reproduce.fecheck_runs`), not from this output.
 Run: ``.venv/bin/python bench/bench_fecheck.py [--out outputs/fe_check] [--elements 4]
 [--convergence] [--diagnose] [--points] [--only RUN ...]``; the four replays take 2-4 minutes,

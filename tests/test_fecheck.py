@@ -156,6 +156,11 @@ def test_short_cycle_replayed_against_the_nonlinear_amm(tmp_path):
     assert all(abs(v) < 0.05 for v in nl["rel_peak_torque"]), nl["rel_peak_torque"]
 
 
+def _json(res):
+    assert res.exit_code == 0, res.output
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
 def test_modal_four_frequencies_against_fecheck_point_at_the_table_2_3_points(tmp_path):
     """The issue's "Done when": ``modal`` (now with ``--frequencies 4``) with 2 distal bending modes
     against ``fecheck --point`` at the six Table 2.3 points, first four frequencies within 2 %."""

@@ -1,5 +1,5 @@
 """Report section "The model against finite elements" (adeptsim.report.fe_check) from
-``fecheck --replay`` artefacts: the cases of ``adeptsim reproduce --fecheck``
+``fecheck --replay`` artefacts: the cases of ``adeptsim reproduce`` (with Exudyn)
 (:func:`adeptsim.study.reproduce.fecheck_runs`) are written as artefacts with given metrics
 (no FE run: Exudyn is not needed), grouped back into runs and AMM variants by what each
 artefact's case says, and the table and the verdict judge them against the issue's bounds."""
@@ -45,7 +45,7 @@ def test_reproduce_fecheck_runs_are_the_issue_cases_with_the_three_amm_variants(
     assert len(runs) == 12 and {r.stage for r in runs} == {"fecheck"}
     assert all(r.options["replay"] and r.options["n_elements"] == 4 for r in runs)
     assert [bool(r.options.get("nonlinear")) for r in runs[:3]] == [False, False, True]
-    assert [r.overrides[-1] for r in runs[:3]] == ["robot.distal.bending_modes=0"] + ["robot.distal.bending_modes=2"] * 2
+    assert [r.overrides[-1] for r in runs[:3]] == [f"robot.distal.bending_modes={n}" for n in (0, 2, 2)]
 
 
 def test_section_groups_the_artefacts_and_judges_the_bounds(tmp_path):

@@ -94,10 +94,7 @@ def test_a_refused_case_is_reported_in_its_row(tmp_path):
     run = reproduce.Run("shaping", "set2.yaml", ["profile.law=bangbang",
                         "profile.shaper={type: zv, modes: [1, 40], space: task}"], {"damping_ratio": 0.0},
                         label="bad", folder="shaping")
-    try:
-        reproduce.execute(run, CASES, tmp_path)
-    except Exception as exc:  # the case itself may be refused (modes beyond the schema's range)
-        pytest.skip(f"refused before the stage: {exc}")
+    reproduce.execute(run, CASES, tmp_path)          # the law refuses mode 40: a row with its error
     (row,) = chapter_rows(build_index([tmp_path]))
     assert "mode 40 does not exist" in row["error"]
     assert "failed: " in "\n".join(shaping_section(build_index([tmp_path]), tmp_path, figures=False))

@@ -1,7 +1,7 @@
 """Report section "The model against finite elements", rendered from ``fecheck`` artefacts only.
 
-``adeptsim reproduce --fecheck`` runs them (:func:`adeptsim.study.reproduce.fecheck_runs`): for
-sets 1 and 2 with the 7th-degree law and the 1/8 trapezoid, the AMM without (the thesis's
+``adeptsim reproduce`` runs them when Exudyn is installed
+(:func:`adeptsim.study.reproduce.fecheck_runs`): for sets 1 and 2 with the 7th-degree law and the 1/8 trapezoid, the AMM without (the thesis's
 model) and with two distal bending modes (linearised, the default of ``simulate``, and
 nonlinear), each one ``fecheck --replay`` artefact: the FE replay of the same actuated angles
 next to that AMM.  The section is rendered whenever such artefacts are among the report's

@@ -1,13 +1,13 @@
 """Every run of the thesis's chapters 2-4 and of the report's own chapters ("Time-optimal on
-the elastic robot", "Beyond the thesis: vibration suppression", and with ``--fecheck`` "The
+the elastic robot", "Beyond the thesis: vibration suppression", and, with Exudyn, "The
 model against finite elements"), as (stage, base case, overrides, options), and their
 execution.
 
 ``adeptsim reproduce`` executes this list in-process (each run through the same pipeline as
 the CLI: artefact identity, atomic writes) into ``<out>/artefacts/`` and then builds the
-report over that folder (:mod:`adeptsim.report` only reads the artefacts).  A run (or an upstream stage) whose identity is already stored is
-not computed again, so a second ``make thesis`` only redoes what changed, and runs that share
-a path and a law compute them once.
+report over that folder (:mod:`adeptsim.report` only reads the artefacts).  A run (or an
+upstream stage) whose identity is already stored is not computed again, so a second ``make
+thesis`` only redoes what changed, and runs that share a path and a law compute them once.
 """
 
 from __future__ import annotations
@@ -235,7 +235,8 @@ def shaping_runs(sets=SHAPING_SETS, laws=SHAPING_LAWS, variants=SHAPING_VARIANTS
     return runs
 
 
-# "The model against finite elements" (report/fe_check.py; `adeptsim reproduce --fecheck`):
+# "The model against finite elements" (report/fe_check.py; `adeptsim reproduce` when Exudyn is
+# installed, or with `--fecheck`):
 # sets 1 and 2 with the 7th-degree law and the 1/8 trapezoid; the AMM without (the thesis's
 # model) and with two distal bending modes, linearised and nonlinear, each against the FE
 # replay (4 elements per link) of its actuated angles (the same q_a(t) for all three: the
@@ -248,7 +249,9 @@ FECHECK_MODELS = {"bending_0": (0, False), "bending_2": (2, False), "bending_2_n
 FECHECK_ELEMENTS = 4
 
 
-def fecheck_runs(runs=tuple(FECHECK_RUNS), models=tuple(FECHECK_MODELS), n_elements: int = FECHECK_ELEMENTS) -> list[Run]:
+def fecheck_runs(runs=tuple(FECHECK_RUNS), models=tuple(FECHECK_MODELS),
+                 n_elements: int = FECHECK_ELEMENTS) -> list[Run]:
+    """The section's runs (``runs``, ``models``: keys of :data:`FECHECK_RUNS`, :data:`FECHECK_MODELS`)."""
     out = []
     for run in runs:
         s, law = FECHECK_RUNS[run]
