@@ -72,3 +72,17 @@ def test_no_replay_artefacts_no_section(tmp_path):
     run = reproduce.fecheck_runs(runs=("set1-poly7",), models=("bending_2",))[0]
     _write(tmp_path, run, _side(0.01, 0.04))          # the FE reference alone: no thesis-model row
     assert fe_check_section(build_index([tmp_path]), tmp_path / "rep") == []
+
+
+def test_fe_runs_with_distal_bending_belong_to_no_thesis_study():
+    """The FE check's simulate views (case folders under fecheck/) must not enter the thesis's
+    tables: with distal bending modes a case is not the thesis's model; without, it is the
+    chapter-4 case itself (the same identity, the same numbers)."""
+    from adeptsim.artifacts import case_data
+    from adeptsim.report.index import studies
+
+    for r in reproduce.fecheck_runs():
+        case = case_data(load_case(CASES / r.case, r.overrides).to_yaml())
+        thesis = case_data(load_case(CASES / r.case, reproduce.PATHS["lame"] + r.overrides[:-1]).to_yaml())
+        assert studies(thesis) == ((r.case.removesuffix(".yaml"),) if r.case == "set1.yaml" else ("set2", "set4"))
+        assert studies(case) == (() if r.overrides[-1].endswith("=2") else studies(thesis))

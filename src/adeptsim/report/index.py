@@ -57,7 +57,11 @@ def law_label(profile: dict) -> str:
 
 
 def studies(case: dict) -> tuple[str, ...]:
-    """Thesis studies a case belongs to (set 2 and set 4 share the Lamé and clothoid cases)."""
+    """Thesis studies a case belongs to (set 2 and set 4 share the Lamé and clothoid cases).
+    A robot with distal bending modes is not the thesis's model (its distal links are rigid in
+    bending) and belongs to none (the FE check's runs have them)."""
+    if int(((case.get("robot") or {}).get("distal") or {}).get("bending_modes") or 0) != 0:
+        return ()
     tf, m = case["profile"]["cycle_time"], case["payload"]
     p = path_label(case["path"]["blend"])
     std = case["path"]["pick"] == [-0.175, 0.325] and _close(case["path"]["lift"], 0.025) and \
