@@ -185,13 +185,16 @@ def simulation_params(case: Case) -> dict:
 
 
 def simulate(case: Case, traj, *, robot=None, rigid: dict | None = None, nonlinear: bool = False,
-             progress=None) -> SimulationResult:
+             damping_ratio: float | None = None, progress=None) -> SimulationResult:
     """The perfect-controller run of ``traj`` under the case's simulation settings
     (:func:`~adeptsim.dynamics.simulate.simulate_cycle`, eqs. 2.49-2.50), on ``robot`` (default:
     the case's), from the rigid joint motion ``rigid`` of :func:`rigid_joint_motion` when
-    given (the ``ik`` artefact's)."""
+    given (the ``ik`` artefact's); ``damping_ratio`` replaces the case's modal damping."""
+    params = simulation_params(case)
+    if damping_ratio is not None:
+        params["damping_ratio"] = damping_ratio
     return simulate_cycle(case.robot.to_core() if robot is None else robot, traj, rigid=rigid,
-                          nonlinear=nonlinear, progress=progress, **simulation_params(case))
+                          nonlinear=nonlinear, progress=progress, **params)
 
 
 def direct(case: Case, res: SimulationResult, tau, *, nonlinear: bool = False, progress=None):

@@ -4,7 +4,7 @@ shell loop over ``--set`` values (or a sweep) ends in one CSV.
 Columns: the artefact, its stage and case name; then every case key (flattened, dotted) whose
 value differs between the collected artefacts, so that rows that differ only by an override
 say which; then the stage's options that are part of the artefact's identity
-(``formulation``, ``direct``, ``mode``, ``tool_mass`` ...); then the labels and hashes; then
+(``formulation``, ``direct``, ``mode``, ``payload`` ...); then the labels and hashes; then
 the metrics.  Rows are sorted by case name, then by the differing keys and options, so that
 the same artefacts give the same table.
 """

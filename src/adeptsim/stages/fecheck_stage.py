@@ -137,14 +137,11 @@ def _nonlinear_amm(case: Case, profile, sim) -> dict:
 
     The imposed motion ``q_a(t)`` is the rigid inverse kinematics of the desired trajectory
     and so the same for both formulations; only the AMM's response changes (checked)."""
-    from ..dynamics.simulate import simulate_cycle
+    from ..binding import simulate
     from ..errors import AdeptError
     from .ik_stage import _Traj
 
-    s = case.simulation
-    res = simulate_cycle(case.robot.to_core(), _Traj(profile), payload=case.payload, gravity=case.gravity,
-                         hold_time=s.hold_time, damping_ratio=s.damping_ratio, settle_band=s.settle_band,
-                         nonlinear=True)
+    res = simulate(case, _Traj(profile), nonlinear=True)
     if not (res.t.shape == sim["sim/t"].shape and np.allclose(res.t, sim["sim/t"], rtol=0, atol=1e-12)
             and np.allclose(res.q_a, sim["sim/q_a"], rtol=0, atol=1e-12)):
         raise AdeptError("fecheck --nonlinear: the nonlinear run's time grid or q_a(t) differs from the simulate "

@@ -83,6 +83,7 @@ KEYS: dict[str, dict[str, str]] = {
     "modal": {**_PATH, **_ROBOT},
     "simulate": {**_PATH, **_ROBOT, **_SIMULATION},
     "shape": {**_PATH, **_ROBOT, **_SIMULATION, **_LAW, **_SHAPER},
+    "shaping": {**_PATH, **_ROBOT, **_SIMULATION, **_LAW, **_SHAPER},
     "fecheck": {**_PATH, **_ROBOT, **_SIMULATION},
 }
 

@@ -29,8 +29,7 @@ import numpy as np
 from ..artifacts import Quantity, StageResult
 from .registry import register
 from ..spec import Case, ShaperSpec
-from ..trajectory import sample_trajectory
-from ..binding import build_law, build_path, cycle_time_of
+from ..binding import build_law, build_path, sample, simulate
 from .profile_stage import profile_summary
 
 SECTIONS = ("robot", "gravity", "payload", "path", "profile", "sampling", "ik", "simulation")
@@ -63,18 +62,12 @@ def run_case(case: Case, *, robot=None, damping_ratio: float | None = None, prog
     """Design the law of ``case`` on the case's robot, simulate it on ``robot`` (default: the
     same) and return the metrics: residual vibration, peak torque, settling time, cycle time,
     shaper duration, path deviation and the modal split of the residual."""
-    from ..dynamics.simulate import simulate_cycle
-
     path = build_path(case.path)
     law = build_law(case, path)
-    t_f = cycle_time_of(case, law)
-    traj = sample_trajectory(path, law, t_f, case.sampling.rate)
+    traj = sample(case, path, law)
     prof = profile_summary(case, law, path, traj)
     sim_robot = case.robot.to_core() if robot is None else robot
-    sim = case.simulation
-    res = simulate_cycle(sim_robot, traj, payload=case.payload, gravity=case.gravity, hold_time=sim.hold_time,
-                         damping_ratio=sim.damping_ratio if damping_ratio is None else damping_ratio,
-                         settle_band=sim.settle_band, progress=progress)
+    res = simulate(case, traj, robot=sim_robot, damping_ratio=damping_ratio, progress=progress)
     m = res.metrics
     return {"residual_vibration_m": float(m["residual_vibration_m"]),
             "max_torque_nm": float(np.max(m["max_torque_nm"])),
