@@ -65,7 +65,9 @@ def study(overrides: list[str], out: Path, jobs: int, case_file: Path = CASE) ->
             last[0] = now
             print(f"  {out.name}: {done}/{total} trials, best {best}, {now - t0:.0f} s", file=sys.stderr, flush=True)
 
-    summary = run(case, out, jobs=jobs, figures=True, progress=progress)
+    from adeptsim.plot.optimize_figures import draw_all
+
+    summary = run(case, out, jobs=jobs, figures=True, progress=progress, draw=draw_all)
     return summary, time.monotonic() - t0
 
 

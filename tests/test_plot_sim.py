@@ -249,7 +249,7 @@ def case_law(art) -> str:
 
 
 def test_selection_per_set(sims):
-    from adeptsim.plot.report_figures import SIM_SELECTION, _select_sim
+    from adeptsim.report.figures import SIM_SELECTION, _select_sim
     from adeptsim.report.index import build_index
 
     assert set(SIM_SELECTION) == SIM_IDS

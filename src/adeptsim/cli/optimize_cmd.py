@@ -13,6 +13,15 @@ from . import app, log, user_errors
 from . import CaseArg, JsonOpt, SetOpt
 
 
+def _drawer(figures: bool):
+    """The figures of a study (matplotlib imported only when they are drawn)."""
+    if not figures:
+        return None
+    from ..plot.optimize_figures import draw_all
+
+    return draw_all
+
+
 @app.command("optimize")
 def optimize_cmd(
     case: CaseArg,
@@ -56,7 +65,7 @@ def optimize_cmd(
             try:
                 summary = run(c, out_dir, storage_url=storage, study_name=study, jobs=jobs,
                               figures=figures, progress=progress, log=log, workers=workers,
-                              scheduler=scheduler, connect_timeout=timeout)
+                              scheduler=scheduler, connect_timeout=timeout, draw=_drawer(figures))
             except KeyboardInterrupt:
                 bar.close()
                 typer.echo(f"adeptsim: interrupted; the finished trials are kept in the study "

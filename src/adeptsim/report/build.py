@@ -28,7 +28,7 @@ def write_report(inputs: list[Path], out_dir: Path, *, figures: bool = True, tit
     tables = build_tables(idx)
     fig_paths: dict[str, str] = {}
     if figures:
-        from ..plot.report_figures import draw_report_figures  # matplotlib only here
+        from .figures import draw_report_figures  # matplotlib only here
 
         fig_paths = draw_report_figures(idx, out_dir / "figures", log=log, progress=progress)
         fig_paths = {k: str(Path(v).relative_to(out_dir)) for k, v in fig_paths.items()}

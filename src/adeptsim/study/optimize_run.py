@@ -84,9 +84,14 @@ def prepare(case, out_dir: Path, storage_url: str | None, study_name: str | None
 def run(case, out_dir: Path, *, storage_url: str | None = None, study_name: str | None = None, jobs: int = 1,
         figures: bool = True, progress: Callable[[int, int, float | None], None] | None = None,
         log: Callable[[str], None] | None = None, workers: int | None = None, scheduler: str | None = None,
-        connect_timeout: float = 10.0) -> dict:
+        connect_timeout: float = 10.0, draw: Callable | None = None) -> dict:
     """Run (or resume) the study of ``case`` and write its outputs in ``out_dir``; return the
     JSON summary (``best``, ``n_trials``, ``n_feasible``, ``pareto``, ...).
+
+    ``figures``: also simulate what the figures compare (the thesis's trajectories of this
+    case, the designs of the residual figure); ``draw(case, results, references, out_dir,
+    designs) -> [paths]`` then draws them (the command line passes
+    :func:`adeptsim.plot.optimize_figures.draw_all`: the study itself draws nothing).
 
     ``workers`` (a local Dask cluster of that many processes) or ``scheduler`` (an existing
     one) evaluate the trials on a cluster (:mod:`.optimize_cluster`); without them the trials
@@ -139,10 +144,9 @@ def run(case, out_dir: Path, *, storage_url: str | None = None, study_name: str 
     summary = summarise(case, res, refs, url, name)
     write_outputs(case, res, refs, summary, out_dir, url, name)
     if figures:
-        from ..plot.optimize_figures import draw_all
-
         designs = residual_designs(case, res, out_dir, log)
-        summary["figures"] = [str(p) for p in draw_all(case, res, refs, out_dir, designs)]
+        if draw is not None:
+            summary["figures"] = [str(p) for p in draw(case, res, refs, out_dir, designs)]
     return summary
 
 

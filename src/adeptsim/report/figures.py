@@ -1,8 +1,8 @@
 """Pick the artefacts of each thesis figure out of a report's index and draw them.
 
 Only figures whose artefacts are all present are drawn; each is drawn from artefacts only.
-Chapter 2-3 figures and figures 4.2, 4.9 come from :data:`~.registry.FIGURES`; the
-simulation figures 4.3-4.8 and 4.10-4.18 from :data:`~.registry.SIM_FIGURES`, each over
+Chapter 2-3 figures and figures 4.2, 4.9 come from :data:`~adeptsim.plot.registry.FIGURES`; the
+simulation figures 4.3-4.8 and 4.10-4.18 from :data:`~adeptsim.plot.registry.SIM_FIGURES`, each over
 the 12 ``simulate`` runs of its set (3 paths x 4 motion laws; figure 4.18: the poly7 runs of
 set 4's four paths).  The ``modal --along`` runs of sets 1 and 2, when present, shade the
 natural-frequency bands in the spectra (figures 4.7, 4.14, 4.18).
@@ -13,9 +13,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
-from ..report.index import PROFILES, Index
-from ..report.tables.simulation import SET_PATHS
-from .registry import FIGURES, SIM_FIGURES
+from ..plot.registry import FIGURES, SIM_FIGURES
+from .index import PROFILES, Index
+from .tables.simulation import SET_PATHS
 
 #: Chapter-4 figure id -> (simulation set, which runs): "all" = the set's paths x 4 laws,
 #: "poly7" = the 7th-degree polynomial on each of the set's paths (figure 4.18, section 4.4).
