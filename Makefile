@@ -23,6 +23,11 @@ install: $(STAMP)
 # CI runs both (.ci/run).
 # compileall first: a source edited since the install would otherwise be compiled again by every
 # test subprocess (nothing is cached where PYTHONDONTWRITEBYTECODE is set); a no-op when fresh.
+# ADEPTSIM_REQUIRE_ENGINE=1 (here and for the install these targets trigger): a failed build of
+# the C engine fails the install (setup.py) and the tests that need the engine fail instead of
+# skipping; `make test ADEPTSIM_REQUIRE_ENGINE=0` runs without a C compiler (numpy recurrence).
+test test-slow: export ADEPTSIM_REQUIRE_ENGINE ?= 1
+
 test: $(STAMP)
 	$(PY) -m compileall -q src
 	$(PY) -m pytest -n 2 --dist loadgroup -m "not slow"

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import fcntl
+import importlib
+import os
 import shutil
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -52,3 +56,116 @@ def counts(monkeypatch):
         monkeypatch.setitem(pipeline.STAGES, name, replace(st, run=counted))
     yield n
     ev.clear_cache()
+
+
+# ----------------------------------------------------------------------------- compiled engine
+#: ``ADEPTSIM_REQUIRE_ENGINE=1`` (set by ``make test``/``make test-slow`` and so by CI): the
+#: compiled engine must be built (setup.py then fails the install without it) and the tests
+#: that need it fail instead of skipping.  Without it, an install without a C compiler runs the
+#: numpy recurrence and those tests skip.
+REQUIRE_ENGINE = os.environ.get("ADEPTSIM_REQUIRE_ENGINE", "") == "1"
+
+
+def engine_built() -> bool:
+    """Whether the compiled engine ``adeptsim.dynamics._engine`` imports."""
+    try:
+        importlib.import_module("adeptsim.dynamics._engine")
+    except ImportError:
+        return False
+    return True
+
+
+@pytest.fixture
+def compiled_engine():
+    """For a test that needs the compiled engine: a failure when ``ADEPTSIM_REQUIRE_ENGINE=1``
+    and it is not built, a skip otherwise (an install without a C compiler)."""
+    if not engine_built():
+        msg = "the compiled engine adeptsim.dynamics._engine is not built (no C compiler at install?)"
+        if REQUIRE_ENGINE:
+            pytest.fail(msg + "; ADEPTSIM_REQUIRE_ENGINE=1 requires it", pytrace=False)
+        pytest.skip(msg)
+
+
+# ----------------------------------------------------------------------------- thesis reproduction
+# One `adeptsim reproduce` per test session, shared by every test that reads it, also across
+# the xdist workers of `make test`: the first worker that needs it computes it under a file
+# lock in the session's common temporary folder, the others wait for it and read it.
+#: the xdist group of the tests that read the reproduction (one worker runs them all: no
+#: worker waits on the lock while the other computes)
+THESIS_GROUP = "thesis_reproduction"
+
+
+def _session_dir(tmp_path_factory) -> Path:
+    """A folder common to every worker of this test session (the base temporary folder of the
+    session under xdist, of the process otherwise)."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
+@contextmanager
+def _locked(path: Path):
+    with open(path, "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def _once(tmp_path_factory, name: str, make) -> None:
+    """``make()`` once per test session for ``name`` (whichever worker asks first; the others
+    wait for it); a failure is recorded and raised again in every worker, not recomputed."""
+    root = _session_dir(tmp_path_factory)
+    done, failed = root / f"{name}.done", root / f"{name}.failed"
+    with _locked(root / f"{name}.lock"):
+        if failed.exists():
+            pytest.fail(f"{name} failed in another worker of this session:\n{failed.read_text()}", pytrace=False)
+        if not done.exists():
+            try:
+                make()
+            except BaseException as exc:
+                failed.write_text(f"{type(exc).__name__}: {exc}")
+                raise
+            done.touch()
+
+
+@pytest.fixture(scope="session")
+def thesis_simulations(tmp_path_factory) -> Path:
+    """``OUT``, whose ``artefacts/`` (a store root) holds the 44 chapter-4 simulations of the
+    reproduction (sets 1-4, the simulate runs of :func:`adeptsim.report.reproduce.thesis_runs`
+    into the root's case folders), executed as ``adeptsim reproduce`` executes them; the
+    fixture ``thesis`` runs the command over the same ``OUT``, which finds them stored."""
+    out = _session_dir(tmp_path_factory) / "thesis"
+
+    def make() -> None:
+        from adeptsim.report.reproduce import execute, thesis_runs
+
+        for run in thesis_runs():
+            if run.stage == "simulate" and not run.folder:
+                execute(run, CASES / "thesis", out / "artefacts")
+
+    _once(tmp_path_factory, "thesis-simulations", make)
+    return out
+
+
+@pytest.fixture(scope="session")
+def thesis(tmp_path_factory, thesis_simulations) -> Path:
+    """``OUT`` of ``adeptsim reproduce --no-figures --out OUT`` (every case of chapters 2-4 and
+    the report section on the elastic robot), run once per test session; ``OUT/stdout.txt``
+    holds what the command printed (one line per table with its verdict)."""
+    out = thesis_simulations
+
+    def make() -> None:
+        from typer.testing import CliRunner
+
+        from adeptsim.cli import app
+
+        res = CliRunner().invoke(app, ["reproduce", "--out", str(out), "--cases", str(CASES / "thesis"),
+                                       "--no-figures"])
+        assert res.exit_code == 0, res.stderr
+        tmp = out / "stdout.txt.tmp"
+        tmp.write_text(res.stdout)
+        tmp.replace(out / "stdout.txt")
+
+    _once(tmp_path_factory, "thesis-reproduce", make)
+    return out

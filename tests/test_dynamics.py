@@ -249,13 +249,17 @@ def test_a_trajectory_through_a_singularity_is_refused():
 # ----------------------------------------------------------------------------- compiled engine
 # The compiled engine (_engine.c) is a second implementation of the formulas of
 # dynamics/closed_loop.py and of the Newmark recurrence of dynamics/integrators.py; the numpy
-# code is the reference it is held to (a test of two independent codings of one model).
-needs_c = pytest.mark.skipif(closed_loop.ENGINE != "c", reason="the compiled engine is not built")
+# code is the reference it is held to (a test of two independent codings of one model).  The
+# fixture ``compiled_engine`` (conftest.py) skips these tests where the engine is not built, or
+# fails them under ADEPTSIM_REQUIRE_ENGINE=1 (make test, CI).
+def test_the_compiled_engine_is_in_use_when_built(compiled_engine):
+    from adeptsim.dynamics import integrators
+
+    assert closed_loop.ENGINE == integrators.ENGINE == "c"
 
 
-@needs_c
 @pytest.mark.parametrize("name", ("set2", "set4"))
-def test_compiled_rigid_terms_equal_the_numpy_reduced_model(name, monkeypatch):
+def test_compiled_rigid_terms_equal_the_numpy_reduced_model(name, monkeypatch, compiled_engine):
     case, traj = _case(name, ("profile.law=bangbang",))
     robot = case.robot.to_core()
     des = desired_motion(traj, settle_time=0.0)
@@ -270,8 +274,7 @@ def test_compiled_rigid_terms_equal_the_numpy_reduced_model(name, monkeypatch):
         assert np.max(np.abs(got - want)) <= 1e-11 * max(np.max(np.abs(want)), 1.0)
 
 
-@needs_c
-def test_compiled_elastic_motion_and_recurrence_equal_the_numpy_ones(monkeypatch):
+def test_compiled_elastic_motion_and_recurrence_equal_the_numpy_ones(monkeypatch, compiled_engine):
     from adeptsim.dynamics import integrators
 
     a = _run("set1", ("profile.law=trapezoid", "profile.accel_fraction=0.125"))
