@@ -7,6 +7,13 @@ cross-checked against an independent FE model).  They are not independent refere
 test only guards that a faster engine computes the same model.  Tolerance 1e-6 relative (with
 an absolute floor of 1e-6 of the largest value of a metric across the runs, for components
 that are near zero).  Regenerate only on purpose, with ``tests/data/record_simulate_regression.py``.
+
+The 44 runs are the chapter-4 simulations of ``adeptsim reproduce``: they are read from the
+session's one reproduction (the fixture ``thesis_simulations`` of conftest.py, the pipeline's
+simulate stage, whose JSON holds a non-finite value as null), not computed a second time.  One
+run per set is also computed here by the engine directly (``simulate_cycle`` on the sampled
+trajectory, as the values were recorded): equal to the recorded values with their exact
+non-finite values (``inf`` where a run does not settle), and to the artefact's to the digit.
 """
 
 from __future__ import annotations
@@ -17,6 +24,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+# the readers of the session's one reproduction run on one xdist worker (conftest.py)
+pytestmark = pytest.mark.xdist_group("thesis_reproduction")
 
 HERE = Path(__file__).resolve().parent
 DATA = json.loads((HERE / "data" / "simulate_regression.json").read_text())
@@ -66,11 +76,50 @@ def _close(key, got, want):
     return bool(np.all(np.abs(g[fin] - w[fin]) <= RTOL * np.maximum(np.abs(w[fin]), SCALES[key])))
 
 
-@pytest.mark.parametrize("index", range(len(DATA["runs"])),
-                         ids=[f"{r['case']}-{'-'.join(o.split('=')[1] for o in r['overrides'][:1] + r['overrides'][3:])}"
-                              for r in DATA["runs"]])
-def test_metrics_equal_the_recorded_engine(index):
+def _stored_metrics(out: Path, run: dict) -> dict:
+    """The JSON of the stored simulate artefact of the run (by its identity)."""
+    from adeptsim.artifacts import read_artifact
+    from adeptsim.pipeline import identity, store_path
+    from adeptsim.spec import load_case
+
+    case = load_case(CASES / f"{run['case']}.yaml", run["overrides"])
+    return read_artifact(store_path(out / "artefacts", "simulate", identity("simulate", case)), "simulate").json
+
+
+def _close_stored(key, got, want) -> bool:
+    """``got`` (artefact JSON) against the recorded ``want``: null exactly where non-finite."""
+    g, w = np.atleast_1d(np.asarray(got, dtype=object)), np.atleast_1d(np.asarray(want, dtype=float))
+    if g.shape != w.shape:
+        return False
+    nulls = np.array([x is None for x in g])
+    if not np.array_equal(nulls, ~np.isfinite(w)):
+        return False
+    return _close(key, np.where(nulls, w, g).astype(float), w)
+
+
+IDS = [f"{r['case']}-{'-'.join(o.split('=')[1] for o in r['overrides'][:1] + r['overrides'][3:])}"
+       for r in DATA["runs"]]
+
+
+@pytest.mark.parametrize("index", range(len(DATA["runs"])), ids=IDS)
+def test_metrics_equal_the_recorded_engine(index, thesis_simulations):
+    run = DATA["runs"][index]
+    got = _stored_metrics(thesis_simulations, run)
+    bad = {k: (got[k], want) for k, want in run["metrics"].items() if not _close_stored(k, got[k], want)}
+    assert not bad, bad
+
+
+#: one run per set computed directly: the first of each set in the file (Lamé path, poly7)
+DIRECT = [next(i for i, r in enumerate(DATA["runs"]) if r["case"] == s) for s in ("set1", "set2", "set3", "set4")]
+
+
+@pytest.mark.parametrize("index", DIRECT, ids=[IDS[i] for i in DIRECT])
+def test_direct_engine_equals_the_recorded_engine_and_the_stored_run(index, thesis_simulations):
+    from adeptsim.artifacts import jsonable
+
     run = DATA["runs"][index]
     res = _simulate(*_prepare(run["case"], run["overrides"]))
     bad = {k: (res.metrics[k], want) for k, want in run["metrics"].items() if not _close(k, res.metrics[k], want)}
     assert not bad, bad
+    stored = _stored_metrics(thesis_simulations, run)
+    assert {k: jsonable(res.metrics[k]) for k in run["metrics"]} == {k: stored[k] for k in run["metrics"]}

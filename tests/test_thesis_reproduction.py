@@ -1,7 +1,7 @@
 """CI reproduction of the thesis (issue 6, point 5; issue 5's qualitative findings).
 
-One ``adeptsim reproduce --no-figures`` run of every case of chapters 2-4 (about a minute) is
-shared by the tests of this module.  The reproducible tables are regenerated and their cells
+One ``adeptsim reproduce --no-figures`` run of every case of chapters 2-4 (the session fixture
+``thesis`` of conftest.py, shared with tests/test_engine_regression.py) serves this module.  The reproducible tables are regenerated and their cells
 checked here against the thesis values within the stated tolerances, the deviations
 recomputed from the CSV's two numbers (not read from the report's own verdict); every other
 table must state a verdict.  The thesis's qualitative findings of chapter 4 are checked on
@@ -21,26 +21,13 @@ import numpy as np
 import pytest
 import yaml
 
-from adeptsim.cli import app
 from adeptsim.model import modal
 from adeptsim.spec import Case
 
-# module-scoped fixtures: the module's tests run on one xdist worker (make test: --dist loadgroup)
-pytestmark = pytest.mark.xdist_group("test_thesis_reproduction")
+# the session's one reproduction (conftest.py): its readers run on one xdist worker (make test: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("thesis_reproduction")
 
 TABLES = ["2.3", "2.5", "2.6", "3.1", "3.4", "3.5"] + [f"4.{k}" for k in range(2, 14)]
-
-
-@pytest.fixture(scope="module")
-def thesis(tmp_path_factory):
-    from typer.testing import CliRunner
-
-    out = tmp_path_factory.mktemp("thesis")
-    repo = Path(__file__).resolve().parents[1]
-    res = CliRunner().invoke(app, ["reproduce", "--out", str(out), "--cases", str(repo / "cases" / "thesis"),
-                                   "--no-figures"])
-    assert res.exit_code == 0, res.stderr
-    return out
 
 
 def _rows(out: Path, tid: str) -> list[dict]:
@@ -102,17 +89,27 @@ def test_peak_speeds_of_the_simulated_motion(thesis, tid):
     assert all(r["ours"] > r["thesis"] for r in rows if r not in smooth)
 
 
+def _printed_verdicts(out: Path) -> dict[str, str]:
+    """The table lines ``adeptsim reproduce`` printed (``  Table 2.3: reproduced``)."""
+    text = (out / "stdout.txt").read_text()
+    found = dict(re.findall(r"^  Table (\d+\.\d+): (.+)$", text, re.M))
+    assert re.search(r"^wrote .*REPORT\.md$", text, re.M), text
+    return found
+
+
 def test_every_table_states_a_verdict(thesis):
     text = (thesis / "REPORT.md").read_text()
-    summary = json.loads((thesis / "report.json").read_text()) if (thesis / "report.json").exists() else None
+    printed = _printed_verdicts(thesis)
+    assert set(TABLES) <= set(printed), sorted(set(TABLES) - set(printed))
+    assert "Not computed" not in text
     for tid in TABLES:
         m = re.search(rf"^### Table {re.escape(tid)}:.*?\n\n\*\*Verdict: ([A-Z ]+)\.\*\* (.+)$", text, re.M)
         assert m, f"Table {tid} has no verdict"
         assert m.group(1) in ("REPRODUCED", "PARTLY REPRODUCED", "DIFFERS", "QUALITATIVE"), m.group(1)
         assert "not computed" not in m.group(2), (tid, m.group(2))
         assert re.search(rf"^\| {re.escape(tid)} \|", text, re.M), f"Table {tid} missing from the summary"
-    if summary is not None:
-        assert set(TABLES) <= set(summary["tables"])
+        # the command's summary line and the report's verdict are the same status
+        assert printed[tid].upper() == m.group(1), (tid, printed[tid], m.group(1))
 
 
 # ----------------------------------------------------------------------------- chapter 4 findings
