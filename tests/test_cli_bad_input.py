@@ -258,10 +258,11 @@ def test_a_real_sigint_after_start_up_leaves_no_artefact(folder):
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert "Traceback" not in err
-    if proc.returncode != 0:  # (0: the run finished before the signal arrived)
-        assert proc.returncode == 130, (proc.returncode, err)
-        assert err.strip().splitlines()[-1] == "adeptsim: interrupted; no artefact written"
-        assert not list((folder / "outputs").rglob("simulate*.h5"))
+    # the simulation takes seconds after its upstream stages wrote outputs/: the signal lands in
+    # it (a run that finished first would check nothing, so it fails here)
+    assert proc.returncode == 130, (proc.returncode, err)
+    assert err.strip().splitlines()[-1] == "adeptsim: interrupted; no artefact written"
+    assert not list((folder / "outputs").rglob("simulate*.h5"))
 
 
 def test_an_interrupt_that_lands_in_a_finalizer_is_raised_again_not_lost():

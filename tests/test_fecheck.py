@@ -25,14 +25,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-exudyn = pytest.importorskip("exudyn")
+# Exudyn is a test dependency (pyproject.toml, [test]): without it this module fails to import
+# (a broken test install), it does not skip
+import exudyn
 
-from adeptsim.cli import app  # noqa: E402
-from adeptsim.fe.model import build_fe  # noqa: E402
-from adeptsim.fe.modal import fe_modes  # noqa: E402
-from adeptsim.model import modal  # noqa: E402
-from adeptsim.reference import load as load_reference  # noqa: E402
-from adeptsim.spec import load_case  # noqa: E402
+from adeptsim.cli import app
+from adeptsim.fe.model import build_fe
+from adeptsim.fe.modal import fe_modes
+from adeptsim.model import modal
+from adeptsim.reference import load as load_reference
+from adeptsim.spec import load_case
 
 CASES = Path(__file__).resolve().parents[1] / "cases" / "thesis"
 

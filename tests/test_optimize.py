@@ -210,11 +210,9 @@ def test_every_law_and_shaper_of_the_schema_is_searchable():
     laws = list(typing.get_args(ProfileSpec.model_fields["law"].annotation))
     assert {"poly7", "trapezoid", "bangbang"} <= set(laws)
     check_space({"profile.law": laws})
-    try:
-        shaper_field = resolve_key("profile.shaper.type")
-    except ValueError:
-        pytest.skip("this schema has no profile.shaper")
+    shaper_field = resolve_key("profile.shaper.type")  # the schema has an optional profile.shaper
     types = [v for v in typing.get_args(shaper_field.annotation)]
+    assert {"zv", "zvd"} <= set(types), types
     dims = check_space({"profile.shaper.type": ["none"] + types})
     assert dims[0].optional_section == "profile.shaper"
     with pytest.raises(ValueError, match="not allowed"):
@@ -222,10 +220,6 @@ def test_every_law_and_shaper_of_the_schema_is_searchable():
 
 
 def test_no_shaper_choice_leaves_the_section_out():
-    try:
-        resolve_key("profile.shaper.type")
-    except ValueError:
-        pytest.skip("this schema has no profile.shaper")
     space = {"profile.shaper.type": ["none", "zv"], "profile.cycle_time": {"low": 0.3, "high": 0.45}}
     draws = [d for d in _draw(_case(space), n=20) if d is not None]
     kinds = set()

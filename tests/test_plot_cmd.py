@@ -164,8 +164,6 @@ def test_fecheck_points_figure(arts):
     root, found, r = arts
     os.chdir(root)
     res = run(r, "fecheck", SET1, "--point", "0.1,0.3", "--elements", "2", "-o", "fe_points.h5")
-    if res.exit_code != 0 and "exudyn" in res.stderr.lower():
-        pytest.skip("the FE cross-check needs the [fe] extra (exudyn)")
     assert res.exit_code == 0, res.stderr
     res = run(r, "plot", root / "fe_points.h5")
     assert res.exit_code == 0, res.stderr
