@@ -129,13 +129,39 @@ def _once(tmp_path_factory, name: str, make) -> None:
             done.touch()
 
 
+def _thesis_out(tmp_path_factory) -> Path:
+    return _session_dir(tmp_path_factory) / "thesis"
+
+
+def elastic_robot_runs() -> list[int]:
+    """Indexes in :func:`adeptsim.report.reproduce.thesis_runs` of the runs of the report section
+    on the elastic robot (sets 1-3 under motor limits: time_optimal, shaped, jerk-limited,
+    elastic_optimal), most of the reproduction's cost."""
+    from adeptsim.report.reproduce import ELASTIC_FOLDER, thesis_runs
+
+    return [i for i, r in enumerate(thesis_runs()) if r.folder == ELASTIC_FOLDER]
+
+
+def thesis_run(tmp_path_factory, index: int) -> Path:
+    """Run ``thesis_runs()[index]`` of the session's reproduction into its store (once per
+    session, whichever worker asks first: tests/test_thesis_elastic_runs.py on one worker and
+    the fixture ``thesis`` on the other share the elastic-robot runs between them); return the
+    reproduction's ``OUT`` (the store root is ``OUT/artefacts``)."""
+    from adeptsim.report.reproduce import execute, thesis_runs
+
+    run = thesis_runs()[index]
+    out = _thesis_out(tmp_path_factory)
+    _once(tmp_path_factory, f"thesis-run-{index}", lambda: execute(run, CASES / "thesis", out / "artefacts"))
+    return out
+
+
 @pytest.fixture(scope="session")
 def thesis_simulations(tmp_path_factory) -> Path:
     """``OUT``, whose ``artefacts/`` (a store root) holds the 44 chapter-4 simulations of the
     reproduction (sets 1-4, the simulate runs of :func:`adeptsim.report.reproduce.thesis_runs`
     into the root's case folders), executed as ``adeptsim reproduce`` executes them; the
     fixture ``thesis`` runs the command over the same ``OUT``, which finds them stored."""
-    out = _session_dir(tmp_path_factory) / "thesis"
+    out = _thesis_out(tmp_path_factory)
 
     def make() -> None:
         from adeptsim.report.reproduce import execute, thesis_runs
@@ -152,8 +178,12 @@ def thesis_simulations(tmp_path_factory) -> Path:
 def thesis(tmp_path_factory, thesis_simulations) -> Path:
     """``OUT`` of ``adeptsim reproduce --no-figures --out OUT`` (every case of chapters 2-4 and
     the report section on the elastic robot), run once per test session; ``OUT/stdout.txt``
-    holds what the command printed (one line per table with its verdict)."""
+    holds what the command printed (one line per table with its verdict).  The elastic-robot
+    runs are executed first, last to first, each unless another worker has (``thesis_run``):
+    the command then finds them stored."""
     out = thesis_simulations
+    for index in reversed(elastic_robot_runs()):
+        thesis_run(tmp_path_factory, index)
 
     def make() -> None:
         from typer.testing import CliRunner
