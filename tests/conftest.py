@@ -136,10 +136,10 @@ def _thesis_out(tmp_path_factory) -> Path:
 
 
 def elastic_robot_runs() -> list[int]:
-    """Indexes in :func:`adeptsim.report.reproduce.thesis_runs` of the runs of the report section
+    """Indexes in :func:`adeptsim.study.reproduce.thesis_runs` of the runs of the report section
     on the elastic robot (sets 1-3 under motor limits: time_optimal, shaped, jerk-limited,
     elastic_optimal), most of the reproduction's cost."""
-    from adeptsim.report.reproduce import ELASTIC_FOLDER, thesis_runs
+    from adeptsim.study.reproduce import ELASTIC_FOLDER, thesis_runs
 
     return [i for i, r in enumerate(thesis_runs()) if r.folder == ELASTIC_FOLDER]
 
@@ -149,7 +149,7 @@ def thesis_run(tmp_path_factory, index: int) -> Path:
     session, whichever worker asks first: tests/test_thesis_elastic_runs.py on one worker and
     the fixture ``thesis`` on the other share the elastic-robot runs between them); return the
     reproduction's ``OUT`` (the store root is ``OUT/artefacts``)."""
-    from adeptsim.report.reproduce import execute, thesis_runs
+    from adeptsim.study.reproduce import execute, thesis_runs
 
     run = thesis_runs()[index]
     out = _thesis_out(tmp_path_factory)
@@ -160,13 +160,13 @@ def thesis_run(tmp_path_factory, index: int) -> Path:
 @pytest.fixture(scope="session")
 def thesis_simulations(tmp_path_factory) -> Path:
     """``OUT``, whose ``artefacts/`` (a store root) holds the 44 chapter-4 simulations of the
-    reproduction (sets 1-4, the simulate runs of :func:`adeptsim.report.reproduce.thesis_runs`
+    reproduction (sets 1-4, the simulate runs of :func:`adeptsim.study.reproduce.thesis_runs`
     into the root's case folders), executed as ``adeptsim reproduce`` executes them; the
     fixture ``thesis`` runs the command over the same ``OUT``, which finds them stored."""
     out = _thesis_out(tmp_path_factory)
 
     def make() -> None:
-        from adeptsim.report.reproduce import execute, thesis_runs
+        from adeptsim.study.reproduce import execute, thesis_runs
 
         for run in thesis_runs():
             if run.stage == "simulate" and not run.folder:

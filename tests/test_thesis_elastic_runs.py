@@ -1,6 +1,6 @@
 """The runs of the report section "Time-optimal on the elastic robot" of the session's thesis
 reproduction (sets 1-3 under the motors their thesis trajectory needs; see
-:func:`adeptsim.report.reproduce.elastic_runs`), one test per run.
+:func:`adeptsim.study.reproduce.elastic_runs`), one test per run.
 
 They are most of the cost of ``adeptsim reproduce``: here they are tests of their own xdist
 group, so that under ``make test`` the worker that does not run the reproduction computes them,
@@ -32,7 +32,7 @@ def _stored(out: Path, index: int):
     """The run's simulate artefact in the store (by its identity) and its case."""
     from adeptsim.artifacts import read_artifact
     from adeptsim.pipeline import identity, store_path
-    from adeptsim.report.reproduce import thesis_runs
+    from adeptsim.study.reproduce import thesis_runs
     from adeptsim.spec import load_case
 
     run = thesis_runs()[index]
@@ -43,7 +43,7 @@ def _stored(out: Path, index: int):
 
 def _time_optimal_of_the_set(tmp_path_factory, run) -> float:
     """The cycle time of the set's time_optimal run (the rigid bound under the set's limits)."""
-    from adeptsim.report.reproduce import thesis_runs
+    from adeptsim.study.reproduce import thesis_runs
 
     index = next(i for i in RUNS if thesis_runs()[i].label == run.label.split(":")[0] + ": time_optimal")
     _, _, art = _stored(thesis_run(tmp_path_factory, index), index)
@@ -51,7 +51,7 @@ def _time_optimal_of_the_set(tmp_path_factory, run) -> float:
 
 
 def _labels() -> list[str]:
-    from adeptsim.report.reproduce import thesis_runs
+    from adeptsim.study.reproduce import thesis_runs
 
     runs = thesis_runs()
     return [runs[i].label.replace(" elastic robot: ", ":").replace(" + ", "+") for i in RUNS]
