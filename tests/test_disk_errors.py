@@ -31,12 +31,12 @@ def test_os_error_message_names_the_file_and_the_reason():
 
 
 def test_a_full_disk_during_a_stage_is_one_line_exit_2_and_leaves_no_file(workdir, runner, monkeypatch):
-    from adeptsim import artifacts
+    from adeptsim import atomic
 
     def full(src, dst):
         raise OSError(errno.ENOSPC, "No space left on device", str(src))
 
-    monkeypatch.setattr(artifacts.os, "replace", full)
+    monkeypatch.setattr(atomic.os, "replace", full)  # every atomic write renames through adeptsim.atomic
     res = run(runner, "path", "cases/thesis/set1.yaml")
     failed_cleanly(res, "No space left on device", "outputs/.store/path/")  # the file being written
     assert [p for p in Path("outputs").rglob("*") if p.is_file()] == []  # the temporary file removed

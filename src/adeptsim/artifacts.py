@@ -10,7 +10,6 @@ interrupted or failed stage never leaves a partial file.
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,6 +18,7 @@ import h5py
 import numpy as np
 
 from . import __version__
+from .atomic import atomic_path
 from .canonical import jsonable
 from .errors import ArtifactError
 
@@ -87,8 +87,7 @@ def write_artifact(
     """Write ``result`` atomically to ``target`` (temporary file + rename)."""
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
-    try:
+    with atomic_path(target) as tmp:
         with h5py.File(tmp, "w", track_order=True) as f:
             f.attrs["adeptsim_version"] = __version__
             f.attrs["stage"] = stage
@@ -117,10 +116,6 @@ def write_artifact(
             units = {name: q.units for name, q in result.datasets.items()}
             units.update({f"summary/{name}": q.units for name, q in result.summary.items()})
             f.attrs["units_json"] = json.dumps(units, sort_keys=True)
-        os.replace(tmp, target)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return target
 
 
@@ -211,16 +206,11 @@ def restamp_case(src: Path, target: Path, case_yaml: str, case_hash: str) -> Pat
 
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
-    try:
+    with atomic_path(target) as tmp:
         shutil.copyfile(src, tmp)
         with h5py.File(tmp, "r+") as f:
             f.attrs["case_yaml"] = case_yaml
             f.attrs["case_hash"] = case_hash
-        os.replace(tmp, target)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return target
 
 

@@ -3,8 +3,9 @@
 Every artefact, table, figure and report of adeptsim is written to a temporary file in the
 target's folder and renamed onto the target (``os.replace``, atomic on POSIX): an interrupted
 or failed write (Ctrl-C, a full disk) leaves the previous file, or none, never half of one.
-The temporary name carries the process id and a random part, so concurrent runs never share
-one.
+The temporary name (:func:`temporary_name`) carries the process id and a random part, so
+concurrent runs never share one, and the temporaries of a process that died can be found
+(:func:`temporaries_of`).
 """
 
 from __future__ import annotations
@@ -15,17 +16,28 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
-__all__ = ["atomic_path", "write_text"]
+__all__ = ["atomic_path", "write_text", "temporary_name", "temporaries_of"]
+
+
+def temporary_name(target: Path, suffix: str = "") -> Path:
+    """A fresh temporary path beside ``target``: ``.<name>.tmp-<pid>-<random><suffix>``."""
+    target = Path(target)
+    return target.with_name(f".{target.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}{suffix}")
+
+
+def temporaries_of(root: Path, pid: int):
+    """The temporary files that process ``pid`` left below ``root`` (an interrupted write)."""
+    return Path(root).rglob(f".*.tmp-{pid}-*")
 
 
 @contextmanager
-def atomic_path(target: str | Path, suffix: str = ".tmp") -> Iterator[Path]:
+def atomic_path(target: str | Path, suffix: str = "") -> Iterator[Path]:
     """A temporary path beside ``target`` to write to; renamed onto ``target`` when the block
     ends without an exception, removed in every case.  ``suffix`` keeps a file type that a
     writer infers from the name (``.png`` for matplotlib)."""
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f".{target.name}.{os.getpid()}-{uuid.uuid4().hex[:8]}{suffix}")
+    tmp = temporary_name(target, suffix)
     try:
         yield tmp
         os.replace(tmp, target)

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable
 
+from .atomic import atomic_path, temporary_name
 from .artifacts import (Artifact, memory_artifact, peek_attrs, peek_case_yaml, read_artifact, restamp_case,
                         write_artifact)
 from .errors import ArtifactError, InputError
@@ -151,7 +152,7 @@ def _write(stage: str, art: Artifact, dest: Path, keep_existing: bool = True) ->
                               identity=art.identity, upstream=art.upstream, result=art.result,
                               options=art.options)
         return replace(art, path=path)
-    new = dest.with_name(f".{dest.name}.new.tmp-{os.getpid()}")  # removed with the worker's temporaries
+    new = temporary_name(dest)  # removed with the worker's temporaries (atomic.temporaries_of)
     try:
         write_artifact(new, stage=stage, case_yaml=art.case_yaml, case_hash=art.case_hash,
                        identity=art.identity, upstream=art.upstream, result=art.result, options=art.options)
@@ -222,16 +223,11 @@ def guard_target(target: Path, ident: str | None = None) -> None:
 
 
 def _link_or_copy(src: Path, dst: Path) -> None:
-    tmp = dst.with_name(f".{dst.name}.tmp-{os.getpid()}")
-    try:
+    with atomic_path(dst) as tmp:
         try:
             os.link(src, tmp)
         except OSError:
             shutil.copy2(src, tmp)
-        os.replace(tmp, dst)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 def _adopt(path: Path, ctx: Context) -> None:

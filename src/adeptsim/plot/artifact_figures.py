@@ -14,7 +14,8 @@ The figures of the dynamic stages (simulate, shape, fecheck) live in
 
 from __future__ import annotations
 
-import os
+from ..atomic import atomic_path
+
 from pathlib import Path
 from typing import Callable
 
@@ -322,13 +323,8 @@ def plot_artifact(artifact: Artifact | str | Path, out: str | Path) -> Path:
     a failure leaves no partial figure); returns ``out``."""
     fig = draw_artifact(artifact)
     out = Path(out)
-    tmp = out.with_name(f".{out.stem}.tmp-{os.getpid()}.png")
-    try:
+    with atomic_path(out, ".png") as tmp:
         save(fig, tmp)
-        os.replace(tmp, out)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return out
 
 

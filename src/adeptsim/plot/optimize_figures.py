@@ -9,8 +9,9 @@ writes (:func:`adeptsim.study.optimize_run.residual_designs`).
 
 from __future__ import annotations
 
+from ..atomic import atomic_path
+
 import math
-import os
 from pathlib import Path
 
 import numpy as np
@@ -31,14 +32,8 @@ def _figure(w: float = 7.0, h: float = 4.6):
 
 def _save(fig, out: Path) -> Path:
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.stem}.tmp-{os.getpid()}{out.suffix}")
-    try:
+    with atomic_path(out, out.suffix) as tmp:
         fig.savefig(tmp, dpi=DPI, metadata={"Software": None})
-        os.replace(tmp, out)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return out
 
 

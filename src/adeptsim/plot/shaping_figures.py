@@ -3,7 +3,8 @@ shapers and the residual vibration, shaped against unshaped.  matplotlib is impo
 
 from __future__ import annotations
 
-import os
+from ..atomic import atomic_path
+
 from pathlib import Path
 
 import numpy as np
@@ -22,11 +23,11 @@ def _plt():
 
 def _save(fig, out: Path) -> Path:
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.stem}.tmp.png")
-    fig.savefig(tmp, dpi=120, metadata={"Software": None}, bbox_inches="tight")
-    os.replace(tmp, out)
-    _plt().close(fig)
+    try:
+        with atomic_path(out, ".png") as tmp:
+            fig.savefig(tmp, dpi=120, metadata={"Software": None}, bbox_inches="tight")
+    finally:
+        _plt().close(fig)
     return out
 
 

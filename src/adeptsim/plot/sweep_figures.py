@@ -7,6 +7,8 @@ are averaged, and the figure's title says so.  matplotlib is imported here only.
 
 from __future__ import annotations
 
+from ..atomic import atomic_path
+
 import re
 from pathlib import Path
 
@@ -204,20 +206,14 @@ def lines_per_law(h5: Path, key_x: str, metric: str, target: Path, key_panel: st
 
 def _save(fig, target: Path) -> Path:
     """Write the PNG under a temporary name, then rename (no partial figure)."""
-    import os
-
     import matplotlib.pyplot as plt
 
     target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
     try:
-        fig.savefig(tmp, dpi=130, format="png")
-        os.replace(tmp, target)
+        with atomic_path(target) as tmp:
+            fig.savefig(tmp, dpi=130, format="png")
     finally:
         plt.close(fig)
-        if tmp.exists():
-            tmp.unlink()
     return target
 
 

@@ -12,6 +12,8 @@ inputs.  Beyond the thesis, whose FEA checked frequencies and static deflections
 
 from __future__ import annotations
 
+from ..atomic import atomic_path
+
 from pathlib import Path
 from typing import Callable
 
@@ -176,11 +178,11 @@ def _figure(h: dict, out: Path, title: str) -> None:
         ax[2].grid(alpha=0.3)
     fig.suptitle(f"{title}: FE replay of the same actuated angles")
     fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.stem}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(out)
+    try:
+        with atomic_path(out, ".png") as tmp:
+            fig.savefig(tmp, dpi=110)
+    finally:
+        plt.close(fig)
 
 
 def fe_check_section(idx: Index, out_dir: Path, *, figures: bool = True,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from ..atomic import write_text
+
 import csv
 import io
 import math
@@ -85,7 +87,5 @@ def summary_md(tables: list[Table]) -> str:
 
 
 def write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
+    """Write ``text`` to ``path`` atomically (:func:`adeptsim.atomic.write_text`)."""
+    write_text(path, text)

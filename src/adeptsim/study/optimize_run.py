@@ -5,10 +5,11 @@ written under a temporary name and renamed into place."""
 
 from __future__ import annotations
 
+from ..atomic import write_text
+
 import csv
 import io
 import math
-import os
 from pathlib import Path
 from typing import Any, Callable
 
@@ -27,16 +28,8 @@ def default_storage(out_dir: Path) -> str:
 
 
 def write_text_atomic(target: Path, text: str) -> Path:
-    target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, target)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return target
+    """Write ``text`` to ``target`` atomically (:func:`adeptsim.atomic.write_text`)."""
+    return write_text(target, text)
 
 
 def _stage_of(path: Path) -> str | None:

@@ -4,6 +4,8 @@ imported inside these functions only."""
 
 from __future__ import annotations
 
+from ..atomic import temporaries_of
+
 import os
 from pathlib import Path
 
@@ -75,7 +77,7 @@ def remove_worker_tmp(out_root: Path, pids: list[int]) -> None:
     if not root.is_dir():
         return
     for pid in pids:
-        for tmp in root.rglob(f".*.tmp-{pid}"):
+        for tmp in temporaries_of(root, pid):
             try:
                 tmp.unlink()
             except OSError:

@@ -17,6 +17,8 @@ never sees a partial file.  At the end both hold the rows in case order.
 
 from __future__ import annotations
 
+from ..atomic import atomic_path
+
 import csv
 import io
 import math
@@ -92,13 +94,8 @@ def read_rows(csv_path: Path) -> list[dict]:
 
 
 def _write_atomic(path: Path, write) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
+    with atomic_path(path) as tmp:
         write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 class SweepTable:
