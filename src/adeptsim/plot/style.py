@@ -12,6 +12,8 @@ left alone).
 
 from __future__ import annotations
 
+from ..profile.trapezoid import DEFAULT_ACCEL_FRACTION
+
 import functools
 import sys
 import textwrap
@@ -146,7 +148,7 @@ def accel_fraction(case: dict) -> float | None:
     if prof.get("law") != "trapezoid":
         return None
     tau = prof.get("accel_fraction")
-    return 0.25 if tau is None else float(tau)  # the trapezoid's default (spec.ProfileSpec)
+    return DEFAULT_ACCEL_FRACTION if tau is None else float(tau)
 
 
 def law_label(case: dict) -> str:

@@ -12,48 +12,11 @@ from pathlib import Path
 
 from ..artifacts import SCHEMA_VERSION, Artifact, case_data, read_artifact
 from ..errors import ArtifactError
+from ..variants import LAW_NAMES, LAWS, PATH_NAMES, law_label, same, path_label  # noqa: F401  (the report's names)
 
-PROFILES = ("poly7", "bangbang", "trapezoid_1_4", "trapezoid_1_8")
-PROFILE_NAMES = {"poly7": "7th-degree polynomial", "bangbang": "bang-bang",
-                 "trapezoid_1_4": "1/4 trapezoid", "trapezoid_1_8": "1/8 trapezoid"}
-PATH_NAMES = {"lame": "Lamé", "clothoid": "clothoid", "polar": "polar", "lame_ext": "Lamé ext",
-              "clothoid_ext": "clothoid ext"}
-
-
-def _close(a: float, b: float, tol: float = 1e-9) -> bool:
-    return abs(float(a) - float(b)) <= tol
-
-
-def path_label(blend: dict) -> str:
-    """Thesis label of a blend: lame/clothoid/polar for d = e = 25 mm; lame_ext (e = 175 mm,
-    section 4.4), clothoid_ext (e = 44 mm), lame_ext_3_1 (e = 44.5 mm, Table 3.1)."""
-    t, d, e = blend["type"], blend["d"], blend["e"]
-    if t == "lame" and not _close(blend.get("degree", 3.0), 3.0):
-        return f"lame_m{blend['degree']:g}_d{d * 1e3:g}_e{e * 1e3:g}"
-    if _close(d, 0.025) and _close(e, 0.025) and t in ("lame", "clothoid", "polar"):
-        return t
-    if _close(d, 0.025):
-        if t == "lame" and _close(e, 0.175):
-            return "lame_ext"
-        if t == "lame" and _close(e, 0.0445):
-            return "lame_ext_3_1"
-        if t == "clothoid" and _close(e, 0.044):
-            return "clothoid_ext"
-    if t == "sharp":
-        return "sharp"
-    return f"{t}_d{d * 1e3:g}_e{e * 1e3:g}"
-
-
-def law_label(profile: dict) -> str:
-    law = profile["law"]
-    if law == "trapezoid":
-        tau = profile.get("accel_fraction") or 0.25
-        if _close(tau, 0.25):
-            return "trapezoid_1_4"
-        if _close(tau, 0.125):
-            return "trapezoid_1_8"
-        return f"trapezoid_{tau:g}"
-    return law
+#: The law variants of the thesis's tables, in their order (:data:`adeptsim.variants.LAWS`).
+PROFILES = tuple(LAWS)
+PROFILE_NAMES = LAW_NAMES
 
 
 def studies(case: dict) -> tuple[str, ...]:
@@ -64,21 +27,21 @@ def studies(case: dict) -> tuple[str, ...]:
         return ()
     tf, m = case["profile"]["cycle_time"], case["payload"]
     p = path_label(case["path"]["blend"])
-    std = case["path"]["pick"] == [-0.175, 0.325] and _close(case["path"]["lift"], 0.025) and \
-        _close(case["path"]["traverse"], 0.35)
+    std = case["path"]["pick"] == [-0.175, 0.325] and same(case["path"]["lift"], 0.025) and \
+        same(case["path"]["traverse"], 0.35)
     if not std:
         return ()
     out = []
-    if _close(tf, 1.0):
+    if same(tf, 1.0):
         out.append("ch3")
-    if _close(m, 0.1) and _close(tf, 0.3) and p in ("lame", "clothoid", "polar"):
+    if same(m, 0.1) and same(tf, 0.3) and p in ("lame", "clothoid", "polar"):
         out.append("set1")
-    if _close(m, 6.0) and _close(tf, 0.43):
+    if same(m, 6.0) and same(tf, 0.43):
         if p in ("lame", "clothoid", "polar"):
             out.append("set2")
         if p in ("lame", "clothoid", "lame_ext", "clothoid_ext"):
             out.append("set4")
-    if _close(m, 6.0) and _close(tf, 0.215) and p in ("lame", "clothoid", "polar"):
+    if same(m, 6.0) and same(tf, 0.215) and p in ("lame", "clothoid", "polar"):
         out.append("set3")
     return tuple(out)
 

@@ -19,21 +19,12 @@ from typing import Any, Callable
 from ..pipeline import STAGES, case_folder
 from ..store import run_stage
 from ..spec import load_case
+from .. import variants
+from ..variants import law_overrides, path_overrides
 
-PATHS = {
-    "lame": ["path.blend.type=lame", "path.blend.d=0.025", "path.blend.e=0.025"],
-    "clothoid": ["path.blend.type=clothoid", "path.blend.d=0.025", "path.blend.e=0.025"],
-    "polar": ["path.blend.type=polar", "path.blend.d=0.025", "path.blend.e=0.025"],
-    "lame_ext": ["path.blend.type=lame", "path.blend.d=0.025", "path.blend.e=0.175"],
-    "lame_ext_3_1": ["path.blend.type=lame", "path.blend.d=0.025", "path.blend.e=0.0445"],
-    "clothoid_ext": ["path.blend.type=clothoid", "path.blend.d=0.025", "path.blend.e=0.044"],
-}
-LAWS = {
-    "poly7": ["profile.law=poly7"],
-    "bangbang": ["profile.law=bangbang"],
-    "trapezoid_1_4": ["profile.law=trapezoid", "profile.accel_fraction=0.25"],
-    "trapezoid_1_8": ["profile.law=trapezoid", "profile.accel_fraction=0.125"],
-}
+#: The thesis's path and law variants as overrides (:mod:`adeptsim.variants`).
+PATHS = {name: path_overrides(name) for name in variants.PATHS}
+LAWS = {name: law_overrides(name) for name in variants.LAWS}
 TABLE_POINTS = [[0.5, 0.1], [0.4, 0.2], [0.35, 0.3], [0.3, 0.4], [0.2, 0.5], [0.0, 0.6]]
 TOOL_MASSES = (0.0, 1.0, 10.0, 100.0)
 GRID = 120
