@@ -7,17 +7,17 @@ import math
 from pathlib import Path
 
 import numpy as np
-import optuna
 import pytest
 import yaml
 from scipy.special import fresnel
 
 from adeptsim.errors import InputError
 from adeptsim.spec import Case, load_case
-from adeptsim.study import optimize as opt
+from adeptsim.study import optimize_problem as problem
+from optimize_helpers import draw
 from adeptsim.study.optimize_results import THESIS_LAWS, THESIS_PATHS, front, thesis_designs
 from adeptsim.spec.space import check_space as _check_space, resolve_key as _resolve_key
-from adeptsim.study.optimize_space import overrides_of, sample
+from adeptsim.study.optimize_space import overrides_of
 
 
 def check_space(space):
@@ -39,18 +39,8 @@ def _case(space=None, **over) -> Case:
 
 
 def _draw(case, n=40, seed=1):
-    """n designs drawn by a seeded random sampler (no simulation)."""
-    problem = opt.Problem.of(case)
-    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=seed))
-    out = []
-    for _ in range(n):
-        trial = study.ask()
-        try:
-            out.append(sample(trial, problem.dims, problem.base))
-        except optuna.TrialPruned:
-            out.append(None)
-        study.tell(trial, state=optuna.trial.TrialState.PRUNED)
-    return out
+    """n designs ``(data, params)`` drawn by a seeded random sampler, None where pruned."""
+    return [None if d is None else d[:2] for d in draw(case, n, seed)]
 
 
 def test_acceptance_case_loads_and_the_section_is_optional():
@@ -137,12 +127,12 @@ def test_constraint_violations_follow_the_limits():
     c = _case(constraints={"max_torque_nm": 50.0, "max_joint_rate_rad_s": 10.0, "min_transmission": 0.5,
                            "settled": True})
     m = {"max_torque": 60.0, "max_joint_rate": 5.0, "min_transmission": 0.25, "settled": 0.0}
-    assert opt.constraint_names(c.optimize.constraints) == [
+    assert problem.constraint_names(c.optimize.constraints) == [
         "max_torque_nm", "max_joint_rate_rad_s", "min_transmission", "settled"]
     # by hand: (60 - 50) / 50, (5 - 10) / 10, (0.5 - 0.25) / 0.5, 1 - settled
-    assert opt.constraint_values(m, c.optimize.constraints) == pytest.approx([0.2, -0.5, 0.5, 1.0])
+    assert problem.constraint_values(m, c.optimize.constraints) == pytest.approx([0.2, -0.5, 0.5, 1.0])
     m.update(max_torque=50.0, min_transmission=0.5, settled=1.0)
-    assert all(v <= 0 for v in opt.constraint_values(m, c.optimize.constraints))
+    assert all(v <= 0 for v in problem.constraint_values(m, c.optimize.constraints))
 
 
 def test_front_is_the_set_of_non_dominated_points():
@@ -159,10 +149,10 @@ def test_front_is_the_set_of_non_dominated_points():
 
 def test_problem_identity_changes_with_the_problem_not_with_trials_or_seed():
     a = load_case(CASE)
-    assert opt.problem_identity(a) == opt.problem_identity(load_case(CASE, ["optimize.trials=5", "optimize.seed=9"]))
-    assert opt.problem_identity(a) != opt.problem_identity(load_case(CASE, ["optimize.space={profile.law: [poly7]}"]))
-    assert opt.problem_identity(a) != opt.problem_identity(load_case(CASE, ["payload=5.0"]))
-    assert opt.problem_identity(a) != opt.problem_identity(load_case(CASE, ["optimize.objectives=[total_time, max_torque]"]))
+    assert problem.problem_identity(a) == problem.problem_identity(load_case(CASE, ["optimize.trials=5", "optimize.seed=9"]))
+    assert problem.problem_identity(a) != problem.problem_identity(load_case(CASE, ["optimize.space={profile.law: [poly7]}"]))
+    assert problem.problem_identity(a) != problem.problem_identity(load_case(CASE, ["payload=5.0"]))
+    assert problem.problem_identity(a) != problem.problem_identity(load_case(CASE, ["optimize.objectives=[total_time, max_torque]"]))
 
 
 def test_thesis_designs_are_the_twelve_of_chapter_4():
@@ -182,7 +172,7 @@ def test_total_time_charges_the_settling_time():
     """design_metrics on a stubbed evaluate: t_f + settling, or + the whole window when unsettled."""
     import adeptsim.study.evaluate as ev
 
-    data = opt.base_data(load_case(CASE))
+    data = problem.base_data(load_case(CASE))
     calls = []
 
     def fake(d, stage="simulate", **kw):
@@ -198,11 +188,11 @@ def test_total_time_charges_the_settling_time():
     mp.setattr(ev, "evaluate", fake)
     try:
         fake.ts = 0.05
-        m = opt.design_metrics(data)
+        m = problem.design_metrics(data)
         # by hand: cycle 0.43 s + settling 0.05 s; the larger of the fake torques
         assert m["total_time"] == pytest.approx(0.48) and m["settled"] == 1.0 and m["max_torque"] == 12.0
         fake.ts = None  # not settled within simulation.hold_time = 0.2 s: 0.43 + 0.2 s
-        m = opt.design_metrics(data)
+        m = problem.design_metrics(data)
         assert m["total_time"] == pytest.approx(0.63) and m["settled"] == 0.0 and math.isnan(m["settling_time"])
     finally:
         mp.undo()

@@ -17,9 +17,11 @@ import yaml
 
 from adeptsim.spec import Case, load_case
 from adeptsim.study import optimize as opt
-from adeptsim.study.optimize_results import best_case_yaml, collect, design_data
+from adeptsim.study import optimize_problem as problem
+from optimize_helpers import draw
+from adeptsim.study.optimize_results import best_case_yaml, design_data
 from adeptsim.study.optimize_run import create, run
-from adeptsim.study.optimize_space import apply_params, sample
+from adeptsim.study.optimize_space import apply_params
 from cli_helpers import failed_cleanly
 from cli_helpers import run as cli
 
@@ -49,7 +51,7 @@ def fake(monkeypatch):
         calls.append(data)
         return _fake(data)
 
-    monkeypatch.setattr(opt, "design_metrics", f)
+    monkeypatch.setattr(problem, "design_metrics", f)
     return calls
 
 
@@ -67,21 +69,21 @@ def _starts(db: Path, name="adept_6kg_elastic"):
 
 
 def test_start_params_are_what_the_sampler_suggests():
-    params, notes = opt.start_params(_case())
+    params, notes = problem.start_params(_case())
     assert params == START and notes == []
     # a clothoid base: its e under the sampler's name; a base value outside its range is clipped
     data = yaml.safe_load(open(ELASTIC))
     data["path"]["blend"] = {"type": "clothoid", "d": 0.025, "e": 0.04}
     data["optimize"]["space"]["path.blend.d"] = {"low": 0.005, "high": 0.02}
-    params, notes = opt.start_params(Case.model_validate(data))
+    params, notes = problem.start_params(Case.model_validate(data))
     assert params == {"path.blend.type": "clothoid", "profile.law": "elastic_optimal", "path.blend.d": 0.02,
                       "path.blend.e|clothoid": pytest.approx(0.02 * 1.7795, rel=1e-3)}
     assert "path.blend.d = 0.025" in notes[0] and "clipped to 0.02" in notes[0]
     assert "path.blend.e|clothoid = 0.04" in notes[1]  # the window moved with the clipped d
     # no start trial without elastic_optimal among the laws, or with a base design outside the space
-    assert opt.start_params(_case(PLAIN))[0] is None
+    assert problem.start_params(_case(PLAIN))[0] is None
     data["optimize"]["space"]["path.blend.type"] = ["lame", "polar"]
-    params, notes = opt.start_params(Case.model_validate(data))
+    params, notes = problem.start_params(Case.model_validate(data))
     assert params is None and "not among the choices" in notes[0]
 
 
@@ -126,7 +128,7 @@ def test_an_interrupted_start_trial_is_enqueued_again(fake, tmp_path):
         raise KeyboardInterrupt
 
     mp = pytest.MonkeyPatch()
-    mp.setattr(opt, "design_metrics", interrupting)
+    mp.setattr(problem, "design_metrics", interrupting)
     with pytest.raises(KeyboardInterrupt):
         run(case, tmp_path / "o", figures=False)
     mp.undo()
@@ -156,17 +158,8 @@ def test_cluster_client_runs_the_start_trial_once(fake, tmp_path):
 
 
 def _draw(case, n, seed=2):
-    problem = opt.Problem.of(case)
-    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=seed))
-    out = []
-    for _ in range(n):
-        trial = study.ask()
-        try:
-            out.append(sample(trial, problem.dims, problem.base) + (trial.params,))
-        except optuna.TrialPruned:
-            pass
-        study.tell(trial, state=optuna.trial.TrialState.PRUNED)
-    return out
+    """The designs of n seeded random draws that the sampler does not prune."""
+    return [d for d in draw(case, n, seed) if d is not None]
 
 
 def test_cycle_time_is_no_dimension_of_a_law_that_finds_its_own():
@@ -201,7 +194,7 @@ def test_a_base_law_parameter_is_dropped_for_another_law():
         assert d["profile"].get("ocp_intervals") == (50 if d["profile"]["law"] == "elastic_optimal" else None)
         again = design_data(case, params)  # best.yaml is made the same way
         assert Case.model_validate(again).profile == Case.model_validate(d).profile
-    assert apply_params(opt.base_data(case), {"profile.law": "poly7"})["profile"].get("ocp_intervals") is None
+    assert apply_params(problem.base_data(case), {"profile.law": "poly7"})["profile"].get("ocp_intervals") is None
 
 
 def test_best_yaml_of_a_law_that_drops_a_base_key():

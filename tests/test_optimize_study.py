@@ -20,6 +20,7 @@ import yaml
 
 from adeptsim.spec import load_case
 from adeptsim.study import optimize as opt
+from adeptsim.study import optimize_problem as problem
 from adeptsim.study.optimize_run import run
 from cli_helpers import failed_cleanly
 from cli_helpers import run as cli
@@ -60,7 +61,7 @@ def fake(monkeypatch):
         calls.append(data)
         return _fake(data)
 
-    monkeypatch.setattr(opt, "design_metrics", f)
+    monkeypatch.setattr(problem, "design_metrics", f)
     return calls
 
 
@@ -84,7 +85,7 @@ def test_resume_completes_the_requested_trials_without_repeating(case_file, fake
         return _fake(data)
 
     mp = pytest.MonkeyPatch()
-    mp.setattr(opt, "design_metrics", interrupting)
+    mp.setattr(problem, "design_metrics", interrupting)
     with pytest.raises(KeyboardInterrupt):
         run(case, out, figures=False)
     mp.undo()
@@ -266,7 +267,7 @@ def test_cluster_trials_record_what_a_sequential_trial_records_and_resume(case_f
     for t in trials:
         m = _fake(_design(case, t.user_attrs["params"]))
         assert t.user_attrs["metrics"] == m and t.values == [m["total_time"]]
-        assert t.user_attrs["constraints"] == opt.constraint_values(m, case.optimize.constraints)
+        assert t.user_attrs["constraints"] == problem.constraint_values(m, case.optimize.constraints)
     more = load_case(case_file, ["optimize.trials=8"])
     run_trials_on_cluster(more, opt.open_storage(url), "c", thread_client)
     assert len(fake) == 8 and opt.finished(optuna.load_study(study_name="c", storage=url)) == 8
@@ -281,7 +282,7 @@ def test_cluster_prunes_a_design_the_worker_cannot_evaluate(case_file, monkeypat
             raise AdeptError("the trajectory leaves the workspace (stand-in)")
         return _fake(data)
 
-    monkeypatch.setattr(opt, "design_metrics", refuse)
+    monkeypatch.setattr(problem, "design_metrics", refuse)
     case = load_case(case_file)
     url = f"sqlite:///{tmp_path / 'study.db'}"
     run_trials_on_cluster(case, opt.open_storage(url), "c", thread_client)
@@ -329,7 +330,7 @@ def test_trials_on_a_local_two_worker_cluster_equal_in_process_evaluations(workd
 
     clear_cache()
     for t in done:
-        m = opt.design_metrics(_design(case, t.user_attrs["params"]))
+        m = problem.design_metrics(_design(case, t.user_attrs["params"]))
         got = t.user_attrs["metrics"]
         assert set(got) == set(m)
         for k in m:

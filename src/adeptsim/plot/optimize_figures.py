@@ -99,7 +99,7 @@ def draw_pareto(case, res, refs):
 
 def draw_history(case, res, refs):
     """First objective per trial and the best feasible value so far."""
-    from ..study.optimize import METRICS
+    from ..study.optimize_problem import METRICS
 
     obj = res.objectives[0]
     fig = _figure(7.0, 4.0)

@@ -25,17 +25,18 @@ import warnings
 from typing import Callable
 
 from ..errors import AdeptError
-from .optimize import Problem, best_feasible, finished, load_or_create
+from .optimize import best_feasible, finished, load_or_create
+from .optimize_problem import Problem
 
 
 def trial_metrics(data: dict) -> dict:
     """On a worker: ``{"metrics": ...}`` of the design with case data ``data``
-    (:func:`adeptsim.study.optimize.design_metrics`, through the worker's in-process API and
-    its cache), or ``{"error": message}`` for a design that cannot be evaluated (pruned)."""
-    from . import optimize
+    (:func:`adeptsim.study.optimize_problem.design_metrics`, through the worker's in-process API
+    and its cache), or ``{"error": message}`` for a design that cannot be evaluated (pruned)."""
+    from . import optimize_problem  # looked up at call time: a test may replace design_metrics
 
     try:
-        return {"metrics": optimize.design_metrics(data)}
+        return {"metrics": optimize_problem.design_metrics(data)}
     except AdeptError as exc:
         return {"error": str(exc)}
 

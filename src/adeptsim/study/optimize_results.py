@@ -10,7 +10,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import AdeptError
-from .optimize import METRICS, START_ATTR, base_data, constraint_names, design_metrics
+from .optimize import START_ATTR
+from .optimize_problem import METRICS, base_data, constraint_names, design_metrics
 from .optimize_space import apply_params
 
 #: The thesis's twelve trajectories of a case: (path, law, accel_fraction), d = e = 25 mm.

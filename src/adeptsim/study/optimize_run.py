@@ -16,8 +16,8 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import ArtifactError, InputError
-from .optimize import (METRICS, START_ATTR, check_problem, check_study, ensure_start, finished, problem_identity,
-                       open_storage, open_study, run_trials, start_workers)
+from .optimize import START_ATTR, check_study, ensure_start, finished, open_storage, open_study, run_trials, start_workers
+from .optimize_problem import METRICS, check_problem, problem_identity
 from .optimize_results import Results, best_case_yaml, collect, dominated_by_front, evaluate_references, row_json
 
 BEST_MARK = "# written by adeptsim optimize"
