@@ -88,11 +88,11 @@ def compiled_engine():
 
 # ----------------------------------------------------------------------------- thesis reproduction
 # One `adeptsim reproduce` per test session, shared by every test that reads it, also across
-# the xdist workers of `make test`: the first worker that needs it computes it under a file
-# lock in the session's common temporary folder, the others wait for it and read it.
-#: the xdist group of the tests that read the reproduction (one worker runs them all: no
-#: worker waits on the lock while the other computes)
-THESIS_GROUP = "thesis_reproduction"
+# the xdist workers of `make test`: each part is computed once, by the first worker that needs
+# it, under a file lock in the session's common temporary folder; a worker that asks while
+# another computes it waits, then reads it.  The readers of the reproduction are one xdist
+# group ("thesis_reproduction": test_thesis_reproduction.py, test_engine_regression.py), so
+# that one worker runs them and the other never waits for it.
 
 
 def _session_dir(tmp_path_factory) -> Path:

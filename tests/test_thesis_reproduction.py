@@ -1,10 +1,12 @@
 """CI reproduction of the thesis (issue 6, point 5; issue 5's qualitative findings).
 
-One ``adeptsim reproduce --no-figures`` run of every case of chapters 2-4 (the session fixture
-``thesis`` of conftest.py, shared with tests/test_engine_regression.py) serves this module.  The reproducible tables are regenerated and their cells
-checked here against the thesis values within the stated tolerances, the deviations
-recomputed from the CSV's two numbers (not read from the report's own verdict); every other
-table must state a verdict.  The thesis's qualitative findings of chapter 4 are checked on
+One ``adeptsim reproduce --no-figures`` run of every case of chapters 2-4 per test session
+(the fixture ``thesis`` of conftest.py; tests/test_engine_regression.py and
+tests/test_thesis_elastic_runs.py read the same run) serves this module.  The reproducible
+tables are regenerated and their cells checked here against the thesis values within the
+stated tolerances, the deviations recomputed from the CSV's two numbers (not read from the
+report's own verdict); every other table must state a verdict, in REPORT.md and in the
+summary the command prints.  The thesis's qualitative findings of chapter 4 are checked on
 the simulation artefacts of the same run.
 """
 
