@@ -375,3 +375,4 @@ from . import sweep_cmd  # noqa: E402,F401
 from . import fecheck_cmd  # noqa: E402,F401
 from . import plot_cmd  # noqa: E402,F401
 from . import shape_cmd  # noqa: E402,F401
+from . import control_cmd  # noqa: E402,F401

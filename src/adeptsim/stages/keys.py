@@ -72,6 +72,27 @@ _SIMULATION = {
     "rate": "sampling.rate",
 }
 
+#: The joint loop (:mod:`adeptsim.control`): the controller, the sampled loop, the feedforward.
+_CONTROL = {
+    "controller": "control.type",
+    "bandwidth_hz": "control.bandwidth_hz",
+    "integral_ratio": "control.integral_ratio",
+    "schedule": "control.schedule",
+    "kp": "control.kp",
+    "kd": "control.kd",
+    "ki": "control.ki",
+    "feedforward": "control.feedforward",
+    "rate_hz": "control.servo_rate_hz",
+    "delay": "control.delay_samples",
+    "counts_per_rev": "control.encoder_counts",
+    "rotor_inertia": "control.rotor_inertia",
+    "max_torque": "robot.motors.max_torque",
+    "hold_time": "simulation.hold_time",
+    "settle_band": "simulation.settle_band",
+    "cycle_time": "profile.cycle_time",
+    "rate": "sampling.rate",
+}
+
 #: Stage name -> {core parameter name -> case key}.  Within a stage a core name means one case
 #: key: the profile and shape stages design shapers (``damping_ratio`` is the shaper's design
 #: damping there), the simulate and fecheck stages simulate (the modal damping of the case).
@@ -84,6 +105,10 @@ KEYS: dict[str, dict[str, str]] = {
     "simulate": {**_PATH, **_ROBOT, **_SIMULATION},
     "shape": {**_PATH, **_ROBOT, **_SIMULATION, **_LAW, **_SHAPER},
     "fecheck": {**_PATH, **_ROBOT, **_SIMULATION},
+    # the controller's damping_ratio is the loop's (control.damping_ratio); the modal damping
+    # (simulation.damping_ratio) reaches the core as a plain float the schema has checked
+    "track": {**_PATH, **_ROBOT, **_CONTROL, "damping_ratio": "control.damping_ratio"},
+    "loop": {**_PATH, **_ROBOT, **_CONTROL, "damping_ratio": "control.damping_ratio"},
 }
 
 
