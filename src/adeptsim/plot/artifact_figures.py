@@ -333,3 +333,4 @@ def plot_artifact(artifact: Artifact | str | Path, out: str | Path) -> Path:
 
 
 from . import artifact_dynamics_figures  # noqa: E402,F401  (registers simulate, shape, fecheck)
+from . import control_figures  # noqa: E402,F401  (registers track, loop)

@@ -169,7 +169,8 @@ def run_track(case: Case, upstream: dict, *, progress=None, log=None) -> StageRe
         "track/deviation": Quantity(r.deviation, "m", "X minus the perfect controller's"),
         "track/X_static": Quantity(r.X_static, "m", "static equilibrium at the place point"),
         "perfect/t": Quantity(ref.t, "s", "the perfect-controller run of simulate"),
-        "perfect/position_error": Quantity(ref.position_error, "m", "X_actual - X_desired of simulate"),
+        "perfect/X": Quantity(ref.X_actual, "m", "end-effector position of the perfect-controller run"),
+        "perfect/X_desired": Quantity(ref.X_desired, "m"),
     }
     attrs = {"cycle_time_s": float(ref.cycle_time), "hold_time_s": float(ref.hold_time), "i_f": int(r.i_f),
              "stable": int(bool(r.stable)), "status": r.status}
