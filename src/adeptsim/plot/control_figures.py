@@ -63,7 +63,7 @@ def _draw_loop(art: Artifact, pose: int = 0) -> Figure:
     def fmt(x, unit, at):
         return "none" if not np.isfinite(x) else f"{x:.3g}{unit}" + (f" at {at:.4g} Hz" if np.isfinite(at) else "")
 
-    lines = [f"{_SIDES[i]}: GM {fmt(gm[i], " dB", wp[i])}, PM {fmt(pm[i], '°', wg[i])}" for i in range(2)]
+    lines = [f"{_SIDES[i]}: GM {fmt(gm[i], ' dB', wp[i])}, PM {fmt(pm[i], '°', wg[i])}" for i in range(2)]
     ax_p.text(0.99, 0.97, "margins (arrows)\n" + "\n".join(lines), transform=ax_p.transAxes, ha="right",
               va="top", fontsize=8, bbox={"boxstyle": "round", "fc": "white", "ec": "0.7", "alpha": 0.9})
     lo = max(float(np.nanmin(mag)), float(np.nanmax(mag)) - 160.0)
