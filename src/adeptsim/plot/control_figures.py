@@ -88,14 +88,23 @@ def _draw_loop(art: Artifact, pose: int = 0) -> Figure:
     q = art["step/q_a"][pose]     # (motor stepped, t, joint)
     X = art["step/X"][pose]
     amp = float(art.attrs.get("step_amplitude_rad", 1.0))
+    # an unstable loop's response grows without bound: |response| on a log axis, up to 1e12 step heights
+    grows = not bool(np.all(np.abs(np.nan_to_num(q, nan=np.inf)) <= 5.0 * amp))
+    if grows:
+        bad = ~(np.abs(np.nan_to_num(q, nan=np.inf)) <= 1e12 * amp).all(axis=(0, 2))
+        k_end = int(np.argmax(bad)) if bad.any() else t.size
+        t, q, X = t[:k_end], np.abs(q[:, :k_end]), X[:, :k_end]
     for i, col in enumerate(_MOTOR_COLOURS):
         ax_sq.plot(t * 1e3, q[i, :, i] / amp, color=col, lw=1.0, label=f"q{i + 1}1 after a step of motor {i + 1}")
         ax_sq.plot(t * 1e3, q[i, :, 1 - i] / amp, color=col, lw=0.8, ls="--",
                    label=f"q{2 - i}1 (coupling)")
     ax_sq.axhline(1.0, color="0.4", lw=0.6)
     ax_sq.set_xlabel("time after the step [ms]")
-    ax_sq.set_ylabel("joint angle / step [1]")
-    ax_sq.set_title(f"(c) joint step response ({amp:g} rad)", loc="left")
+    ax_sq.set_ylabel("|joint angle| / step [1]" if grows else "joint angle / step [1]")
+    if grows:
+        ax_sq.set_yscale("log")
+    ax_sq.set_title(f"(c) joint step response ({amp:g} rad)" + (": UNSTABLE, grows" if grows else ""),
+                    loc="left")
     ax_sq.legend(loc="best", fontsize=7)
     nx = np.hypot(X[..., 0], X[..., 1])
     scale, unit = _length_unit(nx)
@@ -103,6 +112,8 @@ def _draw_loop(art: Artifact, pose: int = 0) -> Figure:
         ax_sx.plot(t * 1e3, nx[i] * scale, color=col, lw=1.0, label=f"|ΔX|, step of motor {i + 1}")
     ax_sx.set_xlabel("time after the step [ms]")
     ax_sx.set_ylabel(f"end-effector displacement [{unit}]")
+    if grows:
+        ax_sx.set_yscale("log")
     ax_sx.set_title("(d) end-effector step response", loc="left")
     ax_sx.legend(loc="best", fontsize=7)
     Xp = art["poses/X"][pose]

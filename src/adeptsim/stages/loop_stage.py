@@ -13,6 +13,8 @@ stability is the poles' verdict.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from ..artifacts import Quantity, StageResult
@@ -70,6 +72,13 @@ def _poses(case: Case, key: dict, upstream: dict) -> tuple[np.ndarray, np.ndarra
     return np.full(pts.shape[0], np.nan), pts, q
 
 
+def _finite(a: np.ndarray) -> np.ndarray:
+    """``a`` with its non-finite values (an unstable response past overflow) as NaN."""
+    a = np.array(a, dtype=float)
+    a[~np.isfinite(a)] = np.nan
+    return a
+
+
 def bode(L, rate_hz: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Frequencies [Hz] up to the Nyquist frequency, magnitude [dB] and unwrapped phase [deg] of
     the discrete loop gain ``L``."""
@@ -105,7 +114,10 @@ def run_loop(case: Case, upstream: dict, *, points: list | None = None, along: i
         stable[k], rho[k] = la.stable, la.spectral_radius
         poles.append(la.poles)
         bodes.append([bode(la.loop[i], loop.rate_hz) for i in range(2)])
-        steps.append([la.step(i, n_step, amplitude=STEP_RAD) for i in range(2)])
+        with warnings.catch_warnings(), np.errstate(all="ignore"):  # an unstable loop's response overflows
+            warnings.simplefilter("ignore", RuntimeWarning)
+            st = [la.step(i, n_step, amplitude=STEP_RAD) for i in range(2)]
+        steps.append([(tt, _finite(q), _finite(x)) for tt, q, x in st])
         order = np.argsort(-np.abs(la.poles))
         poses_json[f"pose_{k}"] = {
             "X_m": X[k].tolist(), "q_a_rad": Q[k].tolist(),
