@@ -17,7 +17,7 @@ SRC = ROOT / "src" / "adeptsim"
 CASE = ROOT / "cases" / "thesis" / "set1.yaml"
 #: The numerical core: no I/O, no case keys.
 CORE = ("dynamics", "profile", "path", "model", "fe", "kinematics", "trajectory.py", "spectral.py")
-SECTIONS = ("path.", "profile.", "robot.", "simulation.", "sampling.", "optimize.", "sweep.")
+SECTIONS = ("path.", "profile.", "robot.", "simulation.", "sampling.", "optimize.", "sweep.", "control.")
 #: A string that reads as a dotted case key of one of those sections (a field passed to a helper).
 _KEY = re.compile(r"(%s)[A-Za-z_{}.]*" % "|".join(re.escape(s) for s in SECTIONS))
 
