@@ -115,3 +115,13 @@ def test_bad_loop_options_fail_in_one_line_without_an_artefact(args, needles, tm
     res = run(runner, "loop", "trk.yaml", "-o", "l.h5", *args)
     assert failed_cleanly(res, *needles)
     assert not Path("l.h5").exists()
+
+
+def test_undamped_modes_sit_on_the_unit_circle_and_the_log_names_the_damping(here, runner):
+    """Without modal damping (the thesis default) the modes the stiff-rotor loop barely moves keep
+    |z| = 1 within the discretisation: not asymptotically stable, whatever the margins say."""
+    m, res = _loop(runner, "--set", "simulation.damping_ratio=0")
+    p = m["pose_0"]
+    assert m["closed_loop_stable"] is False and 1.0 <= p["spectral_radius"] < 1.001
+    assert min(p["gain_margin_db"]) > 6 and min(p["phase_margin_deg"]) > 30      # margins disagree
+    assert "simulation.damping_ratio" in res.stderr

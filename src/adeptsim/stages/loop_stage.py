@@ -21,7 +21,7 @@ from ..artifacts import Quantity, StageResult
 from ..errors import InputError, ReachError
 from ..spec import Case
 from .registry import register
-from .track_stage import controller_of, finite_or_none, require_control, servo_loop_of
+from .track_stage import controller_of, finite_or_none, require_control, servo_loop_of, why_unstable
 
 SECTIONS = ("robot", "gravity", "payload", "path", "sampling", "simulation", "control")
 MAX_POSES = 50
@@ -165,9 +165,7 @@ def run_loop(case: Case, upstream: dict, *, points: list | None = None, along: i
     if not np.all(stable) and log is not None:
         bad = int(np.sum(~stable))
         log(f"loop: the closed loop is UNSTABLE at {bad} of {m} pose{'s' if m != 1 else ''} (max |z| = "
-            f"{np.max(rho):.6g})" + ("; control.rotor_inertia is 0 (the thesis model): a sampled loop is then "
-                                     "unstable for all but low bandwidths (docs/control.md)"
-                                     if not np.any(loop.rotor) else ""))
+            f"{np.max(rho):.6g}); " + why_unstable(float(np.max(rho)), loop.rotor, case.simulation.damping_ratio))
     summary = {"closed_loop_stable": Quantity(int(np.all(stable)), "1"),
                "max_spectral_radius": Quantity(float(np.max(rho)), "1")}
     attrs = {"step_amplitude_rad": STEP_RAD, "rate_hz": float(loop.rate_hz)}

@@ -127,7 +127,7 @@ def run_track(case: Case, upstream: dict, *, progress=None, log=None) -> StageRe
     sim = case.simulation
     la = pick_analysis(case, ref.q_a[0], ctl, loop)
     if not la.stable:
-        say(_unstable(la, "the pick pose", c))
+        say(_unstable(la, "the pick pose", case))
     if progress is not None:
         progress(0.05)
     r = track(case.robot.to_core(), traj, ctl, loop, payload=float(case.payload), gravity=tuple(case.gravity),
@@ -182,11 +182,19 @@ def run_track(case: Case, upstream: dict, *, progress=None, log=None) -> StageRe
     return StageResult(datasets=ds, summary=summary, json=m, attrs=attrs)
 
 
-def _unstable(la, where: str, c) -> str:
-    head = (f"the linear analysis at {where} predicts an UNSTABLE loop (closed-loop spectral radius "
-            f"{la.spectral_radius:.6g} >= 1 at {la.rate_hz:g} Hz, delay {la.delay} samples)")
-    if not any(c.rotor_inertia):
-        return (head + "; with no rotor inertia (control.rotor_inertia: [0, 0], the thesis model) a sampled loop "
-                "is unstable for all but low bandwidths: give the motors' rotor inertia (docs/control.md); "
-                "simulating anyway")
-    return head + "; lower control.bandwidth_hz or control.delay_samples, or raise control.servo_rate_hz; simulating anyway"
+def why_unstable(rho: float, rotor, modal_damping: float) -> str:
+    """What to change when the analysis predicts an unstable loop (``rho`` = max |z|)."""
+    if not any(rotor):
+        return ("with no rotor inertia (control.rotor_inertia: [0, 0], the thesis model) a sampled loop is unstable "
+                "for all but low bandwidths: give the motors' rotor inertia (docs/control.md)")
+    if modal_damping == 0 and rho < 1.0 + 1e-3:
+        return ("the undamped elastic modes (simulation.damping_ratio: 0) sit on the unit circle, which the loop "
+                "barely moves: give the modal damping (docs/control.md)")
+    return "lower control.bandwidth_hz or control.delay_samples, or raise control.servo_rate_hz"
+
+
+def _unstable(la, where: str, case: Case) -> str:
+    return (f"the linear analysis at {where} predicts an UNSTABLE loop (closed-loop spectral radius "
+            f"{la.spectral_radius:.6g} >= 1 at {la.rate_hz:g} Hz, delay {la.delay} samples); "
+            + why_unstable(la.spectral_radius, case.control.rotor_inertia, case.simulation.damping_ratio)
+            + "; simulating anyway")
