@@ -94,6 +94,8 @@ def test_elastic_feedforward_and_a_stable_pd_reproduce_the_simulate_artefact(her
     assert m["saturated_fraction"] == [0.0, 0.0] and m["torque_limit_nm"] is None
     for key in ("max_torque_nm", "end_effector_error_m", "settling_time_s"):
         assert key in m, key
+    res = run(runner, "plot", "outputs/trk/track.h5", "-o", "track.png")
+    assert res.exit_code == 0 and Path("track.png").stat().st_size > 10_000
 
 
 def test_negative_margins_diverge_and_are_reported_with_exit_zero(here, runner):
@@ -101,13 +103,19 @@ def test_negative_margins_diverge_and_are_reported_with_exit_zero(here, runner):
     lo = json.loads(run(runner, "loop", "trk.yaml", "--json", *[a for s in sets for a in ("--set", s)]).stdout)
     assert lo["closed_loop_stable"] is False
     assert min(lo["pose_0"]["phase_margin_deg"]) < 0                         # the analysis predicts it
-    m, res = _track(runner, *sets)
+    m, res = _track(runner, *sets, out="diverged.h5")
     assert m["stable"] is False and m["predicted_stable"] is False
     assert m["residual_vibration_m"] is None and m["settling_time_s"] is None   # null, not NaN
     assert _no_nan(m)
     assert "UNSTABLE" in res.stderr and "DIVERGED" in res.stderr
     assert res.stderr.index("UNSTABLE") < res.stderr.index("DIVERGED")       # said before it simulates
     assert m["diverged_at_s"] < 0.43
+    with h5py.File("diverged.h5") as h:                     # the arrays stop where it diverged
+        n = h["track/t"].shape[0]
+        assert h["track/t"][-1] == pytest.approx(m["diverged_at_s"]) and h["track/X"].shape == (n, 2)
+        assert np.all(np.isfinite(h["track/q_a"][:]))
+    res = run(runner, "plot", "diverged.h5", "-o", "diverged.png")
+    assert res.exit_code == 0 and Path("diverged.png").is_file()
 
 
 def test_margins_above_6_db_and_30_degrees_give_a_bounded_run(here, runner):

@@ -4,7 +4,6 @@ section (docs/control.md)."""
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Annotated, Optional
 
 import typer

@@ -178,15 +178,17 @@ def _draw_track(art: Artifact) -> Figure:
             ax_h.axvline(x * 1e3, color=col, lw=0.8, ls=":")
 
     def ms(x):
-        return "not settled" if x is None else f"{x * 1e3:.3g} ms"
+        return "not settled" if x is None else f"settled after {x * 1e3:.3g} ms"
 
     def um(x):
         return "n/a" if x is None else f"{x * 1e6:.3g} µm"
 
     ax_h.set_xlabel("time after $t_f$ [ms]")
     ax_h.set_ylabel(f"|X − X_static| [{u2}]")
-    ax_h.set_title(f"(c) hold at the place point: settled after {ms(st)} (perfect {ms(sp)}; dotted), residual "
-                   f"vibration {um(rv)} (perfect {um(rp)})", loc="left")
+    closed = (f"closed loop {ms(st)}, residual vibration {um(rv)}" if stable
+              else "the closed loop diverged before $t_f$")
+    ax_h.set_title(f"(c) hold at the place point: {closed};\n     perfect controller {ms(sp)}, residual "
+                   f"vibration {um(rp)} (dotted: the settling times)", loc="left")
     ax_h.set_ylim(bottom=0.0)
     ax_h.legend(loc="best")
     ax_e.set_xlim(float(tp[0]), t_end)

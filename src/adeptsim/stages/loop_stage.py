@@ -104,7 +104,7 @@ def run_loop(case: Case, upstream: dict, *, points: list | None = None, along: i
     m = Q.shape[0]
     out = {k: np.full((m, 2), np.nan) for k in ("gm", "pm", "wg", "wp", "sm")}
     stable, rho, poles, bodes, steps = np.zeros(m, bool), np.zeros(m), [], [], []
-    n_step = int(round(STEP_S * loop.rate_hz)) + 1
+    n_step = round(STEP_S * loop.rate_hz) + 1
     poses_json = {}
     for k in range(m):
         la = analyse(robot, Q[k], ctl, loop, payload=float(case.payload), gravity=tuple(case.gravity),

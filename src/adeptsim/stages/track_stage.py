@@ -73,7 +73,7 @@ def servo_loop_of(case: Case, **overrides):
     return ServoLoop(**kw)
 
 
-def reference_from(sim) -> "object":
+def reference_from(sim):
     """The perfect-controller run (:class:`~adeptsim.dynamics.simulate.SimulationResult`) stored
     in the ``simulate`` artefact ``sim``."""
     from ..dynamics.simulate import SimulationResult
