@@ -145,6 +145,13 @@ def test_motor_limits_below_the_need_saturate_and_track_worse(here, runner):
     assert max(m["max_tracking_error_rad"]) > 2 * max(free["max_tracking_error_rad"])
 
 
+def test_the_schema_offers_the_registries_choices():
+    from adeptsim.control import CONTROLLERS, FEEDFORWARD
+    from adeptsim.spec.case import _CONTROLLER_NAMES, _FEEDFORWARD_NAMES
+
+    assert _CONTROLLER_NAMES == tuple(CONTROLLERS) and _FEEDFORWARD_NAMES == tuple(FEEDFORWARD)
+
+
 @pytest.mark.parametrize(("sets", "needles"), [
     (("control=null",), ("control",)),
     (("control.servo_rate_hz=3000",), ("control.servo_rate_hz", "divided by")),

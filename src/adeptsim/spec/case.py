@@ -41,9 +41,6 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from ..canonical import digest
-from ..control.controllers import CONTROLLERS
-from ..control.feedforward import FEEDFORWARD
-from ..dynamics.time_grid import DEFAULT_DT
 from ..errors import RenamedKeyWarning
 from ..path.base import BLENDS
 from ..profile.registry import SHAPERS, law_names, shaper_names
@@ -338,8 +335,10 @@ class SimulationSpec(_Model):
     settle_band: float = Field(10e-6, gt=0, le=1.0, description="end-effector error band for the settling time [m], at most 1 m")
 
 
-_CONTROLLER_NAMES = tuple(CONTROLLERS)     # registry-derived choices (adeptsim.control)
-_FEEDFORWARD_NAMES = tuple(FEEDFORWARD)
+#: The choices of adeptsim.control's registries (CONTROLLERS, FEEDFORWARD), written here so that
+#: importing the schema does not import the dynamics (tests/test_track_stage.py checks they agree).
+_CONTROLLER_NAMES = ("pd", "pid", "computed_torque")
+_FEEDFORWARD_NAMES = ("none", "rigid", "elastic")
 Gain = Annotated[float, Field(gt=0, le=1e9)]
 
 
@@ -522,6 +521,8 @@ class Case(_Model):
         c = self.control
         if c is None:
             return self
+        from ..dynamics.time_grid import DEFAULT_DT
+
         rate = self.sampling.rate
         h_s = 1.0 / rate                # the integration step of the elastic models (time_grid)
         h = math.floor(DEFAULT_DT / h_s) * h_s if DEFAULT_DT >= h_s else h_s / math.ceil(h_s / DEFAULT_DT - 1e-9)
