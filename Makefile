@@ -9,7 +9,7 @@ $(PY):
 
 # uv (from PyPI) installs the dependencies in parallel, several times faster than pip on
 # this project's many wheels; pip stays the fallback.  setup.py builds the C engine.
-$(STAMP): $(PY) pyproject.toml setup.py src/adeptsim/dynamics/_engine.c
+$(STAMP): $(PY) pyproject.toml setup.py $(wildcard src/adeptsim/dynamics/engine/*.[ch])
 	$(PY) -m pip install --quiet uv && $(VENV)/bin/uv pip install --quiet --compile-bytecode --python $(PY) -e '.[test]' \
 	  || $(PY) -m pip install --quiet -e '.[test]'
 	$(PY) -m compileall -q src   # byte-code at install: a shell with PYTHONDONTWRITEBYTECODE set never caches it

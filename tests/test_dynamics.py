@@ -247,7 +247,7 @@ def test_a_trajectory_through_a_singularity_is_refused():
 
 
 # ----------------------------------------------------------------------------- compiled engine
-# The compiled engine (_engine.c) is a second implementation of the formulas of
+# The compiled engine (dynamics/engine/*.c) is a second implementation of the formulas of
 # dynamics/closed_loop.py and of the Newmark recurrence of dynamics/integrators.py; the numpy
 # code is the reference it is held to (a test of two independent codings of one model).  The
 # fixture ``compiled_engine`` (conftest.py) skips these tests where the engine is not built, or

@@ -76,7 +76,7 @@ except ImportError:  # pragma: no cover - depends on the build
 
 #: ``"c"``: :func:`reduced_dynamics` of an undeformed mechanism and
 #: :func:`~adeptsim.dynamics.end_effector.end_effector_motion` run in the compiled engine
-#: (``_engine.c``, a second implementation of the formulas of this module, of
+#: (``engine/*.c``, a second implementation of the formulas of this module, of
 #: :mod:`~adeptsim.dynamics.closure` and :mod:`~adeptsim.dynamics.end_effector`, checked against
 #: them in ``tests/test_dynamics.py``); ``"numpy"``: the numpy code only.
 ENGINE = "c" if _engine is not None else "numpy"
@@ -84,7 +84,7 @@ ENGINE = "c" if _engine is not None else "numpy"
 
 @lru_cache(maxsize=64)
 def _link_table(mech: Mechanism) -> tuple[np.ndarray, np.ndarray]:
-    """The constant link data the compiled engine reads (layout in ``_engine.c``); one per
+    """The constant link data the compiled engine reads (layout in ``engine/geometry.c``); one per
     mechanism (a mechanism is immutable)."""
     li, ld = [], []
     for name in LINK_NAMES:

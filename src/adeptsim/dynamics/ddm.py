@@ -26,7 +26,7 @@ in ``max_iter`` iterations is halved.
 Solution of the implicit equations: the compiled stepping
 ---------------------------------------------------------
 For the linearised formulation (the default) with the compiled engine built, the steps are
-solved one at a time by :func:`~adeptsim.dynamics.stepping.step_direct` (``_engine.c``,
+solved one at a time by :func:`~adeptsim.dynamics.stepping.step_direct` (``engine/stepping.c``,
 ``direct_step``): the same Newmark equations, ``M*``, ``H*`` at the end-of-step state, solved
 by a per-step fixed point accepted at the same tolerance ``tol`` (two sweeps per step), at 1.2-1.6
 times the cost of the perfect-controller simulation of the same cycle instead of 25-45 times it

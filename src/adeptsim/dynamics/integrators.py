@@ -27,7 +27,7 @@ of steps at once (batched numpy), so the Python loop is one small matrix-vector 
 step.
 
 The recurrence itself is sequential (step k+1 needs step k), which numpy cannot vectorise: it
-runs in a small C extension (``_engine.c``, one LU solve of the ``m x m`` effective matrix per
+runs in a small C extension (``engine/newmark.c``, one LU solve of the ``m x m`` effective matrix per
 step, built at install time) and falls back to the numpy transition-matrix loop above when the
 extension is not built (``ENGINE`` says which is in use).  Both compute the same Newmark
 solution (``tests/test_dynamics.py`` compares them).
