@@ -10,7 +10,7 @@ from setuptools import Extension, setup
 
 REQUIRE_ENGINE = os.environ.get("ADEPTSIM_REQUIRE_ENGINE", "") == "1"
 ENGINE = "src/adeptsim/dynamics/engine/"
-SOURCES = ["module.c", "linalg.c", "geometry.c", "newmark.c", "rigid.c", "elastic.c", "stepping.c"]
+SOURCES = ["module.c", "linalg.c", "geometry.c", "newmark.c", "rigid.c", "stepping.c"]
 
 setup(ext_modules=[Extension("adeptsim.dynamics._engine", [ENGINE + s for s in SOURCES],
                              depends=[ENGINE + "engine.h"], extra_compile_args=["-O3"],

@@ -1,6 +1,9 @@
-/* The link tables and the loop-closure geometry of the five-bar mechanism (closed_loop.py):
- * the frame angles and tip vectors of both legs, the closure solve, the Jacobian of eq. 2.92, the
- * convective terms of eq. 2.97 and the rigid Newton loop closure. */
+/* The link tables and the loop-closure kinematics of the five-bar mechanism (closed_loop.py,
+ * closure.py): the closure solve, the Jacobian of eq. 2.92, the convective terms of eq. 2.97,
+ * the rigid Newton loop closure of direct_step (the legs' frame angles and tip vectors, legs_of,
+ * are in engine.h), and
+ * 3. elastic_motion: the end-effector motion of the deformed mechanism (loop closure by Newton,
+ *    velocity and acceleration by eqs. 2.96-2.97), here with the helpers it calls in its loop. */
 #include "engine.h"
 
 /* Link table: li (4, 2) int64 = (k, first elastic coordinate); ld = per link, in the order
@@ -25,7 +28,7 @@ int parse_links(const long long *li, const double *ld, Py_ssize_t nld, Link *L, 
 }
 
 /* z = A^-1 r for the structured closure matrix of the columns w1, w2 (closed_loop.py). */
-void closure_solve(const double *w1, const double *w2, const double *r, double *z)
+static void closure_solve(const double *w1, const double *w2, const double *r, double *z)
 {
     double b1x = r[2] + r[0], b1y = r[3] + r[1];
     double dx = r[6] + r[4] - b1x, dy = r[7] + r[5] - b1y;
@@ -35,40 +38,6 @@ void closure_solve(const double *w1, const double *w2, const double *r, double *
     z[0] = r[0]; z[1] = r[1]; z[3] = r[4]; z[4] = r[5];
     z[2] = al; z[5] = be;
     z[6] = b1x + w1[0] * al; z[7] = b1y + w1[1] * al;
-}
-
-/* Frame angles and tip vectors v = (l, 0) + Phi(1) q_e of both legs (q_e may be NULL). */
-void legs_of(const Link *L, const double *qa, const double *qe, const double *qp, Leg *G)
-{
-    for (int leg = 0; leg < 2; leg++) {
-        const Link *P = &L[2 * leg], *D = &L[2 * leg + 1];
-        Leg *g = &G[leg];
-        g->c1 = cos(qa[leg]); g->s1 = sin(qa[leg]);
-        g->c2 = cos(qp[2 + 3 * leg]); g->s2 = sin(qp[2 + 3 * leg]);
-        g->v1[0] = P->length; g->v1[1] = 0.0;
-        g->v2[0] = D->length; g->v2[1] = 0.0;
-        if (qe) {
-            for (int i = 0; i < P->k; i++) {
-                g->v1[0] += P->tip[i] * qe[P->e0 + i];
-                g->v1[1] += P->tip[P->k + i] * qe[P->e0 + i];
-            }
-            for (int i = 0; i < D->k; i++) {
-                g->v2[0] += D->tip[i] * qe[D->e0 + i];
-                g->v2[1] += D->tip[D->k + i] * qe[D->e0 + i];
-            }
-        }
-        /* w = R2 S v2 */
-        g->w[0] = -g->c2 * g->v2[1] - g->s2 * g->v2[0];
-        g->w[1] = -g->s2 * g->v2[1] + g->c2 * g->v2[0];
-    }
-}
-
-int singular(const Leg *G, double tol)
-{
-    const double *w1 = G[0].w, *w2 = G[1].w;
-    double cr = w1[0] * w2[1] - w1[1] * w2[0];
-    double sm = fabs(cr) / (hypot(w1[0], w1[1]) * hypot(w2[0], w2[1]));
-    return !(sm >= tol);
 }
 
 /* J = -A^-1 [C B] (8 x ni, row-major), eq. 2.92. */
@@ -158,4 +127,88 @@ int close_rigid(const Link *L, double a, const double *qa, double *qp, double to
         for (int r = 0; r < 8; r++) qp[r] -= dz[r];
     }
     return 2;
+}
+
+/* elastic_motion(q_a, q_e, q_p (guess, overwritten), qd_a, qd_e, qdd_a, qdd_e, li, ld, params, ne, X, V, A)
+ * -> -1, or (index, code): code 1 singular, 2 closure did not converge.
+ * params = (a, tol, max_iter, singular_tol).  Newton on Psi = 0 (eqs. 2.86-2.89) from the guess,
+ * then qd_p = J qd_i (eq. 2.96) and qdd_p = J qdd_i + gamma (eq. 2.97) at the deformed pose. */
+PyObject *elastic_motion(PyObject *self, PyObject *args)
+{
+    Py_buffer qab, qeb, qpb, qdab, qdeb, qddab, qddeb, lib, ldb, pb, Xb, Vb, Ab;
+    int ne;
+    if (!PyArg_ParseTuple(args, "y*y*w*y*y*y*y*y*y*y*iw*w*w*", &qab, &qeb, &qpb, &qdab, &qdeb, &qddab, &qddeb,
+                          &lib, &ldb, &pb, &ne, &Xb, &Vb, &Ab))
+        return NULL;
+    Py_buffer *all[] = {&qab, &qeb, &qpb, &qdab, &qdeb, &qddab, &qddeb, &lib, &ldb, &pb, &Xb, &Vb, &Ab};
+    Link L[4];
+    Py_ssize_t n = qab.len / (Py_ssize_t)(2 * sizeof(double));
+    int ni = 2 + ne;
+    const double *par = pb.buf;
+    Py_ssize_t d = (Py_ssize_t)sizeof(double);
+    int ok = ne >= 0 && ne <= 4 * MAXK && pb.len >= 4 * d && lib.len >= 8 * (Py_ssize_t)sizeof(long long)
+             && parse_links(lib.buf, ldb.buf, ldb.len / d, L, ne) == 0
+             && qeb.len >= d * n * ne && qpb.len >= d * n * 8 && qdab.len >= d * n * 2 && qdeb.len >= d * n * ne
+             && qddab.len >= d * n * 2 && qddeb.len >= d * n * ne && Xb.len >= d * n * 2 && Vb.len >= d * n * 2
+             && Ab.len >= d * n * 2;
+    if (!ok) {
+        for (int i = 0; i < 13; i++) PyBuffer_Release(all[i]);
+        PyErr_SetString(PyExc_ValueError, "elastic_motion: bad arguments");
+        return NULL;
+    }
+    const double a = par[0], tol = par[1], stol = par[3];
+    const int max_iter = (int)par[2];
+    long bad = -1, code = 0;
+    Py_BEGIN_ALLOW_THREADS
+    double J[8 * MAXNI], res[8], dz[8], gam[8], qdp[8], qdi[MAXNI], qddi[MAXNI];
+    for (Py_ssize_t t = 0; t < n && bad < 0; t++) {
+        const double *qa = (const double *)qab.buf + 2 * t, *qe = (const double *)qeb.buf + ne * t;
+        double *qp = (double *)qpb.buf + 8 * t;
+        Leg G[2];
+        int conv = 0;
+        for (int it = 0; it <= max_iter; it++) {
+            legs_of(L, qa, qe, qp, G);
+            double err = 0.0;
+            for (int leg = 0; leg < 2; leg++) {
+                const Leg *g = &G[leg];
+                double bx = leg == 0 ? -a : a;
+                res[4 * leg] = qp[3 * leg] - (g->c1 * g->v1[0] - g->s1 * g->v1[1]) - bx;
+                res[4 * leg + 1] = qp[3 * leg + 1] - (g->s1 * g->v1[0] + g->c1 * g->v1[1]);
+                res[4 * leg + 2] = qp[6] - qp[3 * leg] - (g->c2 * g->v2[0] - g->s2 * g->v2[1]);
+                res[4 * leg + 3] = qp[7] - qp[3 * leg + 1] - (g->s2 * g->v2[0] + g->c2 * g->v2[1]);
+            }
+            for (int r = 0; r < 8; r++) if (!(fabs(res[r]) <= err)) err = fabs(res[r]);
+            if (err <= tol) { conv = 1; break; }
+            if (it == max_iter) break;
+            if (singular(G, stol)) { bad = (long)t; code = 1; break; }
+            closure_solve(G[0].w, G[1].w, res, dz);
+            for (int r = 0; r < 8; r++) qp[r] -= dz[r];
+        }
+        if (bad >= 0) break;
+        if (!conv) { bad = (long)t; code = 2; break; }
+        if (singular(G, stol)) { bad = (long)t; code = 1; break; }
+        jacobian(L, G, ni, J);
+        const double *qda = (const double *)qdab.buf + 2 * t, *qde = (const double *)qdeb.buf + ne * t;
+        const double *qdda = (const double *)qddab.buf + 2 * t, *qdde = (const double *)qddeb.buf + ne * t;
+        qdi[0] = qda[0]; qdi[1] = qda[1]; qddi[0] = qdda[0]; qddi[1] = qdda[1];
+        for (int i = 0; i < ne; i++) { qdi[2 + i] = qde[i]; qddi[2 + i] = qdde[i]; }
+        for (int r = 0; r < 8; r++) {
+            double acc = 0.0;
+            for (int i = 0; i < ni; i++) acc += J[r * ni + i] * qdi[i];
+            qdp[r] = acc;
+        }
+        convective(L, G, qda, qde, qdp, gam);
+        double *X = (double *)Xb.buf + 2 * t, *V = (double *)Vb.buf + 2 * t, *A = (double *)Ab.buf + 2 * t;
+        for (int r = 0; r < 2; r++) {
+            double acc = 0.0;
+            for (int i = 0; i < ni; i++) acc += J[(6 + r) * ni + i] * qddi[i];
+            X[r] = qp[6 + r];
+            V[r] = qdp[6 + r];
+            A[r] = acc + gam[6 + r];
+        }
+    }
+    Py_END_ALLOW_THREADS
+    for (int i = 0; i < 13; i++) PyBuffer_Release(all[i]);
+    if (bad < 0) return PyLong_FromLong(-1);
+    return Py_BuildValue("(ll)", bad, code);
 }

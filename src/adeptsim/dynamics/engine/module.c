@@ -12,7 +12,7 @@
  *
  * One extension module, adeptsim.dynamics._engine, compiled from the files of this directory (setup.py):
  * engine.h (shared types, limits, prototypes), linalg.c (LU, Cholesky), newmark.c (1, 4),
- * rigid.c (2), elastic.c (3), geometry.c (link tables, loop closure), stepping.c (5, its servo)
+ * rigid.c (2), geometry.c (link tables, loop-closure kinematics, 3), stepping.c (5, its servo)
  * and this file (the method table).
  */
 #include "engine.h"
