@@ -8,8 +8,6 @@ and the name the report gives it.
 
 from __future__ import annotations
 
-from .profile.trapezoid import DEFAULT_ACCEL_FRACTION
-
 #: Path variant -> its blend (``path.blend`` keys): d = e = 25 mm (chapters 3-4), the extended
 #: Lamé of section 4.4 (e = 175 mm), the rays of Table 3.1 (e = 44.5 mm) and the extended
 #: clothoid (e = 44 mm).
@@ -68,7 +66,7 @@ def law_label(profile: dict) -> str:
     """The variant of a profile section (:data:`LAWS`), else ``trapezoid_<tau>`` or the law."""
     law = profile["law"]
     if law == "trapezoid":
-        tau = profile.get("accel_fraction") or DEFAULT_ACCEL_FRACTION
+        tau = profile["accel_fraction"]  # the schema writes the law's default into the case
         for name, p in LAWS.items():
             if p["law"] == "trapezoid" and same(tau, p["accel_fraction"]):
                 return name

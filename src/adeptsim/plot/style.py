@@ -12,8 +12,6 @@ left alone).
 
 from __future__ import annotations
 
-from ..profile.trapezoid import DEFAULT_ACCEL_FRACTION
-
 import functools
 import sys
 import textwrap
@@ -147,8 +145,7 @@ def accel_fraction(case: dict) -> float | None:
     prof = case.get("profile", {})
     if prof.get("law") != "trapezoid":
         return None
-    tau = prof.get("accel_fraction")
-    return DEFAULT_ACCEL_FRACTION if tau is None else float(tau)
+    return float(prof["accel_fraction"])  # the schema writes the law's default into the case
 
 
 def law_label(case: dict) -> str:

@@ -297,6 +297,16 @@ class ProfileSpec(_Model):
                                            "least robust to what that model leaves out")
     shaper: ShaperSpec | None = Field(None, description="input shaper (default none: the thesis's laws unchanged)")
 
+    @model_validator(mode="before")
+    @classmethod
+    def _default_of_the_law(cls, data: Any) -> Any:
+        """The trapezoid's acceleration fraction, when not given, is the law's default
+        (:data:`adeptsim.profile.trapezoid.DEFAULT_ACCEL_FRACTION`), written into the case so
+        that every artefact records the value it was made with."""
+        if isinstance(data, dict) and data.get("law") == "trapezoid" and data.get("accel_fraction") is None:
+            data = {**data, "accel_fraction": DEFAULT_ACCEL_FRACTION}
+        return data
+
     @model_validator(mode="after")
     def _params_of_the_law(self) -> "ProfileSpec":
         from ..profile import LAWS
