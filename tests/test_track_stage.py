@@ -147,7 +147,7 @@ def test_motor_limits_below_the_need_saturate_and_track_worse(here, runner):
 
 def test_the_schema_offers_the_registries_choices():
     from adeptsim.control import CONTROLLERS, FEEDFORWARD
-    from adeptsim.spec.case import _CONTROLLER_NAMES, _FEEDFORWARD_NAMES
+    from adeptsim.spec.control import _CONTROLLER_NAMES, _FEEDFORWARD_NAMES
 
     assert _CONTROLLER_NAMES == tuple(CONTROLLERS) and _FEEDFORWARD_NAMES == tuple(FEEDFORWARD)
 
