@@ -101,6 +101,23 @@ void convective(const Link *L, const Leg *G, const double *qda, const double *qd
     for (int r = 0; r < 8; r++) gamma[r] = -gamma[r];
 }
 
+/* The loop-closure residual Psi (8) of eqs. 2.86-2.89 at the legs G and the passive
+ * coordinates qp (base pins at x = -a, +a); returns its largest |component| (NaN-safe). */
+static double closure_residual(const Leg *G, const double *qp, double a, double *res)
+{
+    double err = 0.0;
+    for (int leg = 0; leg < 2; leg++) {
+        const Leg *g = &G[leg];
+        double bx = leg == 0 ? -a : a;
+        res[4 * leg] = qp[3 * leg] - (g->c1 * g->v1[0] - g->s1 * g->v1[1]) - bx;
+        res[4 * leg + 1] = qp[3 * leg + 1] - (g->s1 * g->v1[0] + g->c1 * g->v1[1]);
+        res[4 * leg + 2] = qp[6] - qp[3 * leg] - (g->c2 * g->v2[0] - g->s2 * g->v2[1]);
+        res[4 * leg + 3] = qp[7] - qp[3 * leg + 1] - (g->s2 * g->v2[0] + g->c2 * g->v2[1]);
+    }
+    for (int r = 0; r < 8; r++) if (!(fabs(res[r]) <= err)) err = fabs(res[r]);
+    return err;
+}
+
 /* Rigid loop closure (q_e = 0): Newton on Psi = 0 from the guess q_p (overwritten), the iteration
  * of elastic_motion and closed_loop.solve_passive; G (2) the legs at the closed q_p.  0, 1
  * singular, 2 no convergence. */
@@ -110,16 +127,7 @@ int close_rigid(const Link *L, double a, const double *qa, double *qp, double to
     double res[8], dz[8];
     for (int it = 0; it <= max_iter; it++) {
         legs_of(L, qa, NULL, qp, G);
-        double err = 0.0;
-        for (int leg = 0; leg < 2; leg++) {
-            const Leg *g = &G[leg];
-            double bx = leg == 0 ? -a : a;
-            res[4 * leg] = qp[3 * leg] - (g->c1 * g->v1[0] - g->s1 * g->v1[1]) - bx;
-            res[4 * leg + 1] = qp[3 * leg + 1] - (g->s1 * g->v1[0] + g->c1 * g->v1[1]);
-            res[4 * leg + 2] = qp[6] - qp[3 * leg] - (g->c2 * g->v2[0] - g->s2 * g->v2[1]);
-            res[4 * leg + 3] = qp[7] - qp[3 * leg + 1] - (g->s2 * g->v2[0] + g->c2 * g->v2[1]);
-        }
-        for (int r = 0; r < 8; r++) if (!(fabs(res[r]) <= err)) err = fabs(res[r]);
+        double err = closure_residual(G, qp, a, res);
         if (err <= tol) return 0;
         if (it == max_iter) break;
         if (singular(G, stol)) return 1;
@@ -168,16 +176,7 @@ PyObject *elastic_motion(PyObject *self, PyObject *args)
         int conv = 0;
         for (int it = 0; it <= max_iter; it++) {
             legs_of(L, qa, qe, qp, G);
-            double err = 0.0;
-            for (int leg = 0; leg < 2; leg++) {
-                const Leg *g = &G[leg];
-                double bx = leg == 0 ? -a : a;
-                res[4 * leg] = qp[3 * leg] - (g->c1 * g->v1[0] - g->s1 * g->v1[1]) - bx;
-                res[4 * leg + 1] = qp[3 * leg + 1] - (g->s1 * g->v1[0] + g->c1 * g->v1[1]);
-                res[4 * leg + 2] = qp[6] - qp[3 * leg] - (g->c2 * g->v2[0] - g->s2 * g->v2[1]);
-                res[4 * leg + 3] = qp[7] - qp[3 * leg + 1] - (g->s2 * g->v2[0] + g->c2 * g->v2[1]);
-            }
-            for (int r = 0; r < 8; r++) if (!(fabs(res[r]) <= err)) err = fabs(res[r]);
+            double err = closure_residual(G, qp, a, res);
             if (err <= tol) { conv = 1; break; }
             if (it == max_iter) break;
             if (singular(G, stol)) { bad = (long)t; code = 1; break; }
