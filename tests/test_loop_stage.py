@@ -20,22 +20,9 @@ import pytest
 import yaml
 
 from cli_helpers import failed_cleanly, run
-from test_track_stage import CASE
+from test_track_stage import CASE, folder, here  # noqa: F401  (the case folder fixtures, shared)
 
 pytestmark = pytest.mark.xdist_group("loop_stage")
-
-
-@pytest.fixture(scope="module")
-def folder(tmp_path_factory):
-    d = tmp_path_factory.mktemp("loop")
-    (d / "trk.yaml").write_text(yaml.safe_dump(CASE))
-    return d
-
-
-@pytest.fixture
-def here(folder, monkeypatch):
-    monkeypatch.chdir(folder)
-    return folder
 
 
 def _loop(runner, *args):
