@@ -72,7 +72,7 @@ def _select(idx: Index) -> dict[str, tuple[list, dict]]:
     for e in idx.by_stage("modal"):
         j = e.art.json
         if "grid" in j:
-            grids.setdefault(float(j["tool_mass_kg"]), e.art)
+            grids.setdefault(float(j["payload_kg"]), e.art)
     if 0.0 in grids:
         for fid in ("fig_2_10", "fig_2_11", "fig_2_12"):
             sel[fid] = (grids[0.0], {})
