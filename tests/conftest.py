@@ -178,7 +178,7 @@ def thesis_simulations(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def thesis(tmp_path_factory, thesis_simulations) -> Path:
-    """``OUT`` of ``adeptsim reproduce --no-figures --out OUT`` (every case of chapters 2-4 and
+    """``OUT`` of ``adeptsim reproduce --no-figures --no-shaping --no-fecheck --out OUT`` (every case of chapters 2-4 and
     the report section on the elastic robot), run once per test session; ``OUT/stdout.txt``
     holds what the command printed (one line per table with its verdict).  The elastic-robot
     runs are executed first, last to first, each unless another worker has (``thesis_run``):
@@ -192,8 +192,10 @@ def thesis(tmp_path_factory, thesis_simulations) -> Path:
 
         from adeptsim.cli import app
 
+        # the thesis's chapters only: the shaping chapter and the FE section have tests of their own
+        # (test_shaping_report.py, test_report_fecheck.py) on artefacts of their own
         res = CliRunner().invoke(app, ["reproduce", "--out", str(out), "--cases", str(CASES / "thesis"),
-                                       "--no-figures"])
+                                       "--no-figures", "--no-shaping", "--no-fecheck"])
         assert res.exit_code == 0, res.stderr
         tmp = out / "stdout.txt.tmp"
         tmp.write_text(res.stdout)

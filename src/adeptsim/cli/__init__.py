@@ -289,6 +289,7 @@ def reproduce_cmd(
     cases_dir: Annotated[Path, typer.Option("--cases", metavar="DIR", help="folder of the thesis base cases")] = Path("cases/thesis"),
     figures: Annotated[bool, typer.Option("--figures/--no-figures", help="draw the figures (matplotlib)")] = True,
     studies: Annotated[bool, typer.Option("--studies", help="also run a small optimize study per set 1-3 (elastic_optimal, blend searched) and simulate its best design")] = False,
+    shaping: Annotated[bool, typer.Option("--shaping/--no-shaping", help="run the chapter 'Beyond the thesis: vibration suppression' (63 shaped and unshaped runs and the sensitivity curves)")] = True,
     fecheck: Annotated[Optional[bool], typer.Option("--fecheck/--no-fecheck", help="replay sets 1-2 (poly7, 1/8 trapezoid) on the FE model for the section 'The model against finite elements' (12 FE replays; default: when Exudyn, adeptsim[fe], is installed)", show_default=False)] = None,
 ) -> None:
     """Run every case of chapters 2-4 and write OUT/REPORT.md (make thesis)."""
@@ -307,7 +308,7 @@ def reproduce_cmd(
             fecheck = importlib.util.find_spec("exudyn") is not None
             if not fecheck:
                 log("reproduce: Exudyn is not installed, no FE check (pip install 'adeptsim[fe]')")
-        runs = thesis_runs() + (fecheck_runs() if fecheck else [])
+        runs = thesis_runs(shaping=shaping) + (fecheck_runs() if fecheck else [])
         root = out / "artefacts"
         with ProgressBar("reproduce", lines=True) as bar:
             execute_all(runs, cases_dir, root, progress=bar)

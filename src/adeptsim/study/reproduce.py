@@ -144,7 +144,9 @@ def execute_study(study: Study, cases_dir: Path, root: Path, log: Callable[[str]
     return art.path
 
 
-def thesis_runs(include_simulation: bool = True) -> list[Run]:
+def thesis_runs(include_simulation: bool = True, shaping: bool = True) -> list[Run]:
+    """The runs of chapters 2-4 (with ``include_simulation`` the chapter-4 simulations, the
+    elastic-robot section and, with ``shaping``, the rows of the shaping chapter)."""
     runs: list[Run] = []
     # chapter 2: Tables 2.3, 2.5, 2.6 and the frequency maps of figures 2.10-2.13
     runs.append(Run("modal", "ch2.yaml", [], dict(points=TABLE_POINTS, payload=0.0), label="Table 2.3"))
@@ -181,7 +183,8 @@ def thesis_runs(include_simulation: bool = True) -> list[Run]:
             for law, sets in LAWS.items():
                 runs.append(Run("simulate", "set4.yaml", PATHS[p] + sets, label=f"set4 {p} {law}"))
         runs += elastic_runs()
-        runs += shaping_runs()
+        if shaping:
+            runs += shaping_runs()
     return runs
 
 
