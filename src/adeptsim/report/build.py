@@ -65,6 +65,9 @@ def write_report(inputs: list[Path], out_dir: Path, *, figures: bool = True, tit
     from .elastic_section import elastic_section  # rendered when motor-limited simulate artefacts are inputs
 
     lines += elastic_section(idx, out_dir, log=log)
+    from .tracking_section import tracking_section  # rendered when track artefacts are inputs
+
+    lines += tracking_section(idx, out_dir, log=log)
     write_atomic(out_dir / "REPORT.md", "\n".join(lines) + "\n")
     verdicts = {t.id: t.status for t in present}
     return {"report": str(out_dir / "REPORT.md"), "tables": verdicts, "missing_tables": [t.id for t in missing],

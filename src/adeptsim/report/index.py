@@ -19,10 +19,22 @@ PROFILES = tuple(LAWS)
 PROFILE_NAMES = LAW_NAMES
 
 
-def studies(case: dict) -> tuple[str, ...]:
+#: The stages that read a case's ``control`` section (the closed-loop runs, docs/control.md).
+CONTROL_STAGES = ("track", "loop")
+
+
+def studies(case: dict, stage: str | None = None) -> tuple[str, ...]:
     """Thesis studies a case belongs to (set 2 and set 4 share the Lamé and clothoid cases).
     A robot with distal bending modes is not the thesis's model (its distal links are rigid in
-    bending) and belongs to none (the FE check's runs have them)."""
+    bending) and belongs to none (the FE check's runs have them).
+
+    A case with a ``control`` section is a closed-loop run: only its artefacts of a stage that
+    reads the section (:data:`CONTROL_STAGES`, ``stage``) belong to the set's study; the
+    upstream artefacts shown in its case folder (path ... simulate, which do not read
+    ``control``) are copies of the thesis's own runs or runs outside the thesis (a shaped law)
+    and belong to none, so that the chapter-4 tables and figures never see them."""
+    if case.get("control") is not None and stage not in CONTROL_STAGES:
+        return ()
     if int(((case.get("robot") or {}).get("distal") or {}).get("n_bending_modes") or 0) != 0:
         return ()
     tf, m = case["profile"]["cycle_time"], case["payload"]
@@ -118,7 +130,7 @@ def build_index(paths: list[Path], *, stages: tuple[str, ...] | None = None) -> 
             continue
         case = case_data(art.case_yaml)
         idx.entries.append(Entry(art, case, path_label(case["path"]["blend"]),
-                                 law_label(case["profile"]), studies(case)))
+                                 law_label(case["profile"]), studies(case, art.stage)))
     if versions - {SCHEMA_VERSION}:
         raise ArtifactError(f"artefacts of schema versions {sorted(versions)}; re-run them with this adeptsim")
     return idx

@@ -1,6 +1,6 @@
 """Every run of the thesis's chapters 2-4 and of the report's own chapters ("Time-optimal on
-the elastic robot", "Beyond the thesis: vibration suppression", and, with Exudyn, "The
-model against finite elements"), as (stage, base case, overrides, options), and their
+the elastic robot", "Beyond the thesis: vibration suppression", "Closed-loop tracking", and,
+with Exudyn, "The model against finite elements"), as (stage, base case, overrides, options), and their
 execution.
 
 ``adeptsim reproduce`` executes this list in-process (each run through the same pipeline as
@@ -182,6 +182,7 @@ def thesis_runs(include_simulation: bool = True) -> list[Run]:
                 runs.append(Run("simulate", "set4.yaml", PATHS[p] + sets, label=f"set4 {p} {law}"))
         runs += elastic_runs()
         runs += shaping_runs()
+        runs += tracking_runs()
     return runs
 
 
@@ -224,6 +225,54 @@ def shaping_runs(sets=SHAPING_SETS, laws=SHAPING_LAWS, variants=SHAPING_VARIANTS
     if sensitivity:
         runs.append(Run("shape", "set2.yaml", list(LAWS["bangbang"]), label="shaping sensitivity set2 bangbang",
                         folder=SHAPING_FOLDER))
+    return runs
+
+
+# "Closed-loop tracking" (report/tracking_section.py, docs/control.md): sets 1-3 with the thesis's
+# 7th-degree law on the Lamé path (d = e = 25 mm), the perfect controller of chapter 4 replaced by
+# a sampled PD per motor (`adeptsim track`) at three bandwidths, with the rigid and the elastic
+# feedforward, without and with the shaper of the elastic section (ZVD on modes 1-2 in task
+# space, the shaping chapter's best: the smallest residual at the same cycle time on every set
+# and law, 0.004-5 um, and within 0.6 % of the motors' limit under time_optimal).  The sets
+# as the thesis has them (undamped, 20 kHz); the servo at the sampling rate, no delay, exact
+# angles, no torque limit.  The thesis model has no motor rotor: docs/control.md measures, on
+# set 2 at 30 Hz, an unstable sampled loop with 0 and 0.01 kg m^2, a barely stable one with
+# 0.1 (1.3 dB, 0.03 degrees) and 28 dB, 60 degrees with 1 kg m^2: TRACKING_ROTOR is 1 kg m^2.
+# Measured at 20 kHz, undamped: with 1 kg m^2 all 36 runs are stable at 10-100 Hz (max |z| at the
+# pick pose 1 + 2e-8 ... 1 + 5e-7, the undamped modes); with 0.01 kg m^2 the 100 Hz loop
+# diverges on sets 2 and 3.  The 10 Hz loop is the soft one of docs/control.md, 100 Hz the stiff
+# one.  The simulate runs upstream are chapter 4's (simulate does not read `control`) but for
+# the 3 shaped ones; the 36 track runs add about 40 s to `reproduce`.
+TRACKING_FOLDER = "tracking"
+TRACKING_SETS = ("set1", "set2", "set3")
+TRACKING_BANDWIDTHS = (10.0, 30.0, 100.0)
+TRACKING_FEEDFORWARD = ("rigid", "elastic")
+#: (label, the shaper's override or None)
+TRACKING_SHAPERS = (("none", None), ("zvd", SHAPER))
+TRACKING_ROTOR = 1.0     # kg m^2 per motor
+TRACKING_DAMPING = 0.7   # the PD's damping ratio (the schema's default)
+
+
+def tracking_control(bandwidth_hz: float, feedforward: str, rotor_inertia: float = TRACKING_ROTOR) -> str:
+    """The ``control`` override of one tracking run: a PD of ``bandwidth_hz`` per motor at the
+    sampling rate (``servo_rate_hz`` left to its default, ``sampling.rate``)."""
+    return (f"control={{type: pd, bandwidth_hz: {float(bandwidth_hz):g}, damping_ratio: {TRACKING_DAMPING:g}, "
+            f"feedforward: {feedforward}, rotor_inertia: [{float(rotor_inertia):g}, {float(rotor_inertia):g}]}}")
+
+
+def tracking_runs(sets=TRACKING_SETS, bandwidths=TRACKING_BANDWIDTHS, feedforward=TRACKING_FEEDFORWARD,
+                  shapers=TRACKING_SHAPERS, rotor_inertia: float = TRACKING_ROTOR) -> list[Run]:
+    """The section's ``track`` runs, per set: shaper x bandwidth x feedforward (arguments other
+    than the defaults let tests shrink it)."""
+    runs = []
+    for s in sets:
+        for label, shaper in shapers:
+            for bw in bandwidths:
+                for ff in feedforward:
+                    sets_ = PATHS["lame"] + LAWS["poly7"] + ([shaper] if shaper else []) + \
+                        [tracking_control(bw, ff, rotor_inertia)]
+                    runs.append(Run("track", f"{s}.yaml", sets_, label=f"tracking {s} pd {float(bw):g} Hz {ff} {label}",
+                                    folder=TRACKING_FOLDER))
     return runs
 
 
