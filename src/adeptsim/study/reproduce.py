@@ -231,18 +231,19 @@ def shaping_runs(sets=SHAPING_SETS, laws=SHAPING_LAWS, variants=SHAPING_VARIANTS
 # "Closed-loop tracking" (report/tracking_section.py, docs/control.md): sets 1-3 with the thesis's
 # 7th-degree law on the Lamé path (d = e = 25 mm), the perfect controller of chapter 4 replaced by
 # a sampled PD per motor (`adeptsim track`) at three bandwidths, with the rigid and the elastic
-# feedforward, without and with the shaper of the elastic section (ZVD on modes 1-2 in task
-# space, the shaping chapter's best: the smallest residual at the same cycle time on every set
-# and law, 0.004-5 um, and within 0.6 % of the motors' limit under time_optimal).  The sets
-# as the thesis has them (undamped, 20 kHz); the servo at the sampling rate, no delay, exact
-# angles, no torque limit.  The thesis model has no motor rotor: docs/control.md measures, on
-# set 2 at 30 Hz, an unstable sampled loop with 0 and 0.01 kg m^2, a barely stable one with
-# 0.1 (1.3 dB, 0.03 degrees) and 28 dB, 60 degrees with 1 kg m^2: TRACKING_ROTOR is 1 kg m^2.
-# Measured at 20 kHz, undamped: with 1 kg m^2 all 36 runs are stable at 10-100 Hz (max |z| at the
-# pick pose 1 + 2e-8 ... 1 + 5e-7, the undamped modes); with 0.01 kg m^2 the 100 Hz loop
-# diverges on sets 2 and 3.  The 10 Hz loop is the soft one of docs/control.md, 100 Hz the stiff
-# one.  The simulate runs upstream are chapter 4's (simulate does not read `control`) but for
-# the 3 shaped ones; the 36 track runs add about 40 s to `reproduce`.
+# feedforward, without and with the shaper of the elastic section (SHAPER: ZVD on modes 1-2 in
+# task space; in the shaping chapter the smallest residual of the 7th-degree law on sets 1 and 3,
+# 0.004 and 4.9 um, on set 2 0.13 um against MZV's 0.065).  The sets as the thesis has them
+# (undamped, 20 kHz), so the unshaped runs' simulate is chapter 4's own (simulate does not read
+# `control`); the servo at the sampling rate, no delay, exact angles, no torque limit.
+# The thesis model has no motor rotor: docs/control.md measures, on set 2 at 30 Hz and 5 kHz, an
+# unstable sampled loop with 0 and 0.01 kg m^2 rotors, a barely stable one with 0.1 (1.3 dB,
+# 0.03 degrees) and 28 dB, 60 degrees with 1 kg m^2: TRACKING_ROTOR is 1 kg m^2.  Measured here
+# (20 kHz, undamped): with 1 kg m^2 all 36 runs are stable, max |z| at the pick pose 1 + 4e-8 to
+# 1 + 5.4e-7 (the undamped modes on the unit circle); with 0.01 kg m^2 the 100 Hz loop diverges
+# on sets 2 and 3.  10 Hz is the soft loop of docs/control.md, 100 Hz the stiff one.  Cost: the 36
+# track runs and the 3 shaped simulate runs take 29 s (2 loaded cores) and ~400 MB (each case
+# folder shows its upstream artefacts as stamped copies).
 TRACKING_FOLDER = "tracking"
 TRACKING_SETS = ("set1", "set2", "set3")
 TRACKING_BANDWIDTHS = (10.0, 30.0, 100.0)
