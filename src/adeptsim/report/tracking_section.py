@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from .index import Entry, Index, PATH_NAMES, PROFILE_NAMES
+from .index import Entry, Index, PATH_NAMES, PROFILE_NAMES, studies
 from .render import write_atomic
 from .tables.simulation import SET_TITLES
 
@@ -158,8 +158,6 @@ def row_cells(r: Row) -> list[str]:
 
 
 def _title(e: Entry) -> str:
-    from .index import studies
-
     sets = [s for s in studies(e.case, e.art.stage) if s in SET_TITLES]
     head = SET_TITLES[sets[0]] if sets else str(e.case.get("name"))
     law = PROFILE_NAMES.get(e.law, e.law)
