@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..artifacts import Quantity, StageResult
+from ..canonical import digest
 from ..errors import AdeptError, InputError
 from .registry import register
 from ..spec import Case
@@ -45,11 +46,8 @@ def shaping_key(case: Case, o: dict) -> dict:
 
 
 def shaping_variant(key: dict) -> str:
-    import hashlib
-    import json
-
     tag = "history" if key["history"] else "row"
-    return f"{tag}-{hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:8]}"
+    return f"{tag}-{digest(key, 8)}"
 
 
 def damped_case(case: Case, damped: dict) -> Case:
