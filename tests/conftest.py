@@ -178,25 +178,22 @@ def thesis_simulations(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def thesis(tmp_path_factory, thesis_simulations) -> Path:
-    """``OUT`` of ``adeptsim reproduce --no-figures --no-shaping --no-tracking --no-fecheck --out OUT`` (every case of chapters 2-4 and
-    the report section on the elastic robot), run once per test session; ``OUT/stdout.txt``
-    holds what the command printed (one line per table with its verdict).  The elastic-robot
-    runs are executed first, last to first, each unless another worker has (``thesis_run``):
-    the command then finds them stored."""
+    """``OUT`` of ``adeptsim reproduce --no-figures --no-shaping --no-tracking --no-elastic
+    --no-fecheck --out OUT`` (every case of chapters 2-4), run once per test session;
+    ``OUT/stdout.txt`` holds what the command printed (one line per table with its verdict)."""
     out = thesis_simulations
-    for index in reversed(elastic_robot_runs()):
-        thesis_run(tmp_path_factory, index)
 
     def make() -> None:
         from typer.testing import CliRunner
 
         from adeptsim.cli import app
 
-        # the thesis's chapters only: the shaping chapter, the closed-loop section and the FE section
-        # have tests of their own (test_shaping_report.py, test_report_tracking.py,
-        # test_report_fecheck.py) on artefacts of their own
+        # the thesis's chapters only: the elastic-robot section (its 12 runs: test-slow,
+        # test_thesis_elastic_runs.py), the shaping chapter, the closed-loop section and the FE
+        # section have tests of their own (test_report_elastic.py, test_shaping_report.py,
+        # test_report_tracking.py, test_report_fecheck.py)
         res = CliRunner().invoke(app, ["reproduce", "--out", str(out), "--cases", str(CASES / "thesis"),
-                                       "--no-figures", "--no-shaping", "--no-tracking", "--no-fecheck"])
+                                       "--no-figures", "--no-shaping", "--no-tracking", "--no-elastic", "--no-fecheck"])
         assert res.exit_code == 0, res.stderr
         tmp = out / "stdout.txt.tmp"
         tmp.write_text(res.stdout)

@@ -2,11 +2,9 @@
 reproduction (sets 1-3 under the motors their thesis trajectory needs; see
 :func:`adeptsim.study.reproduce.elastic_runs`), one test per run.
 
-They are most of the cost of ``adeptsim reproduce``: here they are tests of their own xdist
-group, so that under ``make test`` the worker that does not run the reproduction computes them,
-first to last, into the session's store while the fixture ``thesis`` on the other computes them
-last to first, each run once (conftest.py, ``thesis_run``), before the command finds them stored.
-Each is checked against the invariants of the section's laws under the same limits: no law is
+They are most of the cost of ``adeptsim reproduce`` (set 3's elastic_optimal alone about a
+minute), so they run under ``make test-slow``, each once per session into the session's store
+(conftest.py, ``thesis_run``).  Each is checked against the invariants of the section's laws under the same limits: no law is
 faster than TOPP-RA on the rigid model (time_optimal, the rigid bound); elastic_optimal's
 rigid bound is that same law, and the full elastic model meets the motor limit and is inside
 the settling band at t_f.
@@ -22,7 +20,8 @@ import pytest
 from conftest import elastic_robot_runs, thesis_run
 
 # not the reproduction's group: these may run on the other worker (see above)
-pytestmark = pytest.mark.xdist_group("thesis_elastic_runs")
+# the 12 runs of the section cost most of a reproduction (set 3 elastic_optimal alone ~60 s): test-slow
+pytestmark = [pytest.mark.xdist_group("thesis_elastic_runs"), pytest.mark.slow]
 
 CASES = Path(__file__).resolve().parents[1] / "cases" / "thesis"
 RUNS = elastic_robot_runs()

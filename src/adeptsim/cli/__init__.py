@@ -289,6 +289,7 @@ def reproduce_cmd(
     cases_dir: Annotated[Path, typer.Option("--cases", metavar="DIR", help="folder of the thesis base cases")] = Path("cases/thesis"),
     figures: Annotated[bool, typer.Option("--figures/--no-figures", help="draw the figures (matplotlib)")] = True,
     studies: Annotated[bool, typer.Option("--studies", help="also run a small optimize study per set 1-3 (elastic_optimal, blend searched) and simulate its best design")] = False,
+    elastic: Annotated[bool, typer.Option("--elastic/--no-elastic", help="run the section 'Time-optimal on the elastic robot' (12 runs of sets 1-3 under motor limits, elastic_optimal among them)")] = True,
     tracking: Annotated[bool, typer.Option("--tracking/--no-tracking", help="run the closed-loop section (36 track runs: sets 1-3, PD at three bandwidths, rigid and elastic feedforward, with and without a shaper)")] = True,
     shaping: Annotated[bool, typer.Option("--shaping/--no-shaping", help="run the chapter 'Beyond the thesis: vibration suppression' (63 shaped and unshaped runs and the sensitivity curves)")] = True,
     fecheck: Annotated[Optional[bool], typer.Option("--fecheck/--no-fecheck", help="replay sets 1-2 (poly7, 1/8 trapezoid) on the FE model for the section 'The model against finite elements' (12 FE replays; default: when Exudyn, adeptsim[fe], is installed)", show_default=False)] = None,
@@ -309,7 +310,7 @@ def reproduce_cmd(
             fecheck = importlib.util.find_spec("exudyn") is not None
             if not fecheck:
                 log("reproduce: Exudyn is not installed, no FE check (pip install 'adeptsim[fe]')")
-        runs = thesis_runs(shaping=shaping, tracking=tracking) + (fecheck_runs() if fecheck else [])
+        runs = thesis_runs(shaping=shaping, tracking=tracking, elastic=elastic) + (fecheck_runs() if fecheck else [])
         root = out / "artefacts"
         with ProgressBar("reproduce", lines=True) as bar:
             execute_all(runs, cases_dir, root, progress=bar)

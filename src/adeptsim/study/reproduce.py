@@ -144,10 +144,11 @@ def execute_study(study: Study, cases_dir: Path, root: Path, log: Callable[[str]
     return art.path
 
 
-def thesis_runs(include_simulation: bool = True, shaping: bool = True, tracking: bool = True) -> list[Run]:
+def thesis_runs(include_simulation: bool = True, shaping: bool = True, tracking: bool = True,
+                elastic: bool = True) -> list[Run]:
     """The runs of chapters 2-4 (with ``include_simulation`` the chapter-4 simulations, the
-    elastic-robot section and, with ``shaping``, the rows of the shaping chapter, with
-    ``tracking`` the closed-loop runs)."""
+    elastic-robot section (``elastic``), the rows of the shaping chapter (``shaping``) and the
+    closed-loop runs (``tracking``))."""
     runs: list[Run] = []
     # chapter 2: Tables 2.3, 2.5, 2.6 and the frequency maps of figures 2.10-2.13
     runs.append(Run("modal", "ch2.yaml", [], dict(points=TABLE_POINTS, payload=0.0), label="Table 2.3"))
@@ -183,7 +184,8 @@ def thesis_runs(include_simulation: bool = True, shaping: bool = True, tracking:
         for p in ("lame_ext", "clothoid_ext"):  # set 4's Lamé and clothoid columns are set 2's runs
             for law, sets in LAWS.items():
                 runs.append(Run("simulate", "set4.yaml", PATHS[p] + sets, label=f"set4 {p} {law}"))
-        runs += elastic_runs()
+        if elastic:
+            runs += elastic_runs()
         if shaping:
             runs += shaping_runs()
         if tracking:
