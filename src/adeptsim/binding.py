@@ -12,7 +12,9 @@ runs.  Nothing here reads or writes a file.
 * :func:`rigid_joint_motion`: the rigid inverse kinematics on the integration grid (the
   ``ik`` stage's joint trajectory, which ``simulate`` reads);
 * :func:`simulate`, :func:`direct`: the inverse and direct elastic models under the case's
-  simulation settings.
+  simulation settings;
+* :func:`controller`, :func:`servo_loop`, :func:`loop_analysis`, :func:`track`: the joint loop
+  of the case's ``control`` section, its linear analysis and its closed-loop run.
 """
 
 from __future__ import annotations
@@ -203,3 +205,57 @@ def direct(case: Case, res: SimulationResult, tau, *, nonlinear: bool = False, p
     return direct_dynamics(case.robot.to_core(), res.t, tau, res.initial_state(), payload=case.payload,
                            gravity=case.gravity, damping_ratio=case.simulation.damping_ratio, nonlinear=nonlinear,
                            progress=progress)
+
+
+def controller(case: Case):
+    """The :class:`~adeptsim.control.controllers.Controller` of ``case.control``."""
+    from .control import make_controller
+
+    c = case.control
+    params: dict = {"schedule": c.schedule}
+    if c.bandwidth_hz is not None:
+        params.update(bandwidth_hz=c.bandwidth_hz, damping_ratio=c.damping_ratio)
+        if c.integral_ratio is not None:
+            params["integral_ratio"] = c.integral_ratio
+    else:
+        params.update(kp=tuple(c.kp), kd=tuple(c.kd))
+        if c.ki is not None:
+            params["ki"] = tuple(c.ki)
+    return make_controller(c.type, **params)
+
+
+def servo_loop(case: Case, **overrides):
+    """The :class:`~adeptsim.control.loop.ServoLoop` of ``case.control`` (servo rate default
+    ``sampling.rate``; torque limits ``robot.motors.max_torque`` when given)."""
+    from .control import ServoLoop
+
+    c = case.control
+    m = case.robot.motors
+    kw = dict(rate_hz=float(case.sampling.rate if c.servo_rate_hz is None else c.servo_rate_hz),
+              delay=int(c.delay_samples), counts_per_rev=c.encoder_counts,
+              max_torque=None if m is None else tuple(float(x) for x in m.max_torque),
+              rotor_inertia=tuple(float(x) for x in c.rotor_inertia), hold_feedforward=bool(c.hold_feedforward))
+    kw.update(overrides)
+    return ServoLoop(**kw)
+
+
+def loop_analysis(case: Case, q_a, controller, loop):
+    """The linear analysis of the sampled loop ``controller``, ``loop`` at the actuated angles
+    ``q_a`` (:func:`adeptsim.control.linear.analyse`) with the case's payload, gravity and damping."""
+    from .control.linear import analyse
+
+    return analyse(case.robot.to_core(), np.asarray(q_a, dtype=float).reshape(2), controller, loop,
+                   payload=float(case.payload), gravity=tuple(case.gravity),
+                   damping_ratio=float(case.simulation.damping_ratio))
+
+
+def track(case: Case, traj, controller, loop, *, reference):
+    """The closed-loop run of ``traj`` under ``controller`` and ``loop`` on the direct model
+    (:func:`adeptsim.control.track`) with the case's feedforward and simulation settings;
+    ``reference`` is the perfect-controller run (the ``simulate`` artefact's)."""
+    from .control import track as run
+
+    sim = case.simulation
+    return run(case.robot.to_core(), traj, controller, loop, payload=float(case.payload), gravity=tuple(case.gravity),
+               feedforward=case.control.feedforward, hold_time=sim.hold_time, damping_ratio=sim.damping_ratio,
+               settle_band=sim.settle_band, reference=reference)

@@ -21,7 +21,9 @@ from ..artifacts import Quantity, StageResult
 from ..errors import InputError, ReachError
 from ..spec import Case
 from .registry import register
-from .track_stage import controller_of, finite_or_none, require_control, servo_loop_of, why_unstable
+from .. import binding
+from ..canonical import jsonable
+from .track_stage import require_control, why_unstable
 
 SECTIONS = ("robot", "gravity", "payload", "path", "sampling", "simulation", "control")
 MAX_POSES = 50
@@ -95,20 +97,16 @@ def bode(L, rate_hz: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def run_loop(case: Case, upstream: dict, *, points: list | None = None, along: int | None = None,
              progress=None, log=None) -> StageResult:
     """The analysis at the poses (module docstring)."""
-    from ..control.linear import analyse
-
     key = loop_key(case, {"points": points, "along": along})
-    ctl, loop = controller_of(case), servo_loop_of(case)
+    ctl, loop = binding.controller(case), binding.servo_loop(case)
     t, X, Q = _poses(case, key, upstream)
-    robot = case.robot.to_core()
     m = Q.shape[0]
     out = {k: np.full((m, 2), np.nan) for k in ("gm", "pm", "wg", "wp", "sm")}
     stable, rho, poles, bodes, steps = np.zeros(m, bool), np.zeros(m), [], [], []
     n_step = round(STEP_S * loop.rate_hz) + 1
     poses_json = {}
     for k in range(m):
-        la = analyse(robot, Q[k], ctl, loop, payload=float(case.payload), gravity=tuple(case.gravity),
-                     damping_ratio=float(case.simulation.damping_ratio))
+        la = binding.loop_analysis(case, Q[k], ctl, loop)
         out["gm"][k], out["pm"][k] = la.gain_margin_db, la.phase_margin_deg
         out["wg"][k], out["wp"][k], out["sm"][k] = la.gain_crossover_hz, la.phase_crossover_hz, la.stability_margin
         stable[k], rho[k] = la.stable, la.spectral_radius
@@ -169,4 +167,4 @@ def run_loop(case: Case, upstream: dict, *, points: list | None = None, along: i
     summary = {"closed_loop_stable": Quantity(int(np.all(stable)), "1"),
                "max_spectral_radius": Quantity(float(np.max(rho)), "1")}
     attrs = {"step_amplitude_rad": STEP_RAD, "rate_hz": float(loop.rate_hz)}
-    return StageResult(datasets=ds, summary=summary, json=finite_or_none(js), attrs=attrs)
+    return StageResult(datasets=ds, summary=summary, json=jsonable(js), attrs=attrs)

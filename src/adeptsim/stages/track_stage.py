@@ -14,11 +14,12 @@ need the hold window are null), a line on the log, exit 0.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
+from .. import binding
 from ..artifacts import Quantity, StageResult
+from ..canonical import jsonable
 from ..errors import InputError
 from ..spec import Case
 from .ik_stage import _Traj
@@ -41,38 +42,6 @@ def track_key(case: Case, o: dict) -> dict:
     return {}
 
 
-def controller_of(case: Case):
-    """The :class:`~adeptsim.control.controllers.Controller` of ``case.control``."""
-    from ..control import make_controller
-
-    c = case.control
-    params: dict = {"schedule": c.schedule}
-    if c.bandwidth_hz is not None:
-        params.update(bandwidth_hz=c.bandwidth_hz, damping_ratio=c.damping_ratio)
-        if c.integral_ratio is not None:
-            params["integral_ratio"] = c.integral_ratio
-    else:
-        params.update(kp=tuple(c.kp), kd=tuple(c.kd))
-        if c.ki is not None:
-            params["ki"] = tuple(c.ki)
-    return make_controller(c.type, **params)
-
-
-def servo_loop_of(case: Case, **overrides):
-    """The :class:`~adeptsim.control.loop.ServoLoop` of ``case.control`` (servo rate default
-    ``sampling.rate``; torque limits ``robot.motors.max_torque`` when given)."""
-    from ..control import ServoLoop
-
-    c = case.control
-    m = case.robot.motors
-    kw = dict(rate_hz=float(case.sampling.rate if c.servo_rate_hz is None else c.servo_rate_hz),
-              delay=int(c.delay_samples), counts_per_rev=c.encoder_counts,
-              max_torque=None if m is None else tuple(float(x) for x in m.max_torque),
-              rotor_inertia=tuple(float(x) for x in c.rotor_inertia), hold_feedforward=bool(c.hold_feedforward))
-    kw.update(overrides)
-    return ServoLoop(**kw)
-
-
 def reference_from(sim):
     """The perfect-controller run (:class:`~adeptsim.dynamics.simulate.SimulationResult`) stored
     in the ``simulate`` artefact ``sim``."""
@@ -86,53 +55,24 @@ def reference_from(sim):
                             metrics=dict(sim.json), info={})
 
 
-def finite_or_none(value):
-    """``value`` (nested lists, dicts, numbers) with every non-finite number as None (JSON null)."""
-    if isinstance(value, dict):
-        return {k: finite_or_none(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [finite_or_none(v) for v in value]
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
-
-
-def pick_analysis(case: Case, q_a, controller, loop):
-    """The linear analysis of the sampled loop at the actuated angles ``q_a`` (the pick pose)."""
-    from ..control.linear import analyse
-
-    return analyse(case.robot.to_core(), np.asarray(q_a, dtype=float).reshape(2), controller, loop,
-                   payload=float(case.payload), gravity=tuple(case.gravity),
-                   damping_ratio=float(case.simulation.damping_ratio))
-
-
 @register("track", sections=SECTIONS, upstream=("profile", "ik", "simulate"), key=track_key)
 def run_track(case: Case, upstream: dict, *, progress=None, log=None) -> StageResult:
     """The closed-loop run of the cycle (module docstring)."""
-    from ..control import track
-
-    c = require_control(case, "track")
+    require_control(case, "track")
     say = log if log is not None else (lambda _m: None)
     traj = _Traj(upstream["profile"])
     ref = reference_from(upstream["simulate"])
     q_ik = np.asarray(upstream["ik"]["motion/q_a"])
     if q_ik.shape[0] > ref.t.size or not np.allclose(ref.q_a[: q_ik.shape[0]], q_ik, rtol=0.0, atol=1e-9):
         raise InputError("simulate", "the simulate artefact's joint motion is not the ik artefact's; re-run simulate")
-    ctl = controller_of(case)
-    loop = servo_loop_of(case)
-    sim = case.simulation
-    la = pick_analysis(case, ref.q_a[0], ctl, loop)
+    ctl = binding.controller(case)
+    loop = binding.servo_loop(case)
+    la = binding.loop_analysis(case, ref.q_a[0], ctl, loop)
     if not la.stable:
         say(_unstable(la, "the pick pose", case))
     if progress is not None:
         progress(0.05)
-    r = track(case.robot.to_core(), traj, ctl, loop, payload=float(case.payload), gravity=tuple(case.gravity),
-              feedforward=c.feedforward, hold_time=sim.hold_time, damping_ratio=sim.damping_ratio,
-              settle_band=sim.settle_band, reference=ref)
+    r = binding.track(case, traj, ctl, loop, reference=ref)
     if progress is not None:
         progress(1.0)
     if not r.stable:
@@ -152,7 +92,7 @@ def run_track(case: Case, upstream: dict, *, progress=None, log=None) -> StageRe
     m.update({k: v for k, v in info.items() if k != "status"})
     m["status"] = r.status
     m["stable"] = bool(r.stable)
-    m = finite_or_none(m)
+    m = jsonable(m)
     ds = {
         "track/t": Quantity(r.t, "s", "time nodes (a repeated time marks a jump); stop where a run diverged"),
         "track/q_a": Quantity(r.q_a, "rad", "actual actuated angles (q11, q21)"),
