@@ -22,8 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from .index import Entry, Index
-from .render import write_atomic
+from .index import Entry, Index, sim_settings
+from .render import cell, write_atomic
 from .tables.simulation import SET_TITLES
 
 __all__ = ["TITLE", "CSV_NAME", "SETS", "Row", "collect", "elastic_section", "row_cells"]
@@ -89,11 +89,6 @@ def _motors(e: Entry) -> dict | None:
     return e.case["robot"].get("motors")
 
 
-def _sim_settings(e: Entry) -> tuple:
-    s = e.case["simulation"]
-    return float(s["hold_time"]), float(s["damping_ratio"]), float(s["settle_band"])
-
-
 def _blend_note(e: Entry) -> str:
     b = e.case["path"]["blend"]
     return f"{b['type']}, d = {float(b['d']) * 1e3:.1f} mm, e = {float(b['e']) * 1e3:.1f} mm"
@@ -132,16 +127,16 @@ def collect(idx: Index) -> dict[tuple, list[Row]]:
                   if not any(e is b for b in best)}  # (the best may share the identity of the elastic row)
         # optimize's best: any path (the study searches the blend), recognised by its case name
         unique.update({e.art.identity + BEST_SUFFIX: e for e in best})
-        trials = {(json.dumps(_motors(e), sort_keys=True), _sim_settings(e)): e.art.json.get("n_trials")
+        trials = {(json.dumps(_motors(e), sort_keys=True), sim_settings(e)): e.art.json.get("n_trials")
                   for e in idx.by_stage("optimize") if e.case.get("name") == f"{s}{STUDY_SUFFIX}"}
         entries = [(k, e) for e in unique.values() if (k := _kind(e)) is not None]
-        keys = dict.fromkeys((json.dumps(_motors(e), sort_keys=True), _sim_settings(e))
+        keys = dict.fromkeys((json.dumps(_motors(e), sort_keys=True), sim_settings(e))
                              for k, e in entries if k != "reference" and _motors(e) is not None)
         for key in keys:
             motors = json.loads(key[0])
             rows = []
             for k, e in entries:
-                if _sim_settings(e) != key[1]:
+                if sim_settings(e) != key[1]:
                     continue
                 if k != "reference" and json.dumps(_motors(e), sort_keys=True) != key[0]:
                     continue
@@ -156,12 +151,6 @@ def collect(idx: Index) -> dict[tuple, list[Row]]:
     return out
 
 
-def _f(v, fmt: str, scale: float = 1.0) -> str:
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "–"
-    return fmt.format(float(v) * scale)
-
-
 def row_cells(r: Row) -> list[str]:
     """The Markdown cells of one row (the numbers the tests compare with the artefact's JSON)."""
     j = r.json
@@ -169,13 +158,13 @@ def row_cells(r: Row) -> list[str]:
     tl, tr = j["max_torque_nm"]
     ratio = r.limit_ratio
     return [r.label,
-            _f(j["cycle_time_s"], "{:.4f}"),
-            "not settled" if st is None else _f(st, "{:.4f}"),
-            f"not settled in the {r.window_s:.3g} s window" if r.total_s is None else _f(r.total_s, "{:.4f}"),
+            cell(j["cycle_time_s"], "{:.4f}"),
+            "not settled" if st is None else cell(st, "{:.4f}"),
+            f"not settled in the {r.window_s:.3g} s window" if r.total_s is None else cell(r.total_s, "{:.4f}"),
             f"{tl:.2f} / {tr:.2f}",
             "–" if ratio is None else f"{ratio:.3f}" + (" (over)" if ratio > 1.0 + 1e-9 else ""),
-            _f(j.get("residual_vibration_m"), "{:.3g}", 1e6),
-            _f(j.get("path_deviation_m", 0.0), "{:.3f}", 1e3)]
+            cell(j.get("residual_vibration_m"), "{:.3g}", 1e6),
+            cell(j.get("path_deviation_m", 0.0), "{:.3f}", 1e3)]
 
 
 HEADER = ["trajectory", "t_f [s]", "settling after t_f [s]", "total time [s]", "peak elastic torque L / R [N m]",

@@ -134,3 +134,9 @@ def build_index(paths: list[Path], *, stages: tuple[str, ...] | None = None) -> 
     if versions - {SCHEMA_VERSION}:
         raise ArtifactError(f"artefacts of schema versions {sorted(versions)}; re-run them with this adeptsim")
     return idx
+
+
+def sim_settings(e: Entry) -> tuple:
+    """The simulation settings of an entry's case: hold time [s], damping ratio, settle band [m]."""
+    s = e.case["simulation"]
+    return float(s["hold_time"]), float(s["damping_ratio"]), float(s["settle_band"])

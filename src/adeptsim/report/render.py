@@ -86,6 +86,13 @@ def summary_md(tables: list[Table]) -> str:
     return "\n".join(out)
 
 
+def cell(v, fmt: str, scale: float = 1.0) -> str:
+    """A table cell: ``v * scale`` in ``fmt``, a dash where there is no finite value."""
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "–"
+    return fmt.format(float(v) * scale)
+
+
 def write_atomic(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` atomically (:func:`adeptsim.atomic.write_text`)."""
     write_text(path, text)

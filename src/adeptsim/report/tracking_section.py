@@ -22,8 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from .index import Entry, Index, PATH_NAMES, PROFILE_NAMES, studies
-from .render import write_atomic
+from .index import Entry, Index, PATH_NAMES, PROFILE_NAMES, sim_settings, studies
+from .render import cell, write_atomic
 from .tables.simulation import SET_TITLES
 
 __all__ = ["TITLE", "CSV_NAME", "HEADER", "Row", "collect", "row_cells", "tracking_section"]
@@ -90,16 +90,11 @@ class Row:
                 FEEDFORWARD_ORDER.index(ff) if ff in FEEDFORWARD_ORDER else len(FEEDFORWARD_ORDER), ff)
 
 
-def _sim_settings(e: Entry) -> tuple:
-    s = e.case["simulation"]
-    return float(s["hold_time"]), float(s["damping_ratio"]), float(s["settle_band"])
-
-
 def _table_key(e: Entry) -> str:
     """What one table's rows share: the case (name, path, law without its shaper), the
     simulation settings and the loop's fixed parameters."""
     j = e.art.json
-    return json.dumps({"name": e.case.get("name"), "path": e.path, "law": e.law, "sim": _sim_settings(e),
+    return json.dumps({"name": e.case.get("name"), "path": e.path, "law": e.law, "sim": sim_settings(e),
                        "loop": {k: j.get(k) for k in LOOP_KEYS}}, sort_keys=True)
 
 
@@ -115,14 +110,8 @@ def collect(idx: Index) -> dict[str, list[Row]]:
     return dict(sorted(out.items(), key=lambda kv: (str(kv[1][0].entry.case.get("name")), kv[0])))
 
 
-def _f(v, fmt: str, scale: float = 1.0) -> str:
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "–"
-    return fmt.format(float(v) * scale)
-
-
 def _pair(v, fmt: str, scale: float = 1.0) -> str:
-    return " / ".join(_f(x, fmt, scale) for x in v)
+    return " / ".join(cell(x, fmt, scale) for x in v)
 
 
 def _radius(rho) -> str:
@@ -148,8 +137,8 @@ def row_cells(r: Row) -> list[str]:
     return [bw, r.feedforward, r.shaper,
             _pair(j["max_tracking_error_rad"], "{:.3g}", 1e6),
             _pair(j["rms_tracking_error_rad"], "{:.3g}", 1e6),
-            _f(j.get("residual_vibration_m"), "{:.3g}", 1e6),
-            _f(j.get("perfect_residual_vibration_m"), "{:.3g}", 1e6),
+            cell(j.get("residual_vibration_m"), "{:.3g}", 1e6),
+            cell(j.get("perfect_residual_vibration_m"), "{:.3g}", 1e6),
             _settling(j, "settling_time_s", r.stable),
             _settling(j, "perfect_settling_time_s"),
             _pair(j["max_torque_nm"], "{:.1f}"),
@@ -174,7 +163,7 @@ def _loop_note(r: Row) -> str:
     srate = float(e.case["sampling"]["rate"])
     counts = j.get("counts_per_rev")
     limit = j.get("torque_limit_nm")
-    zeta = _sim_settings(e)[1]
+    zeta = sim_settings(e)[1]
     parts = [f"{str(j.get('controller')).upper()} per motor, damping ratio {float(j['damping_ratio_loop']):g}, "
              f"gains on the rigid reduced mass at {'the pick pose' if j.get('schedule') == 'pose' else 'every node'} "
              f"plus a rotor of {rot} per motor",
@@ -189,7 +178,7 @@ def _loop_note(r: Row) -> str:
 
 def _span(rows: list[Row], what: Callable[[Row], float | None], fmt: str) -> str:
     """``what`` by bandwidth, ``a / b / c`` (rows of one feedforward and shaper)."""
-    return " / ".join(_f(what(r), fmt) for r in rows)
+    return " / ".join(cell(what(r), fmt) for r in rows)
 
 
 def _findings(rows: list[Row]) -> list[str]:
@@ -200,7 +189,7 @@ def _findings(rows: list[Row]) -> list[str]:
     s = f"{n_ok} of {len(rows)} runs stable"
     if rho:
         s += f"; the pole analysis at the pick pose gives max |z| from {_radius(min(rho))} to {_radius(max(rho))}"
-        if _sim_settings(rows[0].entry)[1] == 0 and max(rho) >= 1.0 and max(rho) - 1.0 < 1e-4:
+        if sim_settings(rows[0].entry)[1] == 0 and max(rho) >= 1.0 and max(rho) - 1.0 < 1e-4:
             s += (" (the undamped elastic modes on the unit circle, which the analysis reads as not asymptotically "
                   "stable)")
     out.append(s + ".")
@@ -336,7 +325,7 @@ def tracking_section(idx: Index, out_dir: Path, *, log: Callable[[str], None] | 
     lines = [f"## {TITLE}", "", INTRO, ""]
     for rows in tables.values():
         e = rows[0].entry
-        window, zeta, band = _sim_settings(e)
+        window, zeta, band = sim_settings(e)
         lines += [f"### {_title(e)}", "",
                   _loop_note(rows[0]) + f" Settling band {band * 1e6:g} um, {window:g} s hold after t_f.", "",
                   "| " + " | ".join(HEADER) + " |", "|---" * len(HEADER) + "|"]
