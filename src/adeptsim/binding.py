@@ -175,15 +175,21 @@ def rigid_joint_motion(case: Case, traj) -> dict:
     (:func:`~adeptsim.dynamics.time_grid.desired_motion` without the hold window): ``t`` (a
     repeated time at an acceleration jump), ``q_a``, ``qd_a``, ``qdd_a``, ``q_p``
     (:func:`~adeptsim.dynamics.simulate.rigid_motion`, eqs. 2.58-2.85)."""
-    des = desired_motion(traj, hold_time=0.0)
+    des = desired_motion(traj, hold_time=0.0, dt=time_step(case))
     return {"t": des["t"], **rigid_motion(case.robot.to_core(), des["t"], des["X"], des["V"], des["A"])}
+
+
+def time_step(case: Case) -> float:
+    """The integration step of the elastic models [s]: one sample period, ``1 / sampling.rate``
+    (the trajectory samples are the integration grid)."""
+    return 1.0 / float(case.sampling.rate)
 
 
 def simulation_params(case: Case) -> dict:
     """The keyword arguments of :func:`~adeptsim.dynamics.simulate.simulate_cycle` that the case sets."""
     sim = case.simulation
     return {"payload": case.payload, "gravity": case.gravity, "hold_time": sim.hold_time,
-            "damping_ratio": sim.damping_ratio, "settle_band": sim.settle_band}
+            "damping_ratio": sim.damping_ratio, "settle_band": sim.settle_band, "dt": time_step(case)}
 
 
 def simulate(case: Case, traj, *, robot=None, rigid: dict | None = None, nonlinear: bool = False,

@@ -123,7 +123,9 @@ def run_stage_cli(stage: str, case_file: Path, sets: list[str] | None, output: P
     with user_errors(case_file, sets):
         _guards.check_outputs(output)
         art = run_for_cli(stage, case_file, sets or [], output, explicit, log=log, **options)
-    emit(art.json, as_json, art.path)
+    if art.json.get("warning"):  # shown whenever the artefact is, computed or reused
+        log(f"warning: {art.json['warning']}")
+    emit(art.json if as_json else {k: v for k, v in art.json.items() if k != "warning"}, as_json, art.path)
 
 
 @app.command("path")
@@ -217,6 +219,8 @@ def modal_cmd(
             raise InputError("--payload", f"must be >= 0 kg and <= 1000 kg, got {payload:g}")
         if load is not None and (grid is not None or along):
             raise InputError("--load", "applies to --point only")
+        if ik is not None and not along:
+            raise InputError("--ik", "applies to --along only (the ik artefact whose trajectory is mapped)")
         points = [_pair(p, "--point") for p in point] if point else None
         F = _pair(load, "--load") if load else None
     options = dict(points=points, payload=payload, load=F, grid=grid, along=along)

@@ -17,6 +17,10 @@ MAX_LENGTH = 10.0
 MIN_SAMPLES = 100
 """Fewest time samples per cycle (``profile.cycle_time x sampling.rate``): the spectra and the
 settling analysis need a resolved cycle."""
+MIN_PHASE_SAMPLES = 4
+"""Fewest time samples in each acceleration phase of the trapezoid law
+(``profile.accel_fraction x profile.cycle_time x sampling.rate``): a shorter phase falls
+between samples, and the sampled law would miss its acceleration."""
 MAX_SAMPLES = 500_000
 """Most time samples of a run, ``(profile.cycle_time + simulation.hold_time) x sampling.rate``
 (each is a Newmark step of ``simulate``; 500 000 hold a 25 s cycle at 20 kHz)."""

@@ -41,7 +41,7 @@ from ..errors import RenamedKeyWarning
 from .optimize import OptimizeSpec
 from .space import check_space
 
-from .base import MAX_SAMPLES, MIN_SAMPLES, Acceleration, _Model
+from .base import MAX_SAMPLES, MIN_PHASE_SAMPLES, MIN_SAMPLES, Acceleration, _Model
 from .control import ControlSpec
 from .sections import IkSpec, PathSpec, ProfileSpec, RobotSpec, SamplingSpec, SimulationSpec
 
@@ -145,6 +145,12 @@ class Case(_Model):
                 f"sampling.rate x profile.cycle_time = {rate:g} Hz x {t_f:g} s = {n_cycle:.3g} samples per "
                 f"cycle; at least {MIN_SAMPLES} are needed: raise sampling.rate to >= {math.ceil(MIN_SAMPLES / t_f):g} Hz"
                 " or profile.cycle_time")
+        tau = getattr(self.profile, "accel_fraction", None)
+        if self.profile.law == "trapezoid" and tau is not None and tau * t_f * rate < MIN_PHASE_SAMPLES:
+            raise ValueError(
+                f"profile.accel_fraction = {tau:g}: the acceleration phase lasts {tau * t_f:.3g} s, "
+                f"{tau * t_f * rate:.3g} samples at {rate:g} Hz (sampling.rate); at least {MIN_PHASE_SAMPLES} are "
+                f"needed to resolve it: allowed: {MIN_PHASE_SAMPLES / (t_f * rate):.3g} <= accel_fraction <= 0.5")
         t_run = t_f + self.simulation.hold_time
         if t_run * rate > MAX_SAMPLES:
             raise ValueError(
@@ -160,11 +166,8 @@ class Case(_Model):
         c = self.control
         if c is None:
             return self
-        from ..dynamics.time_grid import DEFAULT_DT
-
         rate = self.sampling.rate
-        h_s = 1.0 / rate                # the integration step of the elastic models (time_grid)
-        h = math.floor(DEFAULT_DT / h_s) * h_s if DEFAULT_DT >= h_s else h_s / math.ceil(h_s / DEFAULT_DT - 1e-9)
+        h = 1.0 / rate                  # the integration step of the elastic models (binding.time_step)
         servo = rate if c.servo_rate_hz is None else c.servo_rate_hz
         ratio = 1.0 / (servo * h)
         if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * max(ratio, 1.0):

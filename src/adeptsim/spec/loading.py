@@ -107,7 +107,9 @@ def overrides_behind(overrides: list[str], field: str, message: str = "") -> lis
             out.append(text)
             continue
         tail = key[len(field) + 1:] if field and key.startswith(field + ".") else (key if not field else "")
-        if tail and re.search(rf"(?<![\w.]){re.escape(tail)}(?!\w)", message):
+        named = (tail and re.search(rf"(?<![\w.]){re.escape(tail)}(?!\w)", message)
+                 or re.search(rf"(?<![\w.]){re.escape(key)}(?![\w.])", message))
+        if named:
             out.append(text)
     return out
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..artifacts import Quantity, StageResult
-from ..errors import InputError
+from ..errors import InputError, ReachError
 from ..binding import rigid_joint_motion
 from ..kinematics import check_reachable, joint_trajectory, workspace_map
 from .registry import register
@@ -30,11 +30,32 @@ class _Traj:
         self.acceleration = art["trajectory/acceleration"]
 
 
+def _reach_error(exc: ReachError, case: Case, robot, traj) -> InputError:
+    """A trajectory out of reach, in the case's terms: the pick point (``path.pick``), the place
+    point (``path.pick`` + ``path.traverse``) or a point along the path, with what is allowed."""
+    margin = case.ik.singularity_margin
+    ends = [("path.pick", "the pick point", 0), ("path.traverse", "the place point (path.pick + path.traverse)", -1)]
+    field, what = "path", "the path (path.pick, path.lift, path.traverse, path.blend)"
+    for key, name, k in ends:
+        try:
+            check_reachable(robot, traj.t[[k]], traj.position[[k]], margin=margin)
+        except ReachError:
+            field, what = key, name
+            break
+    p, d = robot.proximal.length, robot.distal.length
+    return InputError(field, f"{what} leaves the reach of the robot: {exc}; allowed: points at "
+                      f"{abs(p - d):.4g} to {p + d:.4g} m from each actuated joint (robot.base_offset = "
+                      f"{robot.base_offset:g} m), away from singularities (ik.singularity_margin = {margin:g})")
+
+
 @register("ik", sections=GEOMETRY + ("path", "profile", "sampling", "ik"), upstream=("profile",))
 def run_ik(case: Case, upstream: dict) -> StageResult:
     robot = case.robot.to_core()
     traj = _Traj(upstream["profile"])
-    meas = check_reachable(robot, traj.t, traj.position, margin=case.ik.singularity_margin)
+    try:
+        meas = check_reachable(robot, traj.t, traj.position, margin=case.ik.singularity_margin)
+    except ReachError as exc:
+        raise _reach_error(exc, case, robot, traj) from None
     joints = joint_trajectory(robot, traj)
     motion = rigid_joint_motion(case, traj)  # on the elastic models' integration grid
     q, qd, qdd = joints["q"], joints["qd"], joints["qdd"]

@@ -11,6 +11,7 @@ import numpy as np
 from ..artifacts import Quantity, StageResult
 from .. import binding
 from ..dynamics.simulate import psd_peaks
+from ..dynamics.validity import LINEAR_DEFLECTION_LIMIT, deflection_ratio, linearisation_warning, static_sag
 from ..errors import ClosureError, InputError, ReachError
 from .registry import register
 from ..spec import Case
@@ -61,9 +62,21 @@ def _at(exc: ClosureError) -> str:
     return f"t = {exc.t:.3f} s" if getattr(exc, "t", None) is not None else "a time the model does not report"
 
 
-def _idm_closure(exc: ClosureError, case: Case) -> InputError:
-    """A loop-closure failure of the inverse model, in the case's terms."""
+def _idm_closure(exc: ClosureError, case: Case, rigid: dict, nonlinear: bool) -> InputError:
+    """A loop-closure failure of the inverse model, in the case's terms: a robot that cannot
+    hold its own weight at the pick pose is too soft or too loaded (no cycle time helps), else
+    the motion is too fast."""
     t_f, t = case.profile.cycle_time, getattr(exc, "t", None)
+    sag = static_sag(case.robot.to_core(), rigid["q_a"][0], rigid["q_p"][0], payload=case.payload,
+                     gravity=case.gravity, nonlinear=nonlinear)
+    if sag is None or deflection_ratio(case.robot.to_core(), sag) > LINEAR_DEFLECTION_LIMIT:
+        at_rest = "its loops do not close" if sag is None else f"it sags {1e3 * sag:.3g} mm"
+        return InputError("robot.youngs_modulus",
+                          f"the elastic robot cannot hold its own weight at the pick pose (at rest under gravity, "
+                          f"payload {case.payload:g} kg, {at_rest}; robot.youngs_modulus = "
+                          f"{case.robot.youngs_modulus:g} Pa): stiffen the links (robot.youngs_modulus, "
+                          f"robot.proximal.diameter, robot.distal.diameter) or lower the payload; a longer "
+                          f"profile.cycle_time does not help")
     when = (f"{_at(exc)} of the {t_f:g} s cycle" if t is None or t <= t_f
             else f"{_at(exc)}, in the hold after the {t_f:g} s cycle")
     return InputError("profile.cycle_time",
@@ -87,6 +100,7 @@ def run_simulate(case: Case, upstream: dict, *, direct: bool = False, torques: P
     the IDM's torques or by ``torques`` (a file; its run's metrics are then the main ones and
     the IDM's carry the prefix ``idm_``)."""
     traj = _Traj(upstream["profile"])
+    robot = case.robot.to_core()
     ik = upstream["ik"]
     rigid = {k: ik[f"motion/{k}"] for k in ("t", "q_a", "qd_a", "qdd_a", "q_p")}  # the ik stage's joint motion
     sim = case.simulation
@@ -94,7 +108,7 @@ def run_simulate(case: Case, upstream: dict, *, direct: bool = False, torques: P
         res = binding.simulate(case, traj, rigid=rigid, nonlinear=nonlinear,
                                progress=None if progress is None else (lambda x: progress(x * (0.5 if direct else 1.0))))
     except ClosureError as exc:
-        raise _idm_closure(exc, case) from None
+        raise _idm_closure(exc, case, rigid, nonlinear) from None
     m = {"formulation": "nonlinear" if nonlinear else "linearised", "direct": bool(direct),
          "metrics_run": "inverse"}
     m.update(res.metrics)
@@ -155,6 +169,10 @@ def run_simulate(case: Case, upstream: dict, *, direct: bool = False, torques: P
         m["torque_limit_nm"] = lim.tolist()
         m["torque_limit_ratio"] = float(np.max(np.asarray(m["max_torque_nm"], dtype=float) / lim))
         m.update({k: prof[k] for k in ("design_model", "designed_max_torque_nm") if k in prof})
+    m["deflection_ratio"] = deflection_ratio(robot, m["max_deflection_m"])
+    warning = None if nonlinear else linearisation_warning(robot, m["max_deflection_m"])
+    if warning:
+        m["warning"] = warning
     summary = {
         "max_torque": Quantity(np.asarray(m["max_torque_nm"]), "N m"),
         "rms_accel_error": Quantity(m["rms_accel_error_m_s2"], "m/s^2", "eq. 4.1 over 0..t_f"),

@@ -38,7 +38,12 @@ def _read_text(p: Path) -> np.ndarray:
         [float(v) for v in first]
     except ValueError:
         lines = lines[1:]  # a header line of column names
-    rows = [[float(v) for v in ln.split(delim)] for ln in lines]
+        if not lines:
+            raise ValueError("a header line and no rows of numbers")
+    try:
+        rows = [[float(v) for v in ln.split(delim)] for ln in lines]
+    except ValueError as exc:
+        raise ValueError(f"a row that is not numbers ({exc})") from None
     if len({len(r) for r in rows}) > 1:
         raise ValueError("rows of different lengths")
     return np.array(rows, dtype=float).reshape(len(rows), -1)

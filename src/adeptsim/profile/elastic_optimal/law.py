@@ -214,7 +214,7 @@ class ElasticOptimal(MotionLaw):
 
         traj = sample_trajectory(path, self, self.duration, sample_rate)
         res = simulate_cycle(robot, traj, payload=payload, gravity=gravity, hold_time=hold_time,
-                             damping_ratio=damping_ratio, settle_band=settle_band)
+                             damping_ratio=damping_ratio, settle_band=settle_band, dt=1.0 / sample_rate)
         m = dict(res.metrics)
         m["residual_at_t_f_m"] = float(np.linalg.norm(res.X_actual[res.i_f] - res.X_static))
         m["t"], m["tau"] = res.t[: res.i_f + 1], res.tau[: res.i_f + 1]
