@@ -2,7 +2,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test test-slow demo thesis bench install clean
+.PHONY: test test-slow demo thesis bench install docs clean
 
 $(PY):
 	python3 -m venv $(VENV)
@@ -16,6 +16,19 @@ $(STAMP): $(PY) pyproject.toml setup.py $(wildcard src/adeptsim/dynamics/engine/
 	touch $(STAMP)
 
 install: $(STAMP)
+
+# the documentation site: the docs extra (MkDocs, Material, mkdocstrings) on top of the install,
+# then a strict build (a broken link, a missing page or a docstring mkdocstrings cannot read fails
+# it) into build/site, which is git-ignored; `$(VENV)/bin/mkdocs serve` previews it.
+DOCS_STAMP := $(VENV)/.installed-docs
+
+$(DOCS_STAMP): $(STAMP) pyproject.toml
+	$(VENV)/bin/uv pip install --quiet --python $(PY) -e '.[docs]' \
+	  || $(PY) -m pip install --quiet -e '.[docs]'
+	touch $(DOCS_STAMP)
+
+docs: $(DOCS_STAMP)
+	$(VENV)/bin/mkdocs build --strict --site-dir build/site
 
 # two workers (pytest-xdist), one module's tests on one worker so its shared fixtures run once.
 # `make test`: every test but those marked slow (process, cluster and whole-study runs: Ctrl-C

@@ -95,7 +95,7 @@ def _verdict(runs: dict) -> list[str]:
     def judged(key, what):
         tq, vib, over = _worst(runs, key)
         return (f"{what}: peak torques within {100 * tq:.1f} % of the FE model's, residual vibration within "
-                f"{100 * vib:.1f} % (issue bounds {100 * BOUNDS[0]:.0f} % and {100 * BOUNDS[1]:.0f} %: "
+                f"{100 * vib:.1f} % (bounds {100 * BOUNDS[0]:.0f} % and {100 * BOUNDS[1]:.0f} %: "
                 f"{'met' if not over else 'NOT met by ' + ', '.join(over)})")
 
     parts = [judged("bending_2", "With two distal bending modes, the default (linearised) AMM")]

@@ -39,7 +39,7 @@ class LinkSpec(_Model):
 
 
 class MotorSpec(_Model):
-    """Actuator limits of the left and right motor (the ``time_optimal`` law; issue 10)."""
+    """Actuator limits of the left and right motor (the laws ``time_optimal`` and ``elastic_optimal``)."""
 
     max_torque: tuple[Annotated[float, Field(gt=0, le=1e5)], Annotated[float, Field(gt=0, le=1e5)]] = Field(
         description="torque limit of each motor [N m]")
@@ -120,7 +120,7 @@ class PathSpec(_Model):
 
 
 class ShaperSpec(_Model):
-    """Input shaper of the motion law (issue 10; docs/shaping.md).  The choices of ``type`` are
+    """Input shaper of the motion law (docs/shaping.md).  The choices of ``type`` are
     the registry :data:`adeptsim.profile.SHAPERS`."""
 
     type: Literal[_SHAPER_NAMES] = Field(description="impulse sequence: zv, zvd, mzv, ei, 2hump_ei")
