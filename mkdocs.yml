@@ -16,6 +16,7 @@ theme:
 # the case reference is generated from the case schema at build time (no plugin needed)
 hooks:
   - docs/hooks/case_reference.py
+  - docs/hooks/sphinx_roles.py
 exclude_docs: |
   hooks/
 
@@ -26,7 +27,7 @@ plugins:
         python:
           paths: [src]
           options:
-            docstring_style: sphinx
+            docstring_style: numpy
             show_source: false
             show_root_heading: true
             show_root_full_path: false
@@ -69,7 +70,8 @@ nav:
       - The simulation model: model.md
       - Thesis reproduction: thesis_reproduction.md
       - The thesis as adeptsim reads it: thesis_account.md
-      - Distal links that bend, and the FE check: distal_bending.md
+      - Distal links that bend: distal_bending.md
+      - The finite-element check: fe_check.md
       - Convergence and printed-value checks: convergence.md
   - Engineering:
       - The engine: engine.md

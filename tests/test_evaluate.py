@@ -19,7 +19,7 @@ from cli_helpers import run
 
 SET1 = "cases/thesis/set1.yaml"
 FAST = ["sampling.rate=2000", "simulation.hold_time=0.02"]
-README = Path(__file__).resolve().parents[1] / "README.md"
+API_PAGE = Path(__file__).resolve().parents[1] / "docs" / "api.md"
 
 
 def _sets(overrides):
@@ -121,17 +121,17 @@ def test_bad_case_data_and_missing_files(workdir):
     assert ev.evaluate({"name": "x", "path": {"lift": 0.025}}, stage="path")["total_length_m"] > 0
 
 
-def _readme_example() -> str:
-    text = README.read_text()
-    section = text.split("## In-process API", 1)[1].split("\n## ", 1)[0]
+def _api_page_example() -> str:
+    text = API_PAGE.read_text()
+    section = text.split("## Evaluating cases in a program", 1)[1].split("\n## ", 1)[0]
     blocks = re.findall(r"```python\n(.*?)```", section, re.S)
-    assert blocks, "README: no python example in the In-process API section"
+    assert blocks, "docs/api.md: no python example in the section 'Evaluating cases in a program'"
     return blocks[0]
 
 
 @pytest.mark.slow
-def test_readme_example_runs(workdir):
-    code = _readme_example()
+def test_api_page_example_runs(workdir):
+    code = _api_page_example()
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=workdir, timeout=300)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip(), "the example prints its results"

@@ -1,4 +1,4 @@
-# Acceptance problem of `adeptsim optimize` (README "Optimisation"): the fastest trajectory of
+# Example problem of `adeptsim optimize` (docs/studies.md): the fastest trajectory of
 # the thesis's Adept cycle with a 6 kg payload that settles into a 20 um band, with both
 # motors limited to 63 N m peak elastic torque (what the thesis's best trajectory of set 2,
 # the 7th-degree law on the Lame path at t_f = 0.43 s, needs with 1 % modal damping).

@@ -1,4 +1,4 @@
-# The acceptance problem (adept_6kg.yaml) with the vibration-suppression tools in the space:
+# The problem of adept_6kg.yaml with the vibration-suppression tools in the space:
 # input shapers on the motion law (none = unshaped) and the jerk-limited law with its speed,
 # acceleration and jerk limits (sampled only for that law).  Every key and choice is read
 # from the case schema (`adeptsim schema`).  A shaped trial costs more (the shaper is tuned
