@@ -36,7 +36,7 @@ def _section_of(node: dict, defs: dict) -> dict | None:
 
 
 def _num(x: float) -> str:
-    return f"{x:g}"
+    return str(x) if isinstance(x, int) else f"{x:g}"
 
 
 def _bounds(node: dict) -> str:
@@ -77,7 +77,7 @@ def _kind(node: dict, defs: dict) -> tuple[str, str]:
         size = ""
         if "minItems" in node or "maxItems" in node:
             size = f", {node.get('minItems', 0)} to {node['maxItems']} items" if "maxItems" in node else \
-                f", at least {node['minItems']} items"
+                f", at least {node['minItems']} item{'s' if node['minItems'] != 1 else ''}"
         return f"list of {kind or 'values'}{size}", (f"each {rng}" if rng else "")
     if t == "object":
         return "mapping", ""
