@@ -28,7 +28,7 @@ $(DOCS_STAMP): $(STAMP) pyproject.toml
 	touch $(DOCS_STAMP)
 
 docs: $(DOCS_STAMP)
-	$(VENV)/bin/mkdocs build --strict --site-dir build/site
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --site-dir build/site   # (that variable: no Material end-of-life banner)
 
 # two workers (pytest-xdist), one module's tests on one worker so its shared fixtures run once.
 # `make test`: every test but those marked slow (process, cluster and whole-study runs: Ctrl-C
