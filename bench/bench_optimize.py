@@ -1,11 +1,11 @@
-"""Acceptance benchmark of ``adeptsim optimize`` (README "Optimisation").
+"""Benchmark of ``adeptsim optimize`` (docs/studies.md, docs/benchmarks.md).
 
 1. ``cases/optimize/adept_6kg.yaml`` (objective total_time, 300 trials): the best design must
    be at least 15 % faster than the thesis's best trajectory of that case (7th-degree law on
    the Lamé path, t_f = 0.43 s, inside the band at t_f), within the torque limit, and
    ``adeptsim simulate best.yaml --json`` must reproduce its numbers to the digit.
-   With one job (the default) the same seed gives the same trials, so the numbers the README's
-   acceptance table shows are reproduced run after run; they are printed.
+   With one job (the default) the same seed gives the same trials, so the numbers the documentation's
+   optimisation table shows are reproduced run after run; they are printed.
 2. The same problem with two objectives (total_time, max_torque; NSGA-II): the Pareto front
    must dominate each of the thesis's twelve trajectories of the case.
 3. ``--only elastic``: ``cases/optimize/adept_6kg_elastic.yaml`` (the blend searched, the
@@ -92,7 +92,7 @@ def reproduction(best: dict, sim: dict, hold_time: float) -> dict:
 
 
 def table(best: dict, s: dict, wall: float) -> list[str]:
-    """The numbers of the README's acceptance table, one per line."""
+    """The numbers of the optimisation table of docs/benchmarks.md, one per line."""
     p, m = best["params"], best["metrics"]
     kind = p.get("path.blend.type", "(base)")
     blend = f"{kind}, d = {1e3 * p['path.blend.d']:.4g} mm" if "path.blend.d" in p else kind

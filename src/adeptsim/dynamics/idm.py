@@ -31,7 +31,7 @@ times faster) is the default.  With acceleration jumps and the 6 kg payload (set
 trapezoid, two distal bending modes) they differ by 2.1 % in the right motor's peak torque:
 the dropped gyroscopic terms are about 0.5 % of the elastic forces there, in step with the
 ringing the jumps excite; against the finite-element model the nonlinear one is the faithful
-comparison (README, "Distal links that bend"; ``docs/convergence.md``).
+comparison (``docs/distal_bending.md``, ``docs/convergence.md``).
 """
 
 from __future__ import annotations

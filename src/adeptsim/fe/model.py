@@ -25,7 +25,7 @@ makes the first element of each proximal link axially stiffer: measured on a lon
 link, the axial compliance is 5.9 %, 2.9 % and 1.5 % low with 2, 4 and 8 elements (about
 ``0.12 / n_elements``).  The AMM's proximal links are axially rigid altogether, and the
 replay's peak torques move by < 0.15 % and its residual vibration by 0.6 % from 2 to 8
-elements (README), so this does not show in the comparison.
+elements (docs/fe_check.md), so this does not show in the comparison.
 
 The AMM's proximal links are axially rigid (eq. 2.4: bending modes only), the FE model's are
 not.  ``proximal_axial_factor`` (a diagnostic, default 1: the physical link) multiplies their

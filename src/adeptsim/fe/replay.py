@@ -29,7 +29,7 @@ __all__ = ["FEReplay", "replay", "static_state", "SPECTRAL_RADIUS", "motor_torqu
 
 #: Spectral radius at infinity of the generalized-alpha scheme: a little numerical damping of
 #: the element-scale modes (tens of kHz) that an index-3 scheme needs; at the robot's modes
-#: (``omega dt`` < 0.2) its damping is negligible (checked by halving the step, README).
+#: (``omega dt`` < 0.2) its damping is negligible (checked by halving the step, docs/fe_check.md).
 SPECTRAL_RADIUS = 0.9
 
 

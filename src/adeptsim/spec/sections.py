@@ -217,7 +217,8 @@ class ProfileSpec(_Model):
 class SamplingSpec(_Model):
     rate: float = Field(20000.0, ge=1000.0, le=1e7, description="sampling rate of the trajectory [Hz], at least "
                         "1 kHz: it is the time step of simulate, which must resolve the first elastic modes "
-                        "(about 130 Hz), and the spectra's bands reach 1 kHz (see also MAX_SAMPLES)")
+                        "(about 130 Hz), and the spectra's bands reach 1 kHz; (profile.cycle_time + simulation.hold_time) x rate is "
+                        "at most 500 000 samples")
 
 
 class IkSpec(_Model):

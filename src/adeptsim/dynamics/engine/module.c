@@ -1,4 +1,4 @@
-/* The compiled parts of adeptsim's simulation engine (see README, "Why a C extension").
+/* The compiled parts of adeptsim's simulation engine (see docs/engine.md).
  *
  * 1. newmark: Newmark's recurrence for linear time-varying systems, M(t) x'' + C x' + K x = f(t).
  * 2. rigid_terms: the reduced model M*, H* of eqs. 2.44-2.45 along a rigid motion (q_e = 0,
