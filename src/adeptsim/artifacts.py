@@ -10,6 +10,7 @@ interrupted or failed stage never leaves a partial file.
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -18,7 +19,7 @@ import h5py
 import numpy as np
 
 from . import __version__
-from .atomic import atomic_path
+from .atomic import atomic_path, write_text
 from .canonical import jsonable
 from .errors import ArtifactError
 
@@ -26,6 +27,9 @@ from .errors import ArtifactError
 #: older version is replaced when its stage runs again.  2: the root attribute ``identity``
 #: (was ``input_hash``), ``ik`` holds ``motion/*``, ``path`` its ``path_params``.
 SCHEMA_VERSION = 2
+
+#: Folder of the content-addressed store under the output root (``adeptsim.pipeline.STORE``).
+STORE_FOLDER = ".store"
 
 
 @dataclass
@@ -73,8 +77,8 @@ class Artifact:
         return self.datasets[name]
 
 
-def write_artifact(
-    target: Path,
+def write_h5(
+    path: Path,
     *,
     stage: str,
     case_yaml: str,
@@ -83,39 +87,45 @@ def write_artifact(
     upstream: dict[str, str],
     result: StageResult,
     options: dict[str, Any] | None = None,
-) -> Path:
-    """Write ``result`` atomically to ``target`` (temporary file + rename)."""
+) -> None:
+    """Write ``result`` to ``path`` in place (a temporary file: :func:`write_artifact` and the
+    store publish it)."""
+    with h5py.File(path, "w", track_order=True) as f:
+        f.attrs["adeptsim_version"] = __version__
+        f.attrs["stage"] = stage
+        f.attrs["schema_version"] = SCHEMA_VERSION
+        f.attrs["case_yaml"] = case_yaml
+        f.attrs["case_hash"] = case_hash
+        f.attrs["identity"] = identity
+        f.attrs["upstream_hashes"] = json.dumps(upstream, sort_keys=True)
+        f.attrs["options"] = json.dumps(jsonable(options or {}), sort_keys=True, allow_nan=False)
+        f.attrs["json"] = json.dumps(jsonable(result.json), allow_nan=False)
+        for k, v in result.attrs.items():
+            f.attrs[k] = v if not isinstance(v, (dict, list)) else json.dumps(v)
+        for name, q in result.datasets.items():
+            ds = f.create_dataset(name, data=np.asarray(q.value))
+            ds.attrs["units"] = q.units
+            if q.description:
+                ds.attrs["description"] = q.description
+        grp = f.require_group("summary")
+        for name, q in result.summary.items():
+            ds = grp.create_dataset(name, data=np.asarray(q.value))
+            ds.attrs["units"] = q.units
+            if q.description:
+                ds.attrs["description"] = q.description
+        # every dataset's units once more in one root attribute: a reader then needs no
+        # attribute read per dataset (the per-dataset ones stay for HDF5 browsers)
+        units = {name: q.units for name, q in result.datasets.items()}
+        units.update({f"summary/{name}": q.units for name, q in result.summary.items()})
+        f.attrs["units_json"] = json.dumps(units, sort_keys=True)
+
+
+def write_artifact(target: Path, **fields: Any) -> Path:
+    """Write an artefact (the keywords of :func:`write_h5`) atomically to ``target``
+    (temporary file + rename; a refused write raises :class:`~adeptsim.atomic.WriteError`)."""
     target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(target) as tmp:
-        with h5py.File(tmp, "w", track_order=True) as f:
-            f.attrs["adeptsim_version"] = __version__
-            f.attrs["stage"] = stage
-            f.attrs["schema_version"] = SCHEMA_VERSION
-            f.attrs["case_yaml"] = case_yaml
-            f.attrs["case_hash"] = case_hash
-            f.attrs["identity"] = identity
-            f.attrs["upstream_hashes"] = json.dumps(upstream, sort_keys=True)
-            f.attrs["options"] = json.dumps(jsonable(options or {}), sort_keys=True, allow_nan=False)
-            f.attrs["json"] = json.dumps(jsonable(result.json), allow_nan=False)
-            for k, v in result.attrs.items():
-                f.attrs[k] = v if not isinstance(v, (dict, list)) else json.dumps(v)
-            for name, q in result.datasets.items():
-                ds = f.create_dataset(name, data=np.asarray(q.value))
-                ds.attrs["units"] = q.units
-                if q.description:
-                    ds.attrs["description"] = q.description
-            grp = f.require_group("summary")
-            for name, q in result.summary.items():
-                ds = grp.create_dataset(name, data=np.asarray(q.value))
-                ds.attrs["units"] = q.units
-                if q.description:
-                    ds.attrs["description"] = q.description
-            # every dataset's units once more in one root attribute: a reader then needs no
-            # attribute read per dataset (the per-dataset ones stay for HDF5 browsers)
-            units = {name: q.units for name, q in result.datasets.items()}
-            units.update({f"summary/{name}": q.units for name, q in result.summary.items()})
-            f.attrs["units_json"] = json.dumps(units, sort_keys=True)
+        write_h5(tmp, **fields)
     return target
 
 
@@ -163,13 +173,14 @@ def read_artifact(path: Path, stage: str | None = None) -> Artifact:
         raise ArtifactError(f"{path}: cannot read artefact ({exc})") from None
     known = {"adeptsim_version", "stage", "schema_version", "case_yaml", "case_hash",
              "identity", "upstream_hashes", "json", "options", "units_json"}
+    shown = shown_case(path, str(attrs["identity"]))
     return Artifact(
         path=path,
         stage=str(attrs["stage"]),
         schema_version=int(attrs["schema_version"]),
         identity=str(attrs["identity"]),
-        case_hash=str(attrs.get("case_hash", "")),
-        case_yaml=str(attrs["case_yaml"]),
+        case_hash=shown[1] if shown else str(attrs.get("case_hash", "")),
+        case_yaml=shown[0] if shown else str(attrs["case_yaml"]),
         upstream=json.loads(attrs.get("upstream_hashes", "{}")),
         datasets=datasets,
         units=units,
@@ -266,9 +277,103 @@ def peek_result(path: Path, stage: str) -> tuple[str, dict] | None:
 
 
 def peek_case_yaml(path: Path) -> str:
-    """The ``case_yaml`` attribute of an artefact, read without loading its datasets."""
+    """The case of an artefact (its ``case_yaml``, or that of the case folder that shows it:
+    :func:`shown_case`), read without loading its datasets."""
     with h5py.File(path, "r") as f:
-        return str(f.attrs["case_yaml"])
+        yaml_text, ident = str(f.attrs["case_yaml"]), str(f.attrs.get("identity", ""))
+    shown = shown_case(path, ident)
+    return shown[0] if shown else yaml_text
+
+
+# ---- the case of a case folder ------------------------------------------------------------------
+
+#: The file of a case folder that records its case: the resolved case as YAML (a case file:
+#: ``adeptsim simulate outputs/set1/case.yaml`` runs it again) after a header of comments that
+#: name its ``case_hash`` and the views it shows (file name -> identity).
+CASE_RECORD = "case.yaml"
+_HEADER = "# adeptsim case folder: the resolved case of the views listed below (hard links to the store)\n"
+
+
+@dataclass
+class CaseRecord:
+    case_hash: str
+    case_yaml: str
+    views: dict[str, str]
+
+
+def write_case_record(folder: Path, case_yaml: str, case_hash: str, views: dict[str, str]) -> Path:
+    """Record (atomically) the case a folder shows and its views (file name -> identity)."""
+    text = (_HEADER + f"# case_hash: {case_hash}\n# views: {json.dumps(dict(sorted(views.items())))}\n"
+            + case_yaml)
+    return write_text(Path(folder) / CASE_RECORD, text)
+
+
+def read_case_record(folder: Path) -> CaseRecord | None:
+    """The :data:`CASE_RECORD` of ``folder``, or None (none, or not one adeptsim wrote)."""
+    try:
+        text = (Path(folder) / CASE_RECORD).read_text()
+    except (OSError, UnicodeDecodeError):
+        return None
+    head, _, rest = text.partition("\n")
+    h_hash, _, rest = rest.partition("\n")
+    h_views, _, body = rest.partition("\n")
+    if head + "\n" != _HEADER or not h_hash.startswith("# case_hash: ") or not h_views.startswith("# views: "):
+        return None
+    try:
+        views = json.loads(h_views[len("# views: "):])
+    except ValueError:
+        return None
+    return CaseRecord(case_hash=h_hash[len("# case_hash: "):], case_yaml=body, views=views)
+
+
+def shown_case(path: Path, identity: str) -> tuple[str, str] | None:
+    """``(case_yaml, case_hash)`` of the case folder that shows the artefact at ``path`` (a view
+    its record lists with this identity), or None (a stored file, a file given with ``-o``):
+    a view is a hard link to the store, whose file may have been made for another case with
+    the same inputs to this stage."""
+    path = Path(path)
+    if STORE_FOLDER in path.parts:
+        return None
+    rec = read_case_record(path.parent)
+    if rec is None or rec.views.get(path.name) != identity:
+        return None
+    return rec.case_yaml, rec.case_hash
+
+
+# ---- damaged artefacts ---------------------------------------------------------------------------
+
+HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+
+
+def damage(path: Path) -> str | None:
+    """Why the file at ``path`` is a damaged artefact, or None (missing, readable, or not HDF5).
+
+    Damaged: empty, or it begins with the HDF5 signature and HDF5 cannot open it or read its
+    root attributes (a truncated or half-overwritten file).  A caller decides whether the
+    file's place (the store, a view's name in a case folder) makes it an adeptsim artefact."""
+    path = Path(path)
+    try:
+        if not path.is_file():
+            return None
+        size = path.stat().st_size
+        if size == 0:
+            return "empty file"
+        with open(path, "rb") as fh:
+            if fh.read(len(HDF5_SIGNATURE)) != HDF5_SIGNATURE:
+                return None
+    except OSError:
+        return None
+    try:
+        with h5py.File(path, "r") as f:
+            dict(f.attrs)
+    except Exception as exc:  # noqa: BLE001 (any failure to read it is damage)
+        text = " ".join(str(exc).split())
+        m = re.search(r"truncated file: eof = (\d+).*stored_eof = (\d+)", text)
+        if m:
+            return f"truncated: {m.group(1)} of {m.group(2)} bytes"
+        inner = re.search(r"\(([^()]*)\)", text)
+        return f"unreadable HDF5: {(inner.group(1) if inner else text)[:80]}"
+    return None
 
 
 def case_data(case_yaml: str) -> dict:

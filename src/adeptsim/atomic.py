@@ -6,17 +6,73 @@ or failed write (Ctrl-C, a full disk) leaves the previous file, or none, never h
 The temporary name (:func:`temporary_name`) carries the process id and a random part, so
 concurrent runs never share one, and the temporaries of a process that died can be found
 (:func:`temporaries_of`).
+
+A write the file system refuses (a full disk, a file-size limit, a read-only folder) raises
+:class:`WriteError` (an :class:`~adeptsim.errors.ArtifactError`: one line, ``cannot write
+<target>: <reason>``) whatever raised it: an ``OSError``, or h5py's ``RuntimeError`` when it
+closes a file whose write failed.  :func:`atomic_path` does that for its block; a writer that
+renames by other means wraps its block in :func:`write_errors`.
+
+:func:`locked` serialises the adeptsim runs that write one target: an ``fcntl.flock`` on a
+hidden lock file beside it (``.<name>.lock``), removed when released.
 """
 
 from __future__ import annotations
 
+import fcntl
 import os
+import re
 import uuid
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
+from typing import Callable, Iterator
 
-__all__ = ["atomic_path", "write_text", "temporary_name", "temporaries_of"]
+from .errors import ArtifactError
+
+__all__ = ["atomic_path", "write_text", "temporary_name", "temporaries_of", "WriteError", "write_errors",
+           "locked", "lock_name"]
+
+
+class WriteError(ArtifactError):
+    """The file system refused to write ``path`` (``reason``: its words, e.g. "No space left
+    on device", "File too large")."""
+
+    def __init__(self, path: Path | str, reason: str):
+        self.path, self.reason = Path(path), reason
+        super().__init__(f"cannot write {path}: {reason}")
+
+
+def _reason(exc: BaseException) -> str:
+    """The file system's reason in an ``OSError`` or in HDF5's block of fields (``..., errno =
+    28, error message = 'No space left on device', ...``)."""
+    text = " ".join(str(getattr(exc, "strerror", None) or exc).split())
+    m = re.search(r"error message = '([^']*)'", text)
+    if m:
+        return m.group(1)
+    if isinstance(exc, OSError) and exc.errno and exc.strerror:
+        return exc.strerror
+    return text or exc.__class__.__name__
+
+
+def _failed_write(exc: BaseException) -> bool:
+    """An OSError, or h5py's RuntimeError after a failed write (raised when the file closes)."""
+    if isinstance(exc, OSError):
+        return True
+    return isinstance(exc, RuntimeError) and ("errno =" in str(exc) or isinstance(exc.__context__, OSError))
+
+
+@contextmanager
+def write_errors(target: str | Path) -> Iterator[None]:
+    """Turn a failed write inside the block into :class:`WriteError` naming ``target``."""
+    try:
+        yield
+    except WriteError:
+        raise
+    except Exception as exc:  # noqa: BLE001 (only the file system's refusals are converted)
+        if not _failed_write(exc):
+            raise
+        cause = exc if isinstance(exc, OSError) or not isinstance(exc.__context__, OSError) else exc.__context__
+        raise WriteError(target, _reason(cause)) from None
 
 
 def temporary_name(target: Path, suffix: str = "") -> Path:
@@ -30,20 +86,28 @@ def temporaries_of(root: Path, pid: int):
     return Path(root).rglob(f".*.tmp-{pid}-*")
 
 
+def _unlink_quietly(path: Path) -> None:
+    try:
+        path.unlink()
+    except FileNotFoundError:
+        pass
+
+
 @contextmanager
 def atomic_path(target: str | Path, suffix: str = "") -> Iterator[Path]:
     """A temporary path beside ``target`` to write to; renamed onto ``target`` when the block
     ends without an exception, removed in every case.  ``suffix`` keeps a file type that a
-    writer infers from the name (``.png`` for matplotlib)."""
+    writer infers from the name (``.png`` for matplotlib).  A write the file system refuses
+    raises :class:`WriteError` naming ``target``."""
     target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
     tmp = temporary_name(target, suffix)
     try:
-        yield tmp
-        os.replace(tmp, target)
+        with write_errors(target):
+            target.parent.mkdir(parents=True, exist_ok=True)
+            yield tmp
+            os.replace(tmp, target)
     finally:
-        if tmp.exists():
-            tmp.unlink()
+        _unlink_quietly(tmp)
 
 
 def write_text(target: str | Path, text: str) -> Path:
@@ -52,3 +116,49 @@ def write_text(target: str | Path, text: str) -> Path:
     with atomic_path(target) as tmp:
         tmp.write_text(text)
     return target
+
+
+# ---- one writer at a time --------------------------------------------------------------------
+
+
+def lock_name(target: str | Path) -> Path:
+    """The hidden lock file of ``target``: ``.<name>.lock`` beside it."""
+    target = Path(target)
+    return target.with_name(f".{target.name}.lock")
+
+
+@contextmanager
+def locked(target: str | Path, on_wait: Callable[[], None] | None = None) -> Iterator[None]:
+    """Hold the lock of ``target`` (:func:`lock_name`) for the block: another adeptsim run that
+    asks for it waits (``on_wait`` is called once, when the lock is busy).  The lock file is
+    removed on release; a waiter that then holds a removed file's lock takes the new one."""
+    lock = lock_name(target)
+    with write_errors(lock):
+        lock.parent.mkdir(parents=True, exist_ok=True)
+    waited = False
+    while True:
+        with write_errors(lock):
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                if on_wait is not None and not waited:
+                    on_wait()
+                waited = True
+                fcntl.flock(fd, fcntl.LOCK_EX)
+            try:
+                same = os.fstat(fd).st_ino == os.stat(lock).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+        except BaseException:
+            os.close(fd)
+            raise
+        os.close(fd)  # the holder before us removed that file: lock the current one
+    try:
+        yield
+    finally:
+        _unlink_quietly(lock)  # before the unlock: a waiter then sees a removed file and retries
+        os.close(fd)

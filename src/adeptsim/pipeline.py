@@ -16,13 +16,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .artifacts import SCHEMA_VERSION
+from .artifacts import SCHEMA_VERSION, STORE_FOLDER
 from .canonical import digest, jsonable
 from .spec import Case
 from .stages.registry import RUN_OPTIONS, STAGES, Stage  # noqa: F401  (the registry this module reads)
 
 #: Folder of the content-addressed store under the output root.
-STORE = ".store"
+STORE = STORE_FOLDER
 
 
 # ---- identity ------------------------------------------------------------------------------------

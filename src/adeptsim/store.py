@@ -4,12 +4,23 @@ show it in a case folder (layout in ``docs/artifacts.md``).
 ``<root>/.store/<stage>/<identity>.h5`` holds one artefact per identity
 (:func:`adeptsim.pipeline.identity`); the case folder ``<root>/<case>/`` shows each stage a
 run used under a readable name (:func:`adeptsim.pipeline.view_name`): a hard link to the stored
-file when it was made for this very case, else a copy stamped with this case's YAML (or, with
-``link_views``, a hard link in every case: what a sweep's case folders hold, whose table
-records each case; no bytes are copied).  A view is only ever replaced by another view of the
-same stage after the artefact it showed is in the store, so no run loses an artefact of other
-inputs; ``-o FILE`` writes the requested artefact to FILE only and refuses a FILE that holds
-an artefact of other inputs.
+file (no bytes copied, whichever case the stored file was made for), and ``case.yaml``, the
+folder's case and the identity of each view (:func:`adeptsim.artifacts.write_case_record`),
+through which :func:`adeptsim.artifacts.read_artifact` gives a view this folder's case.
+
+A case folder changes only when a whole run has succeeded, and at once: the views a run
+needs are collected while it runs (``Context.views``) and installed at its end
+(:func:`_install`), under the folder's lock (:func:`adeptsim.atomic.locked`), so concurrent
+runs of cases with one name install one after the other and a failed run leaves the folder as
+it was (what it computed stays in the store).  A folder that showed another case (the case
+file was edited) then shows only this one: the other case's views that this run does not
+replace are removed, each kept in the store first.  A view is only ever replaced after the
+artefact it showed is in the store, so no run loses an artefact of other inputs.  A file that
+is not an adeptsim artefact is never replaced; a damaged artefact (empty, or HDF5 that cannot be
+read: :func:`adeptsim.artifacts.damage`) in the store, or under a view's name in a case
+folder, is recomputed (or linked again to the store) with a note.  ``-o FILE`` writes the
+requested artefact to FILE only, under FILE's lock from the check that FILE holds no
+artefact of other inputs to the rename.
 
 A run opens many small files only to read their root attributes (is the stored file there,
 what does a view show); :class:`Context` keeps what it has read for the length of one run and
@@ -25,9 +36,9 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable
 
-from .atomic import atomic_path, temporary_name
-from .artifacts import (Artifact, memory_artifact, peek_attrs, peek_case_yaml, read_artifact, restamp_case,
-                        write_artifact)
+from .atomic import atomic_path, locked, temporary_name, write_errors
+from .artifacts import (Artifact, damage, memory_artifact, peek_attrs, peek_case_yaml, read_artifact,
+                        read_case_record, restamp_case, write_artifact, write_case_record, write_h5)
 from .errors import ArtifactError, InputError
 from .pipeline import (RUN_OPTIONS, STAGES, STORE, case_folder, cached_stages, identity, in_store, option_key,
                        sections_of, store_path, upstream_of, view_name)
@@ -46,9 +57,14 @@ class Context:
     explicit: dict[str, Path] = field(default_factory=dict)
     log: Callable[[str], None] | None = None
     cache: Any = None  # mapping identity -> Artifact (e.g. an LRU); None: no memory cache
-    #: views of an artefact made for another case are hard links too (not stamped copies)
+    #: kept for callers of earlier versions: every view is a hard link to the store now
     link_views: bool = False
+    #: the views this run shows in ``folder`` (view -> stored file), installed at its end
+    views: dict[Path, Path] = field(default_factory=dict)
+    #: the stored files this run wrote (a damaged view shown again is "recomputed")
+    computed: set[Path] = field(default_factory=set)
     _peeked: dict = field(default_factory=dict, repr=False)
+    _damaged: set[Path] = field(default_factory=set, repr=False)
 
     def say(self, msg: str) -> None:
         if self.log:
@@ -65,12 +81,22 @@ class Context:
         """``path`` was written: read its attributes again when next asked."""
         self._peeked.pop(str(path), None)
 
+    def damaged(self, path: Path, reason: str | None = None) -> bool:
+        """Whether the stored file ``path`` is damaged (say so once, it is recomputed)."""
+        reason = reason or damage(path)
+        if reason and path not in self._damaged:
+            self._damaged.add(path)
+            self.say(f"{path} was damaged ({reason}); recomputed")
+        return path in self._damaged
+
     def stored(self, stage: str, ident: str) -> Path | None:
         """The stored file of ``ident``, or None."""
         if not self.write:
             return None
         sp = store_path(self.root, stage, ident)
         a = self.peek(sp)
+        if a is None and sp.exists():  # everything in the store is adeptsim's: unreadable is damaged
+            self.damaged(sp, damage(sp) or "not a readable adeptsim artefact")
         return sp if a is not None and a["stage"] == stage and a["identity"] == ident else None
 
 
@@ -93,12 +119,13 @@ def _read_stored(stage: str, ident: str, ctx: Context) -> Artifact | None:
         return None
     try:
         return read_artifact(sp, stage)
-    except ArtifactError:
+    except ArtifactError as exc:  # its attributes read, its datasets do not
+        ctx.damaged(sp, str(exc).removeprefix(f"{sp}: "))
         return None
 
 
 def _upstream(stage: str, case: Case, options: dict, ctx: Context) -> dict[str, Artifact]:
-    """The upstream artefacts of ``stage`` (computed when missing), shown in the case folder."""
+    """The upstream artefacts of ``stage`` (computed when missing), to be shown in the case folder."""
     ups = {}
     for u in upstream_of(stage, options):
         u_ident = identity(u, case)
@@ -109,7 +136,7 @@ def _upstream(stage: str, case: Case, options: dict, ctx: Context) -> dict[str, 
             ctx.say(f"running upstream stage '{u}' -> {view if view is not None else f'identity {u_ident}'}")
         ups[u] = obtain(u, case, ctx)
         if view is not None and u not in ctx.explicit and ups[u].path is not None:
-            link_view(ups[u].path, view, case, ctx)
+            ctx.views[view] = ups[u].path
     return ups
 
 
@@ -134,9 +161,15 @@ def _compute(stage: str, case: Case, options: dict, ctx: Context, dest: Path | N
     art = memory_artifact(result=result, **prov)
     if dest is None:
         return art
-    art = _write(stage, art, dest, keep_existing)
+    art = _write(stage, art, dest, keep_existing and dest not in ctx._damaged)
     ctx.forget(dest)
+    ctx.computed.add(dest)
     return art
+
+
+def _fields(stage: str, art: Artifact) -> dict:
+    return dict(stage=stage, case_yaml=art.case_yaml, case_hash=art.case_hash, identity=art.identity,
+                upstream=art.upstream, result=art.result, options=art.options)
 
 
 def _write(stage: str, art: Artifact, dest: Path, keep_existing: bool = True) -> Artifact:
@@ -146,23 +179,22 @@ def _write(stage: str, art: Artifact, dest: Path, keep_existing: bool = True) ->
     A store file is created only if absent (first writer wins): when another process (a
     sweep's other worker) has stored the same identity meanwhile and ``keep_existing``, its
     file stays, so that the views linked to it and those linked now are one file; a file of
-    other inputs under that name (a stale store) is replaced."""
+    other inputs under that name (a stale store, a damaged file) is replaced.  A write the file
+    system refuses raises :class:`~adeptsim.atomic.WriteError` naming ``dest``."""
     if not in_store(dest):
-        path = write_artifact(dest, stage=stage, case_yaml=art.case_yaml, case_hash=art.case_hash,
-                              identity=art.identity, upstream=art.upstream, result=art.result,
-                              options=art.options)
-        return replace(art, path=path)
+        return replace(art, path=write_artifact(dest, **_fields(stage, art)))
     new = temporary_name(dest)  # removed with the worker's temporaries (atomic.temporaries_of)
     try:
-        write_artifact(new, stage=stage, case_yaml=art.case_yaml, case_hash=art.case_hash,
-                       identity=art.identity, upstream=art.upstream, result=art.result, options=art.options)
-        new.chmod(0o444)  # a stored artefact (and its hard-linked views) is not written in place
-        try:
-            os.link(new, dest)
-        except FileExistsError:
-            found = peek_attrs(dest)
-            if not keep_existing or found is None or found["stage"] != stage or found["identity"] != art.identity:
-                os.replace(new, dest)
+        with write_errors(dest):
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            write_h5(new, **_fields(stage, art))
+            new.chmod(0o444)  # a stored artefact (and its hard-linked views) is not written in place
+            try:
+                os.link(new, dest)
+            except FileExistsError:
+                found = peek_attrs(dest)
+                if not keep_existing or found is None or found["stage"] != stage or found["identity"] != art.identity:
+                    os.replace(new, dest)
     finally:
         if new.exists():
             new.unlink()
@@ -187,8 +219,9 @@ def obtain(stage: str, case: Case, ctx: Context, options: dict | None = None, *,
         elif art.result is not None:  # computed in memory before: write it (and its upstream) here
             _upstream(stage, case, options, ctx)
             sp = store_path(ctx.root, stage, ident)
-            art = _write(stage, art, sp)
+            art = _write(stage, art, sp, sp not in ctx._damaged)
             ctx.forget(sp)
+            ctx.computed.add(sp)
         else:
             art = None
     elif art is None and reuse:
@@ -204,22 +237,29 @@ def obtain(stage: str, case: Case, ctx: Context, options: dict | None = None, *,
 # ---- case folders and -o ---------------------------------------------------------------------------
 
 
-def guard_target(target: Path, ident: str | None = None) -> None:
+def guard_target(target: Path, ident: str | None = None, *, view: bool = False) -> str | None:
     """Refuse a target that would lose something: a folder, a file that is not an adeptsim
-    artefact, a file in the store, or (``ident`` given) an artefact of other inputs."""
+    artefact, a file in the store, or (``ident`` given) an artefact of other inputs.  ``view``:
+    ``target`` is a view's name in a case folder, where a damaged artefact (empty, or HDF5 that
+    cannot be read) is replaced: returns why it is damaged (None: not damaged)."""
     target = Path(target)
     if in_store(target):
         raise ArtifactError(f"{target}: is inside the artefact store ({STORE}/); choose another output")
     if not target.exists() and not target.is_symlink():
-        return
+        return None
     if target.is_dir():
         raise ArtifactError(f"{target}: output is a directory; give a file name with -o")
     found = peek_attrs(target)
     if found is None:
-        raise ArtifactError(f"{target}: exists and is not an adeptsim artefact; refusing to overwrite it")
+        reason = damage(target) if view else None
+        if reason is not None:
+            return reason
+        hint = "move it away or pass -o FILE" if view else "move it away or choose another -o FILE"
+        raise ArtifactError(f"{target}: exists and is not an adeptsim artefact; refusing to overwrite it: {hint}")
     if ident is not None and found["identity"] != ident and not found.get("outdated"):
         raise ArtifactError(f"{target}: holds a '{found['stage']}' artefact of other inputs (identity "
                             f"{found['identity']}); refusing to replace it: choose another -o or remove the file")
+    return None
 
 
 def _link_or_copy(src: Path, dst: Path) -> None:
@@ -232,11 +272,11 @@ def _link_or_copy(src: Path, dst: Path) -> None:
 
 def _adopt(path: Path, ctx: Context) -> None:
     """Keep the artefact at ``path`` in the store before its name is reused (nothing is lost)."""
-    a = ctx.peek(path)
+    a = peek_attrs(path)
     if a is not None and not a.get("outdated"):  # an older schema's artefact is not kept
         sp = store_path(ctx.root, a["stage"], a["identity"])
-        if not sp.exists():
-            sp.parent.mkdir(parents=True, exist_ok=True)
+        found = peek_attrs(sp)
+        if found is None or found["identity"] != a["identity"]:
             ctx.forget(sp)
             _link_or_copy(path, sp)
 
@@ -248,32 +288,61 @@ def _same_file(a: Path, b: Path) -> bool:
         return False
 
 
-def link_view(src: Path, target: Path, case: Case, ctx: Context) -> None:
-    """Make ``target`` show the artefact at ``src`` for ``case``: a hard link when ``src`` was
-    made for this very case (or ``ctx.link_views``), else a copy stamped with this case's YAML
-    (same identity)."""
-    src, target = Path(src), Path(target)
-    a = ctx.peek(src)
-    if a is None:
-        raise ArtifactError(f"{src}: cannot read artefact")
-    link = ctx.link_views or a["case_hash"] == case.full_hash()
-    t = ctx.peek(target)
-    if t is not None and t["identity"] == a["identity"] and (
-            t["case_hash"] == case.full_hash() or (link and _same_file(src, target))):
+def _view_named(name: str) -> bool:
+    """Whether ``name`` is a view's name (``<stage>.h5``, ``<stage>-<variant>.h5``)."""
+    return name.endswith(".h5") and any(name == f"{st}.h5" or name.startswith(f"{st}-") for st in STAGES)
+
+
+def _install(case: Case, ctx: Context) -> None:
+    """Show ``ctx.views`` in the case folder, at once and under its lock: check every view's
+    name (a user's file is never replaced: the folder is left as it was), remove the views of
+    another case the folder showed (kept in the store), link the views, record the case."""
+    folder = ctx.folder
+    if not ctx.write or folder is None or not ctx.views:
         return
-    if target.exists():
-        guard_target(target)  # a user's file or a folder is never replaced
-        _adopt(target, ctx)
-        if t is not None and t.get("outdated"):
-            ctx.say(f"{target} held an artefact of an older adeptsim; replaced by {a['identity']}")
-        elif t is not None and t["identity"] != a["identity"]:
-            ctx.say(f"{target} held other inputs (kept in {ctx.root / STORE}); it now shows {a['identity']}")
-    target.parent.mkdir(parents=True, exist_ok=True)
-    ctx.forget(target)
-    if link:
-        _link_or_copy(src, target)
-    else:
-        restamp_case(src, target, case.to_yaml(), case.full_hash())
+    chash = case.full_hash()
+    with locked(folder, on_wait=lambda: ctx.say(f"waiting for another adeptsim run to finish with {folder}/")):
+        rec = read_case_record(folder)
+        same = rec is not None and rec.case_hash == chash
+        shown = {n: i for n, i in rec.views.items() if (folder / n).exists()} if same else {}
+        plan = []
+        for target, src in ctx.views.items():
+            a = ctx.peek(src)
+            if a is None:
+                raise ArtifactError(f"{src}: cannot read artefact")
+            t = peek_attrs(target)
+            if not (t is not None and t["identity"] == a["identity"] and _same_file(src, target)):
+                plan.append((src, target, t, guard_target(target, view=True), a["identity"]))
+            shown[target.name] = a["identity"]
+        stale = []
+        if not same and folder.is_dir():
+            for p in sorted(folder.iterdir()):
+                t = peek_attrs(p) if p not in ctx.views and _view_named(p.name) else None
+                if t is None:
+                    continue  # this run's view, or not a view (a user's file, a damaged one: left alone)
+                if rec is None and t["case_hash"] == chash:  # a folder of an earlier adeptsim: this case's own
+                    shown[p.name] = t["identity"]
+                else:
+                    stale.append(p)
+        for p in stale:
+            _adopt(p, ctx)
+            p.unlink()
+        if stale:
+            ctx.say(f"{folder} showed another case: its views {', '.join(p.name for p in stale)} are kept "
+                    f"in {ctx.root / STORE}, no longer in the folder")
+        for src, target, t, reason, ident in plan:
+            if reason is not None:
+                how = "recomputed" if src in ctx.computed else f"linked again to {src}"
+                ctx.say(f"{target} was damaged ({reason}); {how}")
+            elif t is not None:
+                _adopt(target, ctx)
+                if t.get("outdated"):
+                    ctx.say(f"{target} held an artefact of an older adeptsim; replaced by {ident}")
+                elif t["identity"] != ident:
+                    ctx.say(f"{target} held other inputs (kept in {ctx.root / STORE}); it now shows {ident}")
+            ctx.forget(target)
+            _link_or_copy(src, target)
+        write_case_record(folder, case.to_yaml(), chash, shown)
 
 
 def _show_upstream(stage: str, case: Case, options: dict, ctx: Context) -> None:
@@ -283,7 +352,7 @@ def _show_upstream(stage: str, case: Case, options: dict, ctx: Context) -> None:
             continue
         sp = ctx.stored(u, identity(u, case))
         if sp is not None:
-            link_view(sp, ctx.folder / view_name(u, case), case, ctx)
+            ctx.views.setdefault(ctx.folder / view_name(u, case), sp)
             _show_upstream(u, case, {}, ctx)
 
 
@@ -300,11 +369,11 @@ def run_stage(stage: str, case: Case, *, root: Path = Path("outputs"), folder: P
               link_views: bool = False, read_back: bool = True, **run_options: Any) -> Artifact:
     """Run ``stage`` for ``case`` as the CLI does: upstream from the store (computed when
     missing), the stage itself reused when its identity is stored (``reuse``), shown in the case
-    folder (``folder``, default ``<root>/<name>``) or written to ``output`` only.  Returns the
-    artefact read at the path shown; with ``read_back=False`` (a caller that wants the JSON and
-    the path only) the artefact as obtained, with the path shown, and its datasets are not read
-    again.  ``link_views``: the case folder's views are hard links to the store even where the
-    stored file was made for another case (:class:`Context`)."""
+    folder (``folder``, default ``<root>/<name>``) or written to ``output`` only; the case
+    folder changes only if the whole run succeeds (:func:`_install`).  Returns the artefact at
+    the path shown, with this case (``case_yaml``, ``case_hash``); ``read_back=False`` (a
+    caller that wants the JSON and the path only): as obtained, its datasets not read again.
+    ``link_views``: accepted for earlier callers (every view is a hard link now)."""
     options = dict(options or {})
     folder = Path(folder) if folder is not None else Path(root) / case.name
     ctx = Context(root=Path(root), folder=folder, explicit={k: Path(v) for k, v in (explicit or {}).items() if v},
@@ -312,29 +381,49 @@ def run_stage(stage: str, case: Case, *, root: Path = Path("outputs"), folder: P
     ident = identity(stage, case, options)
     for u in sorted(_all_upstream(stage, options) & set(ctx.explicit)):
         check_artifact(ctx.explicit[u], u, case)  # an explicit upstream is always checked
-    target = Path(output) if output is not None else folder / view_name(stage, case, options)
-    guard_target(target, ident if output is not None else None)
+    for u in sorted(_all_upstream(stage, options) - set(ctx.explicit)):  # before anything runs
+        guard_target(folder / view_name(u, case), view=True)
+    try:
+        if output is None:
+            target = folder / view_name(stage, case, options)
+            guard_target(target, view=True)
+            if reuse and ctx.stored(stage, ident) is not None:
+                ctx.say(f"up to date: {target} (identity {ident}, same inputs)")
+            art = obtain(stage, case, ctx, options, reuse=reuse, **run_options)
+            ctx.views[target] = art.path
+            _show_upstream(stage, case, options, ctx)
+            _install(case, ctx)
+            art = read_artifact(art.path, stage) if read_back else art
+            return replace(art, path=target, case_hash=case.full_hash(), case_yaml=case.to_yaml())
+        target = Path(output)
+        with locked(target, on_wait=lambda: ctx.say(f"waiting for another adeptsim run writing {target}")):
+            art = _run_to_file(stage, case, options, ctx, target, ident, reuse, read_back, run_options)
+        _show_upstream(stage, case, options, ctx)
+        _install(case, ctx)
+        return art
+    except Exception:
+        if ctx.views and folder.is_dir():
+            ctx.say(f"{folder} left as it was (a case folder changes only when the whole run succeeds)")
+        raise
+
+
+def _run_to_file(stage: str, case: Case, options: dict, ctx: Context, target: Path, ident: str, reuse: bool,
+                 read_back: bool, run_options: dict) -> Artifact:
+    """``-o FILE`` (under FILE's lock): up to date, copied from the store, or computed into FILE."""
+    guard_target(target, ident)
+    shown_now = peek_attrs(target)
     stored = ctx.stored(stage, ident) if reuse else None
     art = None
-    if output is None:
-        if stored is not None:
-            ctx.say(f"up to date: {target} (identity {ident}, same inputs)")
-        art = obtain(stage, case, ctx, options, reuse=reuse, **run_options)
-        link_view(art.path, target, case, ctx)
+    if reuse and shown_now is not None and not shown_now.get("outdated"):
+        ctx.say(f"up to date: {target} (identity {ident}, same inputs)")
+    elif stored is not None:
+        ctx.say(f"{target}: copied from {stored} (identity {ident}, same inputs)")
+        restamp_case(stored, target, case.to_yaml(), case.full_hash())
     else:
-        shown_now = peek_attrs(target)
-        if reuse and shown_now is not None and not shown_now.get("outdated"):
-            ctx.say(f"up to date: {target} (identity {ident}, same inputs)")
-        elif stored is not None:
-            ctx.say(f"{target}: copied from {stored} (identity {ident}, same inputs)")
-            target.parent.mkdir(parents=True, exist_ok=True)
-            restamp_case(stored, target, case.to_yaml(), case.full_hash())
-        else:
-            _compute(stage, case, options, ctx, target, run_options)
-    _show_upstream(stage, case, options, ctx)
+        art = _compute(stage, case, options, ctx, target, run_options)
     if read_back or art is None:
         return read_artifact(target, stage)
-    shown = ctx.peek(target)
+    shown = peek_attrs(target)
     if shown is None or shown["case_hash"] == art.case_hash:
         return replace(art, path=target)
     if shown["case_hash"] == case.full_hash():
