@@ -36,7 +36,8 @@ def test_a_full_disk_during_a_stage_is_one_line_exit_2_and_leaves_no_file(workdi
     def full(src, dst):
         raise OSError(errno.ENOSPC, "No space left on device", str(src))
 
-    monkeypatch.setattr(atomic.os, "replace", full)  # every atomic write renames through adeptsim.atomic
+    monkeypatch.setattr(atomic.os, "replace", full)  # every atomic write renames (or links, the store) its file
+    monkeypatch.setattr(atomic.os, "link", full)
     res = run(runner, "path", "cases/thesis/set1.yaml")
     failed_cleanly(res, "No space left on device", "outputs/.store/path/")  # the file being written
     assert [p for p in Path("outputs").rglob("*") if p.is_file()] == []  # the temporary file removed

@@ -139,15 +139,21 @@ def test_output_cannot_clobber_an_upstream_artefact(workdir, runner, counts):
     assert res.exit_code == 0 and Path("mine/path.h5").is_file()
 
 
-def test_views_are_restamped_for_another_case_with_the_same_inputs(workdir, runner):
+def test_views_of_another_case_with_the_same_inputs_are_links_read_as_this_case(workdir, runner):
+    """A view is a hard link to the stored file (made for set1); read in the folder of
+    ``other``, whose ``case.yaml`` names the case, it is other's (report/collect classify by it)."""
+    import os
+
+    from adeptsim.artifacts import read_artifact
+
     Path("other.yaml").write_text(Path(SET1).read_text().replace("name: set1", "name: other"))
     assert run(runner, "path", SET1).exit_code == 0
     res = run(runner, "path", "other.yaml", "--json")
     assert res.exit_code == 0 and "up to date" in res.stderr  # same inputs: not recomputed
-    a, b = _attrs("outputs/set1/path.h5"), _attrs("outputs/other/path.h5")
-    assert a["identity"] == b["identity"] and a["case_hash"] != b["case_hash"]
-    with h5py.File("outputs/other/path.h5") as f:
-        assert "name: other" in f.attrs["case_yaml"]  # report/collect classify by the case shown
+    assert os.path.samefile("outputs/set1/path.h5", "outputs/other/path.h5")
+    a, b = read_artifact("outputs/set1/path.h5"), read_artifact("outputs/other/path.h5")
+    assert a.identity == b.identity and a.case_hash != b.case_hash
+    assert "name: other" in b.case_yaml and "name: set1" in a.case_yaml
 
 
 def test_collect_names_the_keys_and_options_that_differ_in_a_stable_order(workdir, runner):

@@ -1,6 +1,6 @@
-"""The artefact store's views: hard links where a case shares a stored artefact (``link_views``,
-what a sweep's case folders hold), stamped copies by default; ``read_back=False`` returns what
-reading the view back returns."""
+"""The artefact store's views: hard links to the store, also where a case shares a stored
+artefact made for another case (the folder's ``case.yaml`` names its case); ``read_back=False``
+returns what reading the view back returns."""
 
 from __future__ import annotations
 
@@ -24,17 +24,18 @@ def _views(root: Path, stage: str) -> list[Path]:
 
 
 @pytest.mark.parametrize("link", [True, False])
-def test_cases_that_share_an_artefact_link_or_stamp_it(workdir, link):
+def test_cases_that_share_an_artefact_link_it(workdir, link):
     """Two payloads: ik reads no payload (Table of docs/artifacts.md), so both cases have one
-    ik artefact.  Linked: both case folders show the stored file itself (one inode, no bytes
-    copied) for ik and its upstream.  Stamped: the second case's views are their own files
-    carrying that case's YAML, with the same identity and datasets."""
+    ik artefact.  Both case folders show the stored file itself (one inode, no bytes copied)
+    for ik and its upstream, with or without ``link_views`` (kept for earlier callers); each
+    folder's ``case.yaml`` gives the view read there its own case (same identity and datasets)."""
     clear_cache()
     root = workdir / "outputs"
     a = evaluate(SET2, overrides=["payload=0.5"], stage="ik", write=True, out_root=root, link_views=link)
     b = evaluate(SET2, overrides=["payload=1.5"], stage="ik", write=True, out_root=root, link_views=link)
     assert a["artifact"] != b["artifact"]
     assert {k: v for k, v in a.items() if k != "artifact"} == {k: v for k, v in b.items() if k != "artifact"}
+    case_a, _ = resolve_case(SET2, ["payload=0.5"])
     case_b, _ = resolve_case(SET2, ["payload=1.5"])
     ident = pipeline.identity("ik", case_b)
     stored = root / ".store" / "ik" / f"{ident}.h5"
@@ -42,17 +43,26 @@ def test_cases_that_share_an_artefact_link_or_stamp_it(workdir, link):
         views = _views(root, stage)
         assert len(views) == 2
         sp = root / ".store" / stage / f"{pipeline.identity(stage, case_b)}.h5"
-        assert os.path.samefile(views[0], sp) or os.path.samefile(views[1], sp)  # the first case's own
-        assert all(os.path.samefile(v, sp) for v in views) == link
+        assert all(os.path.samefile(v, sp) for v in views)
     with h5py.File(b["artifact"]) as f:
         assert f.attrs["identity"] == ident
-        assert (f.attrs["case_hash"] == case_b.full_hash()) != link  # stamped: this case's
+        assert f.attrs["case_hash"] == case_a.full_hash()  # the file: made for the first case
     ra, rb = read_artifact(a["artifact"]), read_artifact(b["artifact"])
+    assert (ra.case_hash, rb.case_hash) == (case_a.full_hash(), case_b.full_hash())  # read: each folder's case
+    assert load_case_text(rb.case_yaml).payload == 1.5
     assert ra.datasets.keys() == rb.datasets.keys()
     assert all(np.array_equal(ra[k], rb[k]) for k in ra.datasets)
     n_files = len(list(root.rglob("*.h5")))
-    assert stored.stat().st_nlink == (3 if link else 2)  # the store, case a and (linked) case b
+    assert stored.stat().st_nlink == 3  # the store, case a and case b
     assert n_files == 9  # 3 stored, 6 views
+
+
+def load_case_text(text: str):
+    import yaml
+
+    from adeptsim.spec import Case
+
+    return Case.model_validate(yaml.safe_load(text))
 
 
 def test_linked_views_survive_removing_the_store(workdir):
