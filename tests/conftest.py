@@ -6,6 +6,7 @@ import fcntl
 import importlib
 import os
 import shutil
+import sys
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -201,3 +202,48 @@ def thesis(tmp_path_factory, thesis_simulations) -> Path:
 
     _once(tmp_path_factory, "thesis-reproduce", make)
     return out
+
+
+# ----------------------------------------------------------------------------- the clone stays clean
+# A test writes into tmp_path (or the session's folder), never into the clone it runs in (a
+# stage's default ``outputs/`` under the working folder, which is the clone under `make test`):
+# the files git sees (untracked and ignored ones included) are listed when the session starts
+# and again when it ends, and a file that appeared fails the session.  Only in the process that
+# runs the session (the xdist controller, or plain pytest), and only in a git clone.
+_CACHES = ("__pycache__/", ".pytest_cache/", ".hypothesis/", ".egg-info/", "build/")
+
+
+def repo_files() -> set[str] | None:
+    """What ``git status`` lists in the clone (untracked and ignored files too, caches of the
+    test run and of Python left out), or None outside a git clone."""
+    import subprocess
+
+    try:
+        res = subprocess.run(["git", "status", "--porcelain", "--ignored", "--untracked-files=all", "--", "."],
+                             cwd=REPO, capture_output=True, text=True, timeout=60)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    if res.returncode != 0:
+        return None
+    return {ln for ln in res.stdout.splitlines() if not any(c in ln for c in _CACHES) and not ln.endswith(".so")}
+
+
+def pytest_sessionstart(session):
+    if not hasattr(session.config, "workerinput"):
+        session.config._adeptsim_repo_files = repo_files()
+
+
+def pytest_sessionfinish(session, exitstatus):
+    before = getattr(session.config, "_adeptsim_repo_files", None)
+    if before is None or hasattr(session.config, "workerinput"):
+        return
+    new = sorted((repo_files() or set()) - before)
+    if new:
+        tr = session.config.pluginmanager.get_plugin("terminalreporter")
+        msg = (f"the test session wrote into the clone {REPO} (write into tmp_path instead):\n  "
+               + "\n  ".join(new[:20]))
+        if tr is not None:
+            tr.write_line(msg, red=True)
+        else:
+            sys.stderr.write(msg + "\n")
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED

@@ -89,6 +89,13 @@ def test_amm_with_distal_bending_matches_fe_at_the_table_2_3_points():
         assert f_thesis_model[i, 2] > 3 * f_fe[2]
 
 
+@pytest.fixture(autouse=True)
+def _scratch_cwd(tmp_path, monkeypatch):
+    """The commands below write their upstream artefacts to ``outputs/`` of the working folder
+    (also with ``-o``): a scratch folder, not the clone that ``make test`` runs in."""
+    monkeypatch.chdir(tmp_path)
+
+
 def _run(args):
     from typer.testing import CliRunner
 
