@@ -8,8 +8,6 @@ import sys
 import types
 from pathlib import Path
 
-import pytest
-
 from adeptsim.errors import os_error_message, quiet_failed_close_noise
 from cli_helpers import failed_cleanly, run
 

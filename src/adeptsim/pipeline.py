@@ -7,7 +7,7 @@ the hash of everything it reads: its case sections, its result-changing options 
 identities of its upstream artefacts.
 Equal identities are one artefact: it is computed once, kept in the content-addressed store
 ``<root>/.store/<stage>/<identity>.h5`` and shown in the case folder ``<root>/<case>/`` under a
-readable name (a hard link, or a copy whose ``case_yaml`` names the case that asked for it).
+readable name (a hard link to the stored file; the folder's ``case.yaml`` names its case).
 A stage is reused wherever its identity is unchanged: a ``--set`` of a key a stage does not
 read reuses that stage's artefact.  Adding a stage is one module and one ``register``.
 """
@@ -50,7 +50,7 @@ def option_key(stage: str, case: Case, options: dict | None = None) -> dict:
 def identity(stage: str, case: Case, options: dict | None = None) -> str:
     """Hash (16 hex) of the inputs ``stage`` reads: its case sections, its options that change
     the result and its upstream artefacts' identities (upstream stages run with their defaults)."""
-    st = STAGES[stage]
+    STAGES[stage]  # an unknown stage: KeyError, as before
     return digest({
         "stage": stage,
         "schema_version": SCHEMA_VERSION,

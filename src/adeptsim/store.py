@@ -63,6 +63,7 @@ class Context:
     views: dict[Path, Path] = field(default_factory=dict)
     #: the stored files this run wrote (a damaged view shown again is "recomputed")
     computed: set[Path] = field(default_factory=set)
+    installing: bool = False
     _peeked: dict = field(default_factory=dict, repr=False)
     _damaged: set[Path] = field(default_factory=set, repr=False)
 
@@ -302,6 +303,7 @@ def _install(case: Case, ctx: Context) -> None:
         return
     chash = case.full_hash()
     with locked(folder, on_wait=lambda: ctx.say(f"waiting for another adeptsim run to finish with {folder}/")):
+        ctx.installing = True
         rec = read_case_record(folder)
         same = rec is not None and rec.case_hash == chash
         shown = {n: i for n, i in rec.views.items() if (folder / n).exists()} if same else {}
@@ -402,7 +404,7 @@ def run_stage(stage: str, case: Case, *, root: Path = Path("outputs"), folder: P
         _install(case, ctx)
         return art
     except Exception:
-        if ctx.views and folder.is_dir():
+        if ctx.views and folder.is_dir() and not ctx.installing:
             ctx.say(f"{folder} left as it was (a case folder changes only when the whole run succeeds)")
         raise
 
