@@ -144,6 +144,18 @@ def test_a_users_file_under_a_views_name_is_never_replaced(fast, runner, content
     assert mine.read_bytes() == data
 
 
+def test_an_output_file_that_is_not_an_artefact_is_refused_with_what_to_do(workdir, runner):
+    """``-o`` naming a user's CSV, or a truncated artefact: never overwritten (FILE is the
+    user's choice), one line saying why and what to do."""
+    Path("mine.h5").write_text("t,q\n0,1\n")
+    failed_cleanly(run(runner, "path", SET1, "-o", "mine.h5"), "mine.h5: exists and is not an adeptsim artefact",
+                   "move it away or choose another -o FILE")
+    assert run(runner, "path", SET1, "-o", "p.h5").exit_code == 0
+    os.truncate("p.h5", 100)
+    failed_cleanly(run(runner, "path", SET1, "-o", "p.h5"), "p.h5: exists and cannot be read (truncated: 100 of")
+    assert Path("mine.h5").read_text() == "t,q\n0,1\n" and Path("p.h5").stat().st_size == 100
+
+
 # ---- a write the file system refuses --------------------------------------------------------------
 
 

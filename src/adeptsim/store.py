@@ -252,11 +252,12 @@ def guard_target(target: Path, ident: str | None = None, *, view: bool = False) 
         raise ArtifactError(f"{target}: output is a directory; give a file name with -o")
     found = peek_attrs(target)
     if found is None:
-        reason = damage(target) if view else None
-        if reason is not None:
+        reason = damage(target)
+        if reason is not None and view:
             return reason
         hint = "move it away or pass -o FILE" if view else "move it away or choose another -o FILE"
-        raise ArtifactError(f"{target}: exists and is not an adeptsim artefact; refusing to overwrite it: {hint}")
+        what = f"cannot be read ({reason})" if reason else "is not an adeptsim artefact"
+        raise ArtifactError(f"{target}: exists and {what}; refusing to overwrite it: {hint}")
     if ident is not None and found["identity"] != ident and not found.get("outdated"):
         raise ArtifactError(f"{target}: holds a '{found['stage']}' artefact of other inputs (identity "
                             f"{found['identity']}); refusing to replace it: choose another -o or remove the file")
