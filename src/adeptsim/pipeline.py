@@ -92,6 +92,11 @@ def view_name(stage: str, case: Case, options: dict | None = None) -> str:
     return f"{stage}-{suffix}.h5"
 
 
+def is_view_name(name: str) -> bool:
+    """Whether ``name`` is the name of a view in a case folder (:func:`view_name`)."""
+    return name.endswith(".h5") and any(name == f"{st}.h5" or name.startswith(f"{st}-") for st in STAGES)
+
+
 def default_artifact(out_dir: Path, stage: str, case: Case | None = None, options: dict | None = None) -> Path:
     return Path(out_dir) / (view_name(stage, case, options) if case is not None else f"{stage}.h5")
 

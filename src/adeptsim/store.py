@@ -40,8 +40,8 @@ from .atomic import atomic_path, locked, temporary_name, write_errors
 from .artifacts import (Artifact, damage, memory_artifact, peek_attrs, peek_case_yaml, read_artifact,
                         read_case_record, restamp_case, write_artifact, write_case_record, write_h5)
 from .errors import ArtifactError, InputError
-from .pipeline import (RUN_OPTIONS, STAGES, STORE, case_folder, cached_stages, identity, in_store, option_key,
-                       sections_of, store_path, upstream_of, view_name)
+from .pipeline import (RUN_OPTIONS, STAGES, STORE, case_folder, cached_stages, identity, in_store, is_view_name,
+                       option_key, sections_of, store_path, upstream_of, view_name)
 from .spec import Case, load_case
 from .stages.keys import case_error
 
@@ -64,6 +64,8 @@ class Context:
     #: the stored files this run wrote (a damaged view shown again is "recomputed")
     computed: set[Path] = field(default_factory=set)
     installing: bool = False
+    #: the ``-o`` file of this run (never taken for another case's view)
+    output: Path | None = None
     _peeked: dict = field(default_factory=dict, repr=False)
     _damaged: set[Path] = field(default_factory=set, repr=False)
 
@@ -290,11 +292,6 @@ def _same_file(a: Path, b: Path) -> bool:
         return False
 
 
-def _view_named(name: str) -> bool:
-    """Whether ``name`` is a view's name (``<stage>.h5``, ``<stage>-<variant>.h5``)."""
-    return name.endswith(".h5") and any(name == f"{st}.h5" or name.startswith(f"{st}-") for st in STAGES)
-
-
 def _install(case: Case, ctx: Context) -> None:
     """Show ``ctx.views`` in the case folder, at once and under its lock: check every view's
     name (a user's file is never replaced: the folder is left as it was), remove the views of
@@ -320,9 +317,10 @@ def _install(case: Case, ctx: Context) -> None:
         stale = []
         if not same and folder.is_dir():
             for p in sorted(folder.iterdir()):
-                t = peek_attrs(p) if p not in ctx.views and _view_named(p.name) else None
+                mine = p in ctx.views or p == ctx.output
+                t = peek_attrs(p) if not mine and is_view_name(p.name) else None
                 if t is None:
-                    continue  # this run's view, or not a view (a user's file, a damaged one: left alone)
+                    continue  # this run's view or -o file, or not a view (a user's file, a damaged one: left alone)
                 if rec is None and t["case_hash"] == chash:  # a folder of an earlier adeptsim: this case's own
                     shown[p.name] = t["identity"]
                 else:
@@ -398,7 +396,7 @@ def run_stage(stage: str, case: Case, *, root: Path = Path("outputs"), folder: P
             _install(case, ctx)
             art = read_artifact(art.path, stage) if read_back else art
             return replace(art, path=target, case_hash=case.full_hash(), case_yaml=case.to_yaml())
-        target = Path(output)
+        target = ctx.output = Path(output)
         with locked(target, on_wait=lambda: ctx.say(f"waiting for another adeptsim run writing {target}")):
             art = _run_to_file(stage, case, options, ctx, target, ident, reuse, read_back, run_options)
         _show_upstream(stage, case, options, ctx)
