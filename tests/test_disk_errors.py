@@ -8,8 +8,6 @@ import sys
 import types
 from pathlib import Path
 
-import pytest
-
 from adeptsim.errors import os_error_message, quiet_failed_close_noise
 from cli_helpers import failed_cleanly, run
 
@@ -36,7 +34,8 @@ def test_a_full_disk_during_a_stage_is_one_line_exit_2_and_leaves_no_file(workdi
     def full(src, dst):
         raise OSError(errno.ENOSPC, "No space left on device", str(src))
 
-    monkeypatch.setattr(atomic.os, "replace", full)  # every atomic write renames through adeptsim.atomic
+    monkeypatch.setattr(atomic.os, "replace", full)  # every atomic write renames (or links, the store) its file
+    monkeypatch.setattr(atomic.os, "link", full)
     res = run(runner, "path", "cases/thesis/set1.yaml")
     failed_cleanly(res, "No space left on device", "outputs/.store/path/")  # the file being written
     assert [p for p in Path("outputs").rglob("*") if p.is_file()] == []  # the temporary file removed

@@ -7,7 +7,7 @@ the hash of everything it reads: its case sections, its result-changing options 
 identities of its upstream artefacts.
 Equal identities are one artefact: it is computed once, kept in the content-addressed store
 ``<root>/.store/<stage>/<identity>.h5`` and shown in the case folder ``<root>/<case>/`` under a
-readable name (a hard link, or a copy whose ``case_yaml`` names the case that asked for it).
+readable name (a hard link to the stored file; the folder's ``case.yaml`` names its case).
 A stage is reused wherever its identity is unchanged: a ``--set`` of a key a stage does not
 read reuses that stage's artefact.  Adding a stage is one module and one ``register``.
 """
@@ -16,13 +16,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .artifacts import SCHEMA_VERSION
+from .artifacts import SCHEMA_VERSION, STORE_FOLDER
 from .canonical import digest, jsonable
 from .spec import Case
 from .stages.registry import RUN_OPTIONS, STAGES, Stage  # noqa: F401  (the registry this module reads)
 
 #: Folder of the content-addressed store under the output root.
-STORE = ".store"
+STORE = STORE_FOLDER
 
 
 # ---- identity ------------------------------------------------------------------------------------
@@ -50,7 +50,7 @@ def option_key(stage: str, case: Case, options: dict | None = None) -> dict:
 def identity(stage: str, case: Case, options: dict | None = None) -> str:
     """Hash (16 hex) of the inputs ``stage`` reads: its case sections, its options that change
     the result and its upstream artefacts' identities (upstream stages run with their defaults)."""
-    st = STAGES[stage]
+    STAGES[stage]  # an unknown stage: KeyError, as before
     return digest({
         "stage": stage,
         "schema_version": SCHEMA_VERSION,
@@ -90,6 +90,11 @@ def view_name(stage: str, case: Case, options: dict | None = None) -> str:
         return f"{stage}.h5"
     suffix = st.variant(key) if st.variant else digest(key, 8)
     return f"{stage}-{suffix}.h5"
+
+
+def is_view_name(name: str) -> bool:
+    """Whether ``name`` is the name of a view in a case folder (:func:`view_name`)."""
+    return name.endswith(".h5") and any(name == f"{st}.h5" or name.startswith(f"{st}-") for st in STAGES)
 
 
 def default_artifact(out_dir: Path, stage: str, case: Case | None = None, options: dict | None = None) -> Path:
