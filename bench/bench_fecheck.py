@@ -1,4 +1,4 @@
-"""The AMM without and with distal bending against the Exudyn FE model (issue 14).
+"""The AMM without and with distal bending against the Exudyn FE model.
 
 For sets 1 and 2 with the 7th-degree law and the 1/8 trapezoid, the cycle is simulated with
 ``robot.distal.n_bending_modes`` 0 (the thesis's model) and 2, in the default linearised

@@ -1,4 +1,4 @@
-"""Benchmark of `adeptsim sweep` on Dask (issue 12), measured as ratios in one run.
+"""Benchmark of `adeptsim sweep` on Dask, measured as ratios in one run.
 
 Speed: a sweep of payload x cycle time x motion law on set 2 (10 x 10 x 2 = 200 simulate
 cases) evaluated from an empty output root each time, in each round in this order:

@@ -8,7 +8,7 @@ modes on each proximal link, ``n`` axial modes on each distal link, ``n_e = 4 n`
 (3 proximal bending and 3 distal axial modes) and with 8 / 8 / 4 modes (the AMM converged),
 next to the FE model of ``adeptsim fecheck`` with 8 and 16 ANCF elements per link, and with 16
 and its proximal links made axially rigid as the AMM's (``proximal_axial_factor`` 100), when
-Exudyn is installed (issue 14).
+Exudyn is installed.
 """
 
 from __future__ import annotations

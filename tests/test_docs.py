@@ -139,3 +139,16 @@ def test_case_reference_page_is_generated_by_the_hook():
     assert "docs/hooks/case_reference.py" in config["hooks"]
     rendered = hook.on_page_markdown(page, None, None, None)
     assert hook.MARKER not in rendered and "| `payload` |" in rendered
+
+
+def _sources() -> list[Path]:
+    return sorted((REPO / "src" / "adeptsim").rglob("*.py")) + sorted((REPO / "bench").glob("*.py"))
+
+
+@pytest.mark.parametrize("src", _sources(), ids=_rel)
+def test_no_issue_numbers_in_the_sources(src):
+    """Module docstrings are the API pages of the site and help texts reach the terminal; a
+    comment that points to the tracker points nowhere for a reader of a release."""
+    text = src.read_text()
+    hits = [(text.count("\n", 0, m.start()) + 1, m.group(0)) for rx in ISSUE for m in rx.finditer(text)]
+    assert not hits, f"{_rel(src)} names issue numbers: {hits[:5]}"

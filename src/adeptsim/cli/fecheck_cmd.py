@@ -1,4 +1,4 @@
-"""``adeptsim fecheck CASE``: the assumed-modes model against an Exudyn FE model (issue 14).
+"""``adeptsim fecheck CASE``: the assumed-modes model against an Exudyn FE model.
 
 Thin layer over :mod:`adeptsim.stages.fecheck_stage`: ``--point X,Y`` (repeatable) compares the
 locked-motor frequencies; without it the case's ``simulate`` artefact (run first when missing

@@ -1,4 +1,4 @@
-"""``adeptsim sweep SWEEP.yaml``: a design-space study on a Dask cluster (issue 12).
+"""``adeptsim sweep SWEEP.yaml``: a design-space study on a Dask cluster.
 
 Thin layer: reads the options, expands and checks the sweep file, runs it through
 :func:`adeptsim.study.sweep.run_sweep` (which imports Dask) and maps the outcome to an exit

@@ -1,4 +1,4 @@
-"""Finite-element cross-check of the assumed-modes model (issue 14), on Exudyn.
+"""Finite-element cross-check of the assumed-modes model, on Exudyn.
 
 Optional: needs the extra ``pip install 'adeptsim[fe]'`` (PyPI ``exudyn``).  Nothing here is
 imported by ``import adeptsim``; :func:`require_exudyn` gives the one-line install hint.

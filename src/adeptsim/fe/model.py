@@ -1,4 +1,4 @@
-"""The five-bar as an Exudyn finite-element model (issue 14), independent of the AMM.
+"""The five-bar as an Exudyn finite-element model, independent of the AMM.
 
 Each link is a chain of ``n_elements`` 2-D ANCF cable elements (``ObjectANCFCable2D``:
 Euler-Bernoulli, geometrically exact, cubic Hermite position field with nodes

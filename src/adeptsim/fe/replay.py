@@ -1,4 +1,4 @@
-"""Replay of a ``simulate`` artefact's actuated angles in the FE five-bar (issue 14).
+"""Replay of a ``simulate`` artefact's actuated angles in the FE five-bar.
 
 The AMM's perfect joint controller imposes ``q_a(t)`` (the rigid inverse kinematics of the
 desired trajectory).  The same ``q_a(t)``, interpolated by cubic Hermite splines through the

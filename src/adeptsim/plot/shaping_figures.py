@@ -1,4 +1,4 @@
-"""Figures of the vibration-suppression chapter (issue 10): the sensitivity curves of the input
+"""Figures of the vibration-suppression chapter: the sensitivity curves of the input
 shapers and the residual vibration, shaped against unshaped.  matplotlib is imported here only."""
 
 from __future__ import annotations

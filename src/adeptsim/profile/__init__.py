@@ -1,4 +1,4 @@
-"""Motion laws and input shapers (section 3.2 and issue 10).
+"""Motion laws and input shapers (section 3.2 of the thesis, and input shaping beyond it).
 
 One module per law (:mod:`.poly7`, :mod:`.trapezoid`, :mod:`.bangbang`, :mod:`.jerk_limited`
 with Ruckig, :mod:`.time_optimal` with TOPP-RA, :mod:`.elastic_optimal` with CasADi) and the input shapers (:mod:`.shapers`, applied

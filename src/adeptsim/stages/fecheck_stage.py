@@ -1,4 +1,4 @@
-"""Stage ``fecheck``: the assumed-modes model against an independent FE model (issue 14).
+"""Stage ``fecheck``: the assumed-modes model against an independent FE model.
 
 Two modes, both on the Exudyn model of :mod:`adeptsim.fe` (optional extra ``adeptsim[fe]``):
 

@@ -3,7 +3,7 @@ grid, or along the trajectory of the ``ik`` artefact (section 2.3; figures 2.10-
 
 The lowest ``N_FREQ`` = 3 frequencies by default (the thesis's tables and figures); the option
 ``n_modes`` (``modal --frequencies N``, 1 to the model's ``n_e``) reports more, e.g. four to
-compare with ``fecheck --point`` once the distal links bend (issue 14).  Only a non-default
+compare with ``fecheck --point`` once the distal links bend.  Only a non-default
 count enters the artefact's identity, so the default artefacts keep their names."""
 
 from __future__ import annotations

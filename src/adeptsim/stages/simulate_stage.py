@@ -112,7 +112,7 @@ def run_simulate(case: Case, upstream: dict, *, direct: bool = False, torques: P
     m = {"formulation": "nonlinear" if nonlinear else "linearised", "direct": bool(direct),
          "metrics_run": "inverse"}
     m.update(res.metrics)
-    prof = upstream["profile"].json  # issue 10: every simulate JSON carries the cycle time and shaper duration
+    prof = upstream["profile"].json  # every simulate JSON carries the cycle time and shaper duration
     m.update({k: prof[k] for k in ("cycle_time_s", "shaper_duration_s", "path_deviation_m") if k in prof})
     ds = {
         "sim/t": Quantity(res.t, "s", "time nodes (a repeated time marks a jump of the acceleration)"),
