@@ -135,7 +135,7 @@ def test_modal_figures(arts, name):
 def test_simulate_figure(arts):
     _plot(arts, "simulate")
     a = read_artifact(arts[1]["simulate"])
-    ax_tau, ax_err, ax_qe, ax_psd = _fig(arts[1]["simulate"]).axes
+    ax_tau, ax_err, ax_settle, ax_qe, ax_psd = _fig(arts[1]["simulate"]).axes
     assert "[N m]" in ax_tau.get_ylabel() and "[Hz]" in ax_psd.get_xlabel()
     tau = [ln for ln in ax_tau.get_lines() if ln.get_label().startswith("τ")]
     assert np.array_equal(tau[0].get_ydata(), a["sim/tau"][:, 0])

@@ -6,29 +6,49 @@ Errors are actual minus desired, with the desired motion at rest at the place po
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from adeptsim.spectral import find_peaks, psd
 
-__all__ = ["compute_metrics", "psd_peaks", "settling_time", "PSD_FLOOR_HZ", "PSD_PROMINENCE", "PSD_MAX_PEAKS"]
+__all__ = ["compute_metrics", "psd_peaks", "settling_time", "resolution_decimals", "PSD_FLOOR_HZ",
+           "PSD_PROMINENCE", "PSD_RANGE_DB", "PSD_MAX_PEAKS"]
 
-#: PSD peak search: lowest frequency [Hz], relative prominence, number of peaks.
+#: PSD peak search: lowest frequency [Hz]; prominence of a resonance [dB]: a peak must stand
+#: this far above the higher of the two valleys that separate it from higher parts of the
+#: spectrum (10 dB: ten times the power; the ripples of the forced response stand 1-7 dB);
+#: the range below the highest peak in which peaks are sought [dB]; at most this many peaks.
 PSD_FLOOR_HZ = 20.0
-PSD_PROMINENCE = 1e-3
+PSD_PROMINENCE = 10.0
+PSD_RANGE_DB = 60.0
 PSD_MAX_PEAKS = 6
 
 
+def resolution_decimals(df: float) -> int:
+    """Decimals a frequency known to ``df`` [Hz] supports: 0 for 2 Hz, 1 for 0.5 Hz, 2 for 0.05 Hz."""
+    return max(0, math.ceil(-math.log10(df) - 1e-9)) if df > 0 and math.isfinite(df) else 0
+
+
 def psd_peaks(q_e: np.ndarray, rate: float) -> tuple[list[float], np.ndarray, np.ndarray]:
-    """PSD of ``q_e`` summed over the coordinates and its peaks (module docstring)."""
-    f, P, _ = psd(q_e, rate)
+    """PSD of ``q_e`` summed over the coordinates and its resonance peaks: local maxima above
+    ``PSD_FLOOR_HZ`` of the PSD in dB with a prominence of at least ``PSD_PROMINENCE`` dB,
+    within ``PSD_RANGE_DB`` of the highest; the ``PSD_MAX_PEAKS`` highest, in ascending
+    frequency, each at its bin's frequency rounded to the decimals the bin spacing
+    ``rate / nfft`` supports (docs/metrics.md)."""
+    f, P, info = psd(q_e, rate)
     total = P.sum(axis=1) if P.ndim == 2 else P
     sel = f >= PSD_FLOOR_HZ
     fs, Ps = f[sel], total[sel]
     if Ps.size < 3 or not np.any(Ps > 0):
         return [], f, total
-    idx = find_peaks(Ps, prominence=PSD_PROMINENCE * float(Ps.max()))
-    idx = idx[np.argsort(Ps[idx])[::-1]][:PSD_MAX_PEAKS]
-    return [float(x) for x in fs[idx]], f, total
+    top = float(Ps.max())
+    level = 10.0 * np.log10(np.maximum(Ps, top * 1e-30) / top)   # dB below the highest bin
+    idx = find_peaks(level, prominence=PSD_PROMINENCE)
+    idx = idx[level[idx] >= -PSD_RANGE_DB]
+    idx = np.sort(idx[np.argsort(level[idx], kind="stable")[::-1][:PSD_MAX_PEAKS]])
+    dec = resolution_decimals(float(info["bin_hz"]))
+    return [round(float(x), dec) for x in fs[idx]], f, total
 
 
 def settling_time(t, err, i_f, band) -> float:

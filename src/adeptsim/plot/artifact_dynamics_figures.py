@@ -26,17 +26,51 @@ def _elastic_blocks(art: Artifact) -> list[tuple[str, int]]:
     return [(nm, s) for nm, s in zip(names, starts) if s < n]
 
 
+def _draw_settling(ax, art: Artifact, tf: float) -> None:
+    """``|X - X_static|`` (log) with the settle band around the static equilibrium: the
+    quantity and the band of ``settling_time_s`` (dynamics/metrics.py), and where it settles."""
+    t = art["sim/t"]
+    X_static = np.asarray(art["sim/X_static"], dtype=float).reshape(-1, 2)[-1]
+    after = t >= tf  # the settle window (before t_f the robot is on its way, not near X_static)
+    t, dev = t[after], np.linalg.norm(art["sim/X_actual"][after] - X_static[None, :], axis=1)
+    scale, unit = 1e6, "µm"
+    band = S.case_of(art).get("simulation", {}).get("settle_band")
+    top = max(float(np.max(dev)) if dev.size else 0.0, float(band or 0.0))
+    floor = max(min(top * 1e-3, 0.1 * float(band or top)), 1e-9)
+    ax.semilogy(t, np.maximum(dev, floor) * scale, color="k", lw=1.0,
+                label="|X − X$_{static}$| after $t_f$ (deviation from the static equilibrium)")
+    settle = art.json.get("settling_time_s")
+    if band is not None:
+        ax.axhspan(floor * scale, float(band) * scale, **S.SETTLE_SPAN,
+                   label=f"settle band {float(band) * scale:.3g} {unit} about the static equilibrium")
+        ax.axhline(float(band) * scale, color="tab:purple", lw=0.8, ls=":")
+    if settle is not None and 0 < settle < float("inf"):
+        ax.axvline(tf + settle, color="tab:purple", lw=1.0, ls="--", label=f"settled: $t_f$ + {settle * 1e3:.3g} ms")
+    off = art.json.get("static_offset_m")
+    otxt = f"; static equilibrium {off * scale:.3g} {unit} from the place point" if off is not None else ""
+    stxt = ("not settled within the window" if settle is None
+            else "inside the band from $t_f$ on" if settle == 0 else f"settled {settle * 1e3:.3g} ms after $t_f$")
+    ax.set_ylim(floor * scale, top * scale * 3.0)
+    ax.set_xlim(tf, max(float(t[-1]), tf + 1e-9) if t.size else tf + 1e-9)
+    ax.set_xlabel("time t [s] (the settle window, from $t_f$)")
+    ax.legend(loc="lower left", fontsize=7, ncols=2, framealpha=0.9)
+    _plain_log_ticks(ax)
+    ax.set_ylabel(f"|X − X$_{{static}}$| [{unit}] (log)")
+    ax.set_title(f"(c) settling, judged about the static equilibrium: {stxt}{otxt}", loc="left")
+
+
 @figure_for("simulate")
 def _draw_simulate(art: Artifact) -> Figure:
     t = art["sim/t"]
     tf = float(art.attrs.get("cycle_time_s", S.case_of(art)["profile"]["cycle_time"]))
     t_end = float(t[-1])
-    fig = Figure(figsize=(9.0, 11.0), layout="constrained")
-    gs = fig.add_gridspec(4, 1, height_ratios=[1.0, 1.0, 1.0, 0.9])
+    fig = Figure(figsize=(9.0, 13.5), layout="constrained")
+    gs = fig.add_gridspec(5, 1, height_ratios=[1.0, 1.0, 0.9, 1.0, 0.9])
     ax_tau = fig.add_subplot(gs[0])
     ax_err = fig.add_subplot(gs[1], sharex=ax_tau)
-    ax_qe = fig.add_subplot(gs[2], sharex=ax_tau)
-    ax_psd = fig.add_subplot(gs[3])
+    ax_set = fig.add_subplot(gs[2])
+    ax_qe = fig.add_subplot(gs[3], sharex=ax_tau)
+    ax_psd = fig.add_subplot(gs[4])
 
     tau = art["sim/tau"]
     for j, colour in enumerate(("C0", "C3")):
@@ -56,16 +90,12 @@ def _draw_simulate(art: Artifact) -> Figure:
         Ed = art["direct/X"] - art["sim/X_desired"]
         ax_err.plot(t, np.hypot(Ed[:, 0], Ed[:, 1]) * scale, color="tab:red", lw=1.0, ls="--",
                     label="norm, direct model")
-    band = S.case_of(art).get("simulation", {}).get("settle_band")
-    settle = art.json.get("settling_time_s")
-    if band is not None:
-        ax_err.axhline(float(band) * scale, color="tab:purple", lw=0.8, ls=":",
-                       label=f"settling band {float(band) * scale:.3g} {unit}")
     ax_err.axhline(0.0, color="0.4", lw=0.6)
     ax_err.set_ylabel(f"end-effector error [{unit}]")
-    stxt = ("not settled within the window" if settle is None
-            else f"settled {settle * 1e3:.3g} ms after $t_f$")
-    ax_err.set_title(f"(b) end-effector position error, actual − desired; {stxt}", loc="left")
+    ax_err.set_title("(b) end-effector position error, actual − desired (after $t_f$ it holds the static sag)",
+                     loc="left")
+
+    _draw_settling(ax_set, art, tf)
 
     Q = art["sim/q_e"]
     blocks = _elastic_blocks(art)
@@ -74,7 +104,7 @@ def _draw_simulate(art: Artifact) -> Figure:
         ax_qe.plot(t, Q[:, s] * qs, lw=0.9, color=f"C{k}", label=name)
     ax_qe.axhline(0.0, color="0.4", lw=0.6)
     ax_qe.set_ylabel(f"elastic coordinate [{qunit}]")
-    ax_qe.set_title("(c) first elastic coordinate of each link", loc="left")
+    ax_qe.set_title("(d) first elastic coordinate of each link", loc="left")
     ax_qe.set_xlabel("time t [s]")
     ax_qe.set_xlim(float(t[0]), t_end)
 
@@ -84,18 +114,21 @@ def _draw_simulate(art: Artifact) -> Figure:
 
     f, Pq = art["spectrum/f"], art["spectrum/psd_q_e"]
     ax_psd.semilogy(f, Pq, color="k", lw=0.9)
-    peaks = art.json.get("psd_peaks_hz") or []
-    for fp in peaks[:4]:
-        ax_psd.axvline(fp, color="tab:red", lw=0.6, ls=":")
-    fmax = min(float(f[-1]), max(300.0, 2.0 * max(peaks[:4], default=0.0)))
+    peaks = [float(p) for p in art.json.get("psd_peaks_hz") or []]
+    fmax = min(float(f[-1]), max(300.0, 1.5 * max(peaks, default=0.0)))
+    shown = [p for p in peaks if p <= fmax]
+    for n, fp in enumerate(shown):
+        ax_psd.axvline(fp, color="tab:red", lw=0.7, ls=":", label="resonance peaks (psd_peaks_hz)" if n == 0 else None)
     ax_psd.set_xlim(0.0, fmax)
     ok = Pq[(f > 0) & (f <= fmax)]
     if ok.size and np.max(ok) > 0:
         ax_psd.set_ylim(np.max(ok) * 1e-6, np.max(ok) * 3.0)
     ax_psd.set_xlabel("frequency f [Hz]")
     ax_psd.set_ylabel("PSD of $q_e$ [m²/Hz]")
-    ptxt = ", ".join(f"{p:.0f}" for p in peaks[:4])
-    ax_psd.set_title(f"(d) spectrum of the elastic coordinates (Welch, summed); peaks {ptxt} Hz (dotted)",
+    if shown:
+        ax_psd.legend(loc="upper right", fontsize=7)
+    ptxt = ", ".join(f"{p:g}" for p in shown) or "none"
+    ax_psd.set_title(f"(e) spectrum of the elastic coordinates (Welch, summed); resonance peaks {ptxt} Hz",
                      loc="left")
 
     form = art.attrs.get("formulation", "")

@@ -53,11 +53,11 @@ def spectrum(ax, arts, cases, paths, laws, fmax, *, peaks: int, colour_by_path: 
         m = (f <= fmax) & (P > 0)
         ax.semilogy(f[m], P[m], **st)
         vals.append(P[m])
-        for fp in list(a.json.get("psd_peaks_hz", []) or [])[:peaks]:
-            if float(fp) <= fmax:
-                k = int(np.argmin(np.abs(f - float(fp))))
-                ax.plot([f[k]], [P[k]], ls="none", marker="o", ms=3.2, mfc="none", mec=st["color"], mew=0.8,
-                        zorder=5)
+        # psd_peaks_hz is in ascending frequency: mark the ``peaks`` highest of those below fmax
+        bins = [int(np.argmin(np.abs(f - float(fp)))) for fp in a.json.get("psd_peaks_hz", []) or []
+                if float(fp) <= fmax]
+        for k in sorted(bins, key=lambda k: -P[k])[:peaks]:
+            ax.plot([f[k]], [P[k]], ls="none", marker="o", ms=3.2, mfc="none", mec=st["color"], mew=0.8, zorder=5)
     return vals
 
 
@@ -80,7 +80,7 @@ def _draw_spectra(sim_artifacts, *, modal=None, mark_hz: Sequence[float] | None 
             extras.append((Line2D([], [], color="0.3", ls=(0, (1, 2)), lw=1.0), "natural frequencies (given)"))
     if peaks > 0:
         extras.append((Line2D([], [], ls="none", marker="o", ms=3.5, mfc="none", mec="0.3", mew=0.8),
-                       f"PSD peaks of each run (JSON psd_peaks_hz, highest {peaks})"))
+                       f"resonance peaks of each run (JSON psd_peaks_hz, the {peaks} highest)"))
     S.log_floor(ax, vals, decades=7.0)
     ax.set_xlim(0.0, fmax)
     ax.set_xlabel("frequency f [Hz]")

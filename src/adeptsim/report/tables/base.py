@@ -52,10 +52,12 @@ class Table:
     #: cells compared against a tolerance that have no artefact (``ours`` missing) while every
     #: computed one is within it: the table is "incomplete", not "differs"
     missing: int = 0
+    #: False: too few of its cells computed to compare (or rank) anything (:func:`too_few`)
+    enough: bool = True
 
     @property
     def status(self) -> str:
-        if self.missing and self.reproduced is not None:
+        if not self.enough or (self.missing and self.reproduced is not None):
             return "incomplete"
         if self.reproduced and self.partial:
             return "partly reproduced"
@@ -70,6 +72,23 @@ def completeness(t: Table, checked: list[Cell], ok_present: bool) -> Table:
         t.missing = missing
         t.verdict = (f"{len(checked) - missing} of {len(checked)} compared cells computed, all within the "
                      f"tolerance; the other cells need their cases run (`adeptsim reproduce` runs them all)")
+    return t
+
+
+#: Fewer computed cells than this fraction of a table's: nothing is compared, ranked or correlated.
+MIN_COMPUTED_FRACTION = 0.5
+
+
+def too_few(t: Table, cells: list[Cell]) -> Table:
+    """Mark ``t`` incomplete when fewer than ``MIN_COMPUTED_FRACTION`` of ``cells`` (one cell per
+    run of the table) are computed: its verdict says how many and that this is not enough to
+    compare; the notes that rank or correlate the runs are dropped."""
+    done = sum(c.ours is not None for c in cells)
+    if cells and done < MIN_COMPUTED_FRACTION * len(cells):
+        t.enough, t.missing = False, len(cells) - done
+        t.verdict = (f"{done} of {len(cells)} cells computed; not enough to compare (the other cells need "
+                     f"their cases run: `adeptsim reproduce` runs them all)")
+        t.notes = []
     return t
 
 

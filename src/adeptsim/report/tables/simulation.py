@@ -8,7 +8,7 @@ import numpy as np
 
 from ...reference import load as reference
 from ..index import PATH_NAMES, PROFILE_NAMES, PROFILES, Index
-from .base import MM, Block, Cell, Table, completeness, matrix, matrix_block, not_computed, within
+from .base import MM, Block, Cell, Table, completeness, flat, matrix, matrix_block, not_computed, too_few, within
 
 # ----------------------------------------------------------------------------- chapter 4
 SET_PATHS = {"set1": ["lame", "clothoid", "polar"], "set2": ["lame", "clothoid", "polar"],
@@ -31,11 +31,18 @@ def _have(m) -> bool:
     return any(v is not None for r in m for v in r)
 
 
-def _spearman(x, y) -> float:
+#: Fewest pairs a rank correlation is computed on.
+MIN_RANK_PAIRS = 3
+
+
+def _spearman(x, y) -> float | None:
+    """Spearman's rank correlation of the finite pairs, None below ``MIN_RANK_PAIRS`` pairs."""
     x, y = np.asarray(x, float), np.asarray(y, float)
     ok = np.isfinite(x) & np.isfinite(y)
+    if ok.sum() < MIN_RANK_PAIRS:
+        return None
     rx, ry = np.argsort(np.argsort(x[ok])), np.argsort(np.argsort(y[ok]))
-    return float(np.corrcoef(rx, ry)[0, 1]) if ok.sum() > 2 else float("nan")
+    return float(np.corrcoef(rx, ry)[0, 1])
 
 
 def _big_deviations(block: Block, limit: float) -> list[str]:
@@ -84,8 +91,8 @@ def table_terminal(idx: Index, tid: str, study: str) -> Table:
              "on the phase of the vibration at t_f (a fraction of a period of f1 changes it completely); "
              "only the order of magnitude is comparable.",
              f"Position errors within a factor 10 of the thesis's (or both below 1 um): {sum(order)} of {len(order)}."]
-    return Table(tid, title, [block], None, "qualitative: micrometre-level terminal position errors in both, "
-                 "phase-sensitive details differ", "", notes)
+    return too_few(Table(tid, title, [block], None, "qualitative: micrometre-level terminal position errors in "
+                         "both, phase-sensitive details differ", "", notes), [row[0] for row in cells])
 
 
 #: Laws whose peak speed is not raised by vibration (no jump before the speed peak, or the peak
@@ -191,8 +198,10 @@ def table_results(idx: Index, tid: str, study: str) -> Table:
     d_flat = [v for r in defl for v in r if v is not None]
     rho = _spearman(t_flat, d_flat)
     notes = [f"Profile ranking of the peak torque equal to the thesis's on {sum(rank_ok)} of {len(rank_ok)} paths.",
-             f"Peak deflection rises with peak torque: Spearman rank correlation {rho:.2f} over the "
-             f"{len(t_flat)} runs (the thesis's deflection/torque ratio is nearly constant).",
+             (f"Peak deflection rises with peak torque: Spearman rank correlation {rho:.2f} over the "
+              f"{len(t_flat)} runs (the thesis's deflection/torque ratio is nearly constant)." if rho is not None else
+              f"Peak deflection against peak torque: {len(t_flat)} runs, too few for a rank correlation "
+              f"(at least {MIN_RANK_PAIRS})."),
              "Torque cells deviating by more than 25 %: " + ("; ".join(_big_deviations(bt, 25.0)) or "none") + ".",
              f"The 1/8 trapezoid needs the highest torque on every path: {'yes' if top else 'no'} (thesis: yes)."
              + (" Pairs of laws ranked the other way round: " + "; ".join(swaps) + ". The peak torque is the "
@@ -213,13 +222,13 @@ def table_results(idx: Index, tid: str, study: str) -> Table:
         better = [rms[0][j] < rms[3][j] for j in range(3) if rms[0][j] is not None and rms[3][j] is not None]
         notes.insert(2, f"7th-degree polynomial below the 1/8 trapezoid in RMS acceleration error on "
                         f"{sum(better)} of {len(better)} paths (thesis: on every path).")
-    good = all(rank_ok) and rho > 0.8
-    return Table(tid, title, blocks, None,
+    good = all(rank_ok) and rho is not None and rho > 0.8
+    return too_few(Table(tid, title, blocks, None,
                  f"qualitative: torque ranking across profiles {'reproduced' if all(rank_ok) else 'partly reproduced'}"
                  f", deflection rises with torque (rho = {rho:.2f}); magnitudes differ (see notes)"
                  if good else "qualitative: see notes", "", notes,
                  {"set1": ["fig_4_4", "fig_4_5", "fig_4_6", "fig_4_7"], "set2": ["fig_4_11", "fig_4_12", "fig_4_13", "fig_4_14"],
-                  "set3": ["fig_4_16", "fig_4_17"], "set4": ["fig_4_18"]}[study])
+                  "set3": ["fig_4_16", "fig_4_17"], "set4": ["fig_4_18"]}[study]), flat(bt))
 
 
 def table_residual(idx: Index, tid: str, study: str) -> Table:

@@ -1,0 +1,160 @@
+"""Issue 22, "figures and reported numbers that mislead": each figure or number shows what the
+metric behind it computes (docs/metrics.md), in display units, with its band visible."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from cli_helpers import run
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def sims(tmp_path_factory):
+    """``simulate`` artefacts of set 1 and of damped set 2 (2 % modal damping), through the CLI."""
+    root = tmp_path_factory.mktemp("i22")
+    shutil.copytree(REPO / "cases", root / "cases")
+    cwd = os.getcwd()
+    os.chdir(root)
+    try:
+        r = CliRunner()
+        out = {}
+        for name, args in (("set1", ["cases/thesis/set1.yaml"]),
+                           ("set2_damped", ["cases/thesis/set2.yaml", "--set", "simulation.damping_ratio=0.02"])):
+            res = run(r, "simulate", *args, "--json", "-o", root / f"{name}.h5")
+            assert res.exit_code == 0, res.stderr
+            out[name] = (root / f"{name}.h5", json.loads(res.stdout))
+        yield out
+    finally:
+        os.chdir(cwd)
+
+
+# ----------------------------------------------------------------------------- 1. settle band
+def test_simulate_figure_draws_the_settle_band_where_the_metric_judges_it(sims):
+    """The settling time is when |X - X_static| enters the band for good (docs/metrics.md): on
+    damped set 2 the end effector rests 64 um from the place point (the static sag), 6 x the
+    10 um band.  The panel that draws the band must draw a curve that is inside it after the
+    settling time the figure states and outside it just before (base: the band was drawn on
+    |X - X_desired|, which stays at the 64 um sag)."""
+    from adeptsim.artifacts import case_data, read_artifact
+    from adeptsim.plot.artifact_figures import draw_artifact
+
+    path, m = sims["set2_damped"]
+    a = read_artifact(path)
+    case = case_data(a.case_yaml)
+    band, tf = case["simulation"]["settle_band"], case["profile"]["cycle_time"]
+    band_um, settle = 1e6 * band, m["settling_time_s"]
+    assert 0 < settle < 0.2 and m["static_offset_m"] > 5 * band  # the case of the issue: sag >> band
+    fig = draw_artifact(a)
+    with_band = [ax for ax in fig.axes
+                 if any(np.ptp(ln.get_ydata()) == 0 and np.isclose(ln.get_ydata()[0], band_um)
+                        for ln in ax.get_lines() if len(ln.get_ydata()))]
+    assert with_band, "no panel draws the settle band"
+    for ax in with_band:
+        curves = [ln for ln in ax.get_lines() if len(ln.get_xdata()) > 10 and np.ptp(ln.get_ydata()) > 0]
+        assert curves
+        for ln in curves:
+            t, y = np.asarray(ln.get_xdata(), float), np.asarray(ln.get_ydata(), float)
+            assert np.all(y[t > tf + settle + 1e-9] <= band_um * (1 + 1e-9)), ln.get_label()
+            before = (t > tf) & (t < tf + settle)
+            assert np.any(y[before] > band_um), ln.get_label()
+    # the quantity is the deviation from the static equilibrium, computed here from the datasets
+    X_static = np.asarray(a["sim/X_static"]).reshape(-1, 2)[-1]
+    t_all = a["sim/t"]
+    dev = 1e6 * np.linalg.norm(a["sim/X_actual"] - X_static, axis=1)
+    (ln,) = [ln for ax in with_band for ln in ax.get_lines() if "static" in ln.get_label()]
+    after = t_all >= tf
+    np.testing.assert_allclose(ln.get_ydata()[dev[after] > 1e-3], dev[after][dev[after] > 1e-3], rtol=1e-9)
+
+
+# ----------------------------------------------------------------------------- 2. PSD peaks
+def _two_modes_and_ripple(rate: float = 4000.0):
+    """Three forced coordinates (jerk-limited bang-bang deflections over 0.3 s, whose summed
+    spectrum ripples) and two lightly damped modes at 61.3 Hz (from t = 0) and 143.7 Hz (from
+    t = 0.3 s), 0.5 s at ``rate``."""
+    t = np.arange(int(0.5 * rate) + 1) / rate
+    f1, f2 = 61.3, 143.7
+    m1 = 2e-6 * np.exp(-0.01 * 2 * np.pi * f1 * t) * np.sin(2 * np.pi * f1 * t)
+    m2 = np.where(t >= 0.3, 1e-6 * np.exp(-0.005 * 2 * np.pi * f2 * (t - 0.3)) * np.sin(2 * np.pi * f2 * (t - 0.3)), 0)
+
+    def ramp(x, w):
+        return np.clip(0.5 - 0.5 * np.cos(np.pi * np.clip(x / w, 0, 1)), 0, 1)
+
+    forced = [1e-5 * (ramp(t, 0.04) - 2 * ramp(t - ts, 0.04) + ramp(t - te, 0.04))
+              for ts, te in ((0.15, 0.3), (0.13, 0.29), (0.17, 0.31))]
+    return np.column_stack(forced + [m1, m2]), rate, (f1, f2)
+
+
+def test_psd_peaks_are_the_resonances_ascending_and_rounded_to_the_resolution():
+    from adeptsim.dynamics.metrics import psd_peaks
+
+    q, rate, modes = _two_modes_and_ripple()
+    peaks, f, _ = psd_peaks(q, rate)
+    df = float(f[1] - f[0])  # 2 Hz
+    assert len(peaks) == 2, peaks                       # the ripple of the forced part is not a peak
+    assert peaks == sorted(peaks)
+    for p, fk in zip(peaks, modes):
+        assert abs(p - fk) <= df, (peaks, modes)
+        assert p == round(p)                            # 2 Hz bins: whole hertz, no 62.000000000006
+        assert json.dumps(p) in (f"{p:.0f}.0",)
+
+
+def test_resolution_decimals():
+    from adeptsim.dynamics.metrics import resolution_decimals
+
+    assert [resolution_decimals(df) for df in (2.0, 1.0, 0.5, 0.25, 0.1, 0.05)] == [0, 0, 1, 1, 1, 2]
+
+
+def test_set1_psd_peaks_are_its_natural_frequencies(sims):
+    """Set 1 (0.1 kg): the resonances of q_e are the natural frequencies of the place pose
+    (128.6, 152.6 Hz, modal model), each within a 2 Hz bin; no ripple of the forced response
+    (base: 22, 28, 34, 40 Hz) and none within 5 Hz of the largest peak but itself."""
+    from adeptsim.artifacts import read_artifact
+    from adeptsim.model.modal import frequencies
+    from adeptsim.spec import load_case
+
+    path, m = sims["set1"]
+    peaks = m["psd_peaks_hz"]
+    assert peaks and peaks == sorted(peaks)
+    a = read_artifact(path)
+    f, P = a["spectrum/f"], a["spectrum/psd_q_e"]
+    big = max(peaks, key=lambda p: P[int(np.argmin(np.abs(f - p)))])
+    assert all(p == big or abs(p - big) > 5.0 for p in peaks), peaks
+    case = load_case(REPO / "cases/thesis/set1.yaml")
+    fn = np.atleast_1d(frequencies(case.robot.to_core(), np.asarray(a["sim/X_desired"])[-1], case.payload, 3))
+    for p in peaks:
+        assert np.min(np.abs(fn - p)) <= 2.0, (peaks, fn)
+    assert all(json.dumps(p) == f"{p:.0f}.0" for p in peaks)
+
+
+# ----------------------------------------------------------------------------- 6. tables of few cells
+def test_a_table_of_few_computed_cells_says_so_and_ranks_nothing(sims, tmp_path):
+    """One set-1 run: Table 4.4 has 1 of its 12 torque cells.  It must say how many were
+    computed and that this is not enough to compare; no rank correlation on fewer than 3
+    pairs, and no "nan" anywhere (base: "qualitative: see notes" and "Spearman ... nan")."""
+    path, _ = sims["set1"]
+    folder = tmp_path / "one"
+    folder.mkdir()
+    shutil.copy(path, folder / "simulate.h5")
+    res = run(CliRunner(), "report", folder, "--out", tmp_path / "rep", "--no-figures")
+    assert res.exit_code == 0, res.stderr
+    text = (tmp_path / "rep" / "REPORT.md").read_text()
+    assert "nan" not in text.lower().replace("nanometre", "")
+    row = next(ln for ln in text.splitlines() if ln.startswith("| 4.4 |"))
+    assert "**incomplete**" in row and "1 of 12 cells computed; not enough to compare" in row, row
+    assert "Spearman" not in text
+
+
+def test_spearman_needs_three_pairs():
+    from adeptsim.report.tables.simulation import _spearman
+
+    assert _spearman([1.0, 2.0], [3.0, 4.0]) is None
+    assert _spearman([1.0, 2.0, 3.0], [1.0, 5.0, 9.0]) == 1.0
