@@ -4,6 +4,7 @@ metric behind it computes (docs/metrics.md), in display units, with its band vis
 from __future__ import annotations
 
 import json
+import re
 import os
 import shutil
 from pathlib import Path
@@ -158,3 +159,66 @@ def test_spearman_needs_three_pairs():
 
     assert _spearman([1.0, 2.0], [3.0, 4.0]) is None
     assert _spearman([1.0, 2.0, 3.0], [1.0, 5.0, 9.0]) == 1.0
+
+
+# ----------------------------------------------------------------------------- 7. sweep heat maps in display units
+def _sweep_figures(tmp_path, monkeypatch, metric: str, value):
+    """The heat map and the lines of a small in-memory sweep table (payload x cycle time x law,
+    ``metric = value(payload, t_f, law)``), as matplotlib figures (drawn, not only saved)."""
+    from adeptsim.plot import sweep_figures as SF
+    from adeptsim.study.sweep_table import SweepTable
+
+    t = SweepTable(tmp_path, ["payload", "profile.cycle_time", "profile.law"])
+    t.start()
+    i = 0
+    for law in ("poly7", "bangbang"):
+        for p in (0.5, 1.0, 2.0):
+            for tf in (0.3, 0.4):
+                t.add({"case": i, "payload": p, "profile.cycle_time": tf, "profile.law": law, "status": "ok",
+                       "error": "", "artifact": "a.h5", "wall_time_s": 0.1, "case_id": "x", "identity": "y",
+                       metric: value(p, tf, law)})
+                i += 1
+    t.close()
+    figs = []
+    monkeypatch.setattr(SF, "_save", lambda fig, target: figs.append(fig) or target)
+    SF.draw_sweep_figures(tmp_path / "sweep.h5", "payload", "profile.cycle_time", metric, tmp_path / "figures")
+    for fig in figs:
+        fig.canvas.draw()
+    return figs
+
+
+def _texts(fig) -> list[str]:
+    """Every text the figure shows: tick labels, offset texts, annotations, labels, titles."""
+    out = [t.get_text() for t in fig.findobj(lambda a: hasattr(a, "get_text") and a.get_visible())]
+    return [t for t in out if t]
+
+
+def test_sweep_heatmap_display_units(tmp_path, monkeypatch):
+    """Residual vibration of ~14 µm: the colour bar says [µm], the cells read "13.7" (the
+    closed form 1.37e-05 m x payload / (t_f / 0.3 s)^2 scaled by 1e6), and no text anywhere
+    is a power of ten (base: cells "1.37e-05", colour bar label [m])."""
+    def value(p, tf, law):
+        return 1.37e-5 * p / (tf / 0.3) ** 2 * (2 if law == "bangbang" else 1)
+
+    heat, lines = _sweep_figures(tmp_path, monkeypatch, "residual_vibration_m", value)
+    bar_ax = heat.axes[-1]
+    assert bar_ax.get_ylabel() == "residual vibration [µm]"
+    cells = [t.get_text() for ax in heat.axes[:-1] for t in ax.texts]
+    assert "13.7" in cells and "27.4" in cells                     # p = 1, t_f = 0.3 s, poly7 / bang-bang
+    expected = {f"{1e6 * value(p, tf, law):.3g}" for law in ("poly7", "bangbang") for p in (0.5, 1.0, 2.0)
+                for tf in (0.3, 0.4)}
+    assert {float(c) for c in cells} == {float(e) for e in expected}
+    assert lines.axes[0].get_ylabel() == "residual vibration [µm]"
+    for fig in (heat, lines):
+        bad = [t for t in _texts(fig) if re.search(r"\de[-+−]?\d", t) or "×10" in t or "1e" in t]
+        assert not bad, bad
+
+
+def test_sweep_heatmap_display_units_times_and_torques(tmp_path, monkeypatch):
+    """Settling times below a second in ms; torques stay in N m."""
+    heat, _ = _sweep_figures(tmp_path, monkeypatch, "settling_time_s", lambda p, tf, law: 0.0123 * p)
+    assert heat.axes[-1].get_ylabel() == "settling time [ms]"
+    assert "12.3" in [t.get_text() for ax in heat.axes[:-1] for t in ax.texts]
+    heat, _ = _sweep_figures(tmp_path / "t", monkeypatch, "max_torque_nm_0", lambda p, tf, law: 42.0 * p)
+    assert heat.axes[-1].get_ylabel() == "max torque, left [N m]"
+    assert "42" in [t.get_text() for ax in heat.axes[:-1] for t in ax.texts]

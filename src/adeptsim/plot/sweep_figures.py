@@ -2,7 +2,10 @@
 metric against one key with one line per motion law.
 
 Only ``ok`` rows are drawn.  Rows that share the plotted keys but differ in another swept key
-are averaged, and the figure's title says so.  matplotlib is imported here only.
+are averaged, and the figure's title says so.  A metric is drawn in the unit it reads best in
+(:func:`display_unit`: lengths in µm or mm, times in ms below a second), so the colour bar,
+the cell values and the axes show numbers such as 13.7 µm rather than 1.37e-05 m.
+matplotlib is imported here only.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from .style import LAW_NAMES
+from .style import LAW_NAMES, length_unit
 
 #: Unit of a ``--json`` metric from the suffix of its name (the JSON keys carry their unit).
 _SUFFIX_UNITS = (("_rad_s2", "rad/s²"), ("_rad_s", "rad/s"), ("_m_s2", "m/s²"), ("_m_s", "m/s"),
@@ -23,9 +26,12 @@ _SUFFIX_UNITS = (("_rad_s2", "rad/s²"), ("_rad_s", "rad/s"), ("_m_s2", "m/s²")
 _SIDES = {"0": "left", "1": "right"}
 
 
-def metric_label(name: str) -> str:
+def metric_label(name: str, unit: str | None = None) -> str:
     """A table column as an axis label: ``max_torque_nm_0`` -> ``max torque, left [N m]``,
-    ``frequencies_hz_0_1`` -> ``frequency f2, point 1 [Hz]``."""
+    ``frequencies_hz_0_1`` -> ``frequency f2, point 1 [Hz]``; ``unit`` replaces the column's
+    SI unit (the display unit of :func:`display_unit`)."""
+    if unit is not None:
+        return re.sub(r"\[[^\]]*\]$", f"[{unit}]", metric_label(name))
     m = re.fullmatch(r"frequencies_hz_(\d+)_(\d+)", name)
     if m:
         return f"frequency f{int(m.group(2)) + 1}, point {int(m.group(1)) + 1} [Hz]"
@@ -44,6 +50,33 @@ def metric_label(name: str) -> str:
             words = base[: -len(suffix)].replace("_", " ")
             return f"{words}{', ' + part if part else ''} [{unit}]"
     return base.replace("_", " ") + (f", {part}" if part else "")
+
+
+def display_unit(name: str, values) -> tuple[float, str | None]:
+    """``(scale, unit)`` in which the metric column ``name`` reads best, given its ``values``
+    (SI): lengths in µm below 2 mm, else mm; times in ms below 1 s; angles in mrad below
+    0.1 rad; any other unit as it is (``unit`` None: the column has no unit)."""
+    si = re.search(r"\[([^\]]*)\]$", metric_label(name))
+    v = np.abs(np.asarray(values, dtype=float))
+    big = float(np.max(v[np.isfinite(v)])) if np.isfinite(v).any() else 0.0
+    if si is None:
+        return 1.0, None
+    if si.group(1) == "m":
+        return length_unit(big)
+    if si.group(1) == "s" and big < 1.0:
+        return 1e3, "ms"
+    if si.group(1) == "rad" and big < 0.1:
+        return 1e3, "mrad"
+    return 1.0, si.group(1)
+
+
+def plain_number(v: float) -> str:
+    """Three significant digits, never as a power of ten: ``13.7``, ``0.0123``, ``1230``."""
+    return np.format_float_positional(float(v), precision=3, fractional=False, trim="-")
+
+
+def _tick_text(v) -> str:
+    return plain_number(v) if isinstance(v, float) else str(v)
 
 
 def key_label(key: str) -> str:
@@ -123,6 +156,9 @@ def heatmap(h5: Path, key_x: str, key_y: str, metric: str, target: Path) -> Path
         grids.append(grid_mean(d[key_x][sel], d[key_y][sel], d[metric][sel]))
     xs, ys = _values(d[key_x]), _values(d[key_y])
     finite = np.concatenate([g[2][np.isfinite(g[2])] for g in grids])
+    scale, unit = display_unit(metric, finite)
+    grids = [(gx, gy, Z * scale, counts) for gx, gy, Z, counts in grids]
+    finite = finite * scale
     lo, hi = (finite.min(), finite.max()) if finite.size else (0.0, 1.0)
     w = 1.0 + 0.8 * max(len(xs), 4)
     fig, axes = plt.subplots(1, len(laws), figsize=(1.2 + w * len(laws), 1.6 + 0.55 * max(len(ys), 3)),
@@ -136,8 +172,8 @@ def heatmap(h5: Path, key_x: str, key_y: str, metric: str, target: Path) -> Path
                 full[ys.index(yv), xs.index(xv)] = Z[b, a]
         averaged |= counts.max() > 1
         im = ax.imshow(full, origin="lower", aspect="auto", cmap="viridis", vmin=lo, vmax=hi)
-        ax.set_xticks(range(len(xs)), [f"{v:g}" if isinstance(v, float) else str(v) for v in xs])
-        ax.set_yticks(range(len(ys)), [f"{v:g}" if isinstance(v, float) else str(v) for v in ys])
+        ax.set_xticks(range(len(xs)), [_tick_text(v) for v in xs])
+        ax.set_yticks(range(len(ys)), [_tick_text(v) for v in ys])
         ax.set_xlabel(key_label(key_x))
         if law is not None:
             ax.set_title(LAW_NAMES.get(str(law), str(law)), fontsize=9)
@@ -146,11 +182,13 @@ def heatmap(h5: Path, key_x: str, key_y: str, metric: str, target: Path) -> Path
             for a in range(len(ys)):
                 for b in range(len(xs)):
                     v = full[a, b]
-                    ax.text(b, a, f"{v:.3g}" if np.isfinite(v) else "no result", ha="center", va="center",
+                    ax.text(b, a, plain_number(v) if np.isfinite(v) else "no result", ha="center", va="center",
                             fontsize=7, color=("black" if v > mid else "white") if np.isfinite(v) else "red")
     axes[0][0].set_ylabel(key_label(key_y))
-    fig.colorbar(im, ax=list(axes[0]), label=metric_label(metric))
-    fig.suptitle(metric_label(metric) + (" (mean over the other swept keys)" if averaged else ""), fontsize=10)
+    bar = fig.colorbar(im, ax=list(axes[0]), label=metric_label(metric, unit))
+    bar.formatter.set_useOffset(False)
+    bar.update_ticks()
+    fig.suptitle(metric_label(metric, unit) + (" (mean over the other swept keys)" if averaged else ""), fontsize=10)
     return _save(fig, target)
 
 
@@ -173,6 +211,7 @@ def lines_per_law(h5: Path, key_x: str, metric: str, target: Path, key_panel: st
         panel_vals = [panel_vals[i] for i in np.linspace(0, len(panel_vals) - 1, 4).round().astype(int)]
     xs = _values(d[key_x])
     numeric_x = all(isinstance(v, (int, float)) for v in xs)
+    scale, unit = display_unit(metric, d[metric])
     fig, axes = plt.subplots(1, len(panel_vals), figsize=(0.6 + 3.6 * len(panel_vals), 3.8), squeeze=False,
                              sharey=True)
     averaged = False
@@ -185,20 +224,21 @@ def lines_per_law(h5: Path, key_x: str, metric: str, target: Path, key_panel: st
                 v = d[metric][sel & (d[key_x] == x)]
                 v = v[np.isfinite(v)]
                 averaged |= v.size > 1
-                ys.append(v.mean() if v.size else np.nan)
+                ys.append(v.mean() * scale if v.size else np.nan)
             pos = xs if numeric_x else list(range(len(xs)))
             ax.plot(pos, ys, marker="o", color=f"C{k}", label=LAW_NAMES.get(str(law), str(law)))
         if not numeric_x:
             ax.set_xticks(range(len(xs)), [str(v) for v in xs])
         ax.set_xlabel(key_label(key_x))
+        ax.yaxis.get_major_formatter().set_useOffset(False)
         ax.grid(True, alpha=0.3)
         if pv is not None:
-            ax.set_title(f"{key_label(key_panel).split(' [')[0]} = {pv:g}" if isinstance(pv, float)
+            ax.set_title(f"{key_label(key_panel).split(' [')[0]} = {plain_number(pv)}" if isinstance(pv, float)
                          else f"{key_panel} = {pv}", fontsize=9)
-    axes[0][0].set_ylabel(metric_label(metric))
+    axes[0][0].set_ylabel(metric_label(metric, unit))
     if law_key in d:
         axes[0][-1].legend(title="motion law", fontsize=8)
-    fig.suptitle(f"{metric_label(metric)} against {key_x}" + (" (mean over the other swept keys)" if averaged else ""),
+    fig.suptitle(f"{metric_label(metric, unit)} against {key_x}" + (" (mean over the other swept keys)" if averaged else ""),
                  fontsize=10)
     fig.tight_layout()
     return _save(fig, target)
