@@ -222,3 +222,42 @@ def test_sweep_heatmap_display_units_times_and_torques(tmp_path, monkeypatch):
     heat, _ = _sweep_figures(tmp_path / "t", monkeypatch, "max_torque_nm_0", lambda p, tf, law: 42.0 * p)
     assert heat.axes[-1].get_ylabel() == "max torque, left [N m]"
     assert "42" in [t.get_text() for ax in heat.axes[:-1] for t in ax.texts]
+
+
+# ----------------------------------------------------------------------------- 8. optimize residual figure
+def test_optimize_residual_band_visible(tmp_path, monkeypatch):
+    """``residual.png`` of an optimize study: an unshaped design that rings at 1.5 mm and a
+    shaped one at 3 µm (decaying sines, in place of the designs' simulate artefacts).  The
+    20 µm settle band of the case must take a visible share of the axis height (> 5 %) and be
+    in the legend; the axis is logarithmic (base: linear 0-1.5 mm, the band 1.3 % of it)."""
+    import yaml
+
+    from adeptsim.plot import optimize_figures as OF
+    from adeptsim.spec import Case
+    from adeptsim.study.optimize_results import Results, TrialRow
+
+    case = Case.model_validate(yaml.safe_load((REPO / "cases/optimize/adept_6kg.yaml").read_text()))
+    band = float(case.simulation.settle_band)
+    row = TrialRow(number=3, state="COMPLETE", params={}, metrics={"total_time": 0.5, "max_torque": 50.0},
+                   constraints=[-1.0], values=[0.5])
+    res = Results(objectives=["total_time"], constraint_names=["max_torque_nm"], rows=[row], best=row)
+    t = np.linspace(-0.05, 1.0, 20001)
+    amp = {"shaped": 3e-6, "unshaped": 1.5e-3}
+    monkeypatch.setattr(OF, "_residual", lambda path: (
+        t, amp[path.name] * np.abs(np.sin(2 * np.pi * 60.0 * t)) * np.exp(-np.clip(t, 0, None) / 0.5) + 1e-9))
+    designs = [("best design (zv shaper)", Path("shaped"), ""), ("same design, unshaped", Path("unshaped"), "")]
+    fig = OF.draw_residual(case, res, [], designs)
+    ax = fig.axes[0]
+    lo, hi = ax.get_ylim()
+    scale = 1e6 if "µm" in ax.get_ylabel() else 1e3
+    if ax.get_yscale() == "log":
+        share = (np.log10(scale * band) - np.log10(lo)) / (np.log10(hi) - np.log10(lo))
+    else:
+        share = (scale * band - lo) / (hi - lo)
+    assert share > 0.05, share
+    assert ax.get_yscale() == "log", ax.get_yscale()
+    legend = [tx.get_text() for tx in ax.get_legend().get_texts()]
+    assert any("settle band" in tx and f"{scale * band:.3g}" in tx for tx in legend), legend
+    assert "µm" in ax.get_ylabel() or "mm" in ax.get_ylabel()
+    OF._save(fig, tmp_path / "residual.png")
+    assert (tmp_path / "residual.png").stat().st_size > 10_000

@@ -144,16 +144,21 @@ def _residual(path: Path):
 
 
 def draw_residual(case, res, refs, designs=()):
-    """|X - X_static| after t_f of the best design, shaped and unshaped: ``designs`` are
-    ``(label, simulate artefact path or None, why)``, the best design first (path None: it
-    could not be simulated, ``why`` says why; label None: it has no counterpart, ``why``)."""
+    """|X - X_static| after t_f of the best design, shaped and unshaped, on a log axis with the
+    settle band (``simulation.settle_band``) shaded, so that a band of 20 µm stays visible
+    next to a millimetre of vibration: ``designs`` are ``(label, simulate artefact path or
+    None, why)``, the best design first (path None: it could not be simulated, ``why`` says
+    why; label None: it has no counterpart, ``why``)."""
+    from . import style as S
+    from .artifact_figures import _plain_log_ticks
+
     fig = _figure(7.0, 4.0)
     ax = fig.add_subplot()
-    band = case.simulation.settle_band
+    band = float(case.simulation.settle_band)
     if res.best is None:
         ax.text(0.5, 0.5, "no feasible design", ha="center", transform=ax.transAxes)
         return fig
-    why = ""
+    why, curves = "", []
     for (label, path, reason), (col, ls) in zip(designs, (("C0", "-"), ("C1", "--"))):
         if label is None:
             why = reason
@@ -163,17 +168,28 @@ def draw_residual(case, res, refs, designs=()):
             continue
         t, dev = _residual(path)
         sel = t >= -0.02
-        ax.plot(1e3 * t[sel], 1e6 * dev[sel], color=col, ls=ls, lw=1.1, label=label)
-    ax.axhline(1e6 * band, color="C3", lw=0.9, ls=":", label=f"settle band {1e6 * band:g} um")
+        curves.append((t[sel], dev[sel], col, ls, label))
+    top = max([band] + [float(np.max(d)) for _, d, *_ in curves if d.size])
+    # a decade below the band and below the smaller design's largest residual after t_f
+    peaks = [float(np.max(d[t >= 0])) for t, d, *_ in curves if np.any(t >= 0)]
+    floor = max(0.1 * min([band] + [p for p in peaks if p > 0]), top * 1e-5)
+    scale, unit = 1e6, "µm"  # the unit of the band, as in the settling panel of ``adeptsim plot``
+    for t, dev, col, ls, label in curves:
+        ax.semilogy(1e3 * t, scale * np.maximum(dev, floor), color=col, ls=ls, lw=1.1, label=label)
+    ax.axhspan(scale * floor, scale * band, **S.SETTLE_SPAN,
+               label=f"settle band |X − X$_{{static}}$| ≤ {scale * band:.3g} {unit}")
+    ax.axhline(scale * band, color="tab:purple", lw=0.8, ls=":")
+    ax.set_ylim(scale * floor, scale * top * 3.0)
+    _plain_log_ticks(ax)
     ax.axvline(0.0, color="0.5", lw=0.8)
     ax.set_xlabel("time after the design's t_f (end of its motion) [ms]")
-    ax.set_ylabel("|X - X_static| [um]")
+    ax.set_ylabel(f"|X − X$_{{static}}$| [{unit}] (log)")
     title = f"{case.name}: residual vibration of the best design"
     if why:
         title += f" ({why})"
     ax.set_title(title, fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8, loc="upper right")
     return fig
 
 
