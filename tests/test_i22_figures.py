@@ -261,3 +261,47 @@ def test_optimize_residual_band_visible(tmp_path, monkeypatch):
     assert "µm" in ax.get_ylabel() or "mm" in ax.get_ylabel()
     OF._save(fig, tmp_path / "residual.png")
     assert (tmp_path / "residual.png").stat().st_size > 10_000
+
+
+# ----------------------------------------------------------------------------- 9. shaper sensitivity, one reference
+def test_shape_sensitivity_one_reference():
+    """The report's sensitivity case (set 2, bang-bang, ZV on modes 1 and 2): every point of
+    the curve is the shaped residual over ONE number, the unshaped base law's residual at
+    r = 1, so the curve is smallest at r = 1, where the shaper is designed to work (base:
+    each point over the unshaped residual at its own r, which swings from 12 to 208 µm, and
+    ZV scored worse at r = 1 than at 0.9 and 1.1)."""
+    from adeptsim.spec import load_case
+    from adeptsim.stages.shape_stage import sensitivity_curves
+
+    case = load_case(REPO / "cases/thesis/set2.yaml", ["profile.law=bangbang"])
+    r = [0.9, 1.0, 1.1]
+    zv = sensitivity_curves(case, ["zv"], r, modes=(1, 2), space="task")["shapers"]["zv"]
+    curve = np.asarray(zv.get("relative_residual", zv.get("residual_ratio")))
+    assert int(np.argmin(curve)) == r.index(1.0), curve
+    # one reference: the curve is the shaped residual scaled by one number, the unshaped at r = 1
+    shaped, unshaped = np.asarray(zv["shaped_residual_m"]), np.asarray(zv["unshaped_residual_m"])
+    np.testing.assert_allclose(curve * zv["reference_residual_m"], shaped, rtol=1e-12)
+    assert zv["reference_residual_m"] == unshaped[r.index(1.0)]
+    # the reference is the same run when r = 1 is not among the ratios
+    other = sensitivity_curves(case, ["zv"], [0.9, 1.1], modes=(1, 2), space="task")["shapers"]["zv"]
+    assert other["reference_residual_m"] == pytest.approx(zv["reference_residual_m"], rel=1e-12)
+    np.testing.assert_allclose(other["relative_residual"], curve[[0, 2]], rtol=1e-12)
+
+
+def test_shape_modal_ratio_closed_form():
+    """Set 1, ZV on mode 1 only: the shaped / unshaped amplitude of mode 1 at the same r is the
+    closed form |cos(pi r / 2)| of one undamped mode, within 0.03, wherever the unshaped base
+    law excites mode 1 at all (at least 10 % of its largest amplitude over r: at r = 0.8 the
+    base law's spectrum has a zero near f1 and the ratio of two vanishing amplitudes means
+    nothing)."""
+    from adeptsim.spec import load_case
+    from adeptsim.stages.shape_stage import sensitivity_curves
+
+    r = np.array([0.8, 0.9, 1.0, 1.1, 1.2])
+    zv = sensitivity_curves(load_case(REPO / "cases/thesis/set1.yaml"), ["zv"], r, modes=(1,),
+                            space="task")["shapers"]["zv"]
+    mode1 = np.asarray(zv["modal_ratio"])[:, 0]
+    excited = np.asarray(zv["unshaped_modal_residual_m"])[:, 0]
+    ok = excited >= 0.1 * excited.max()
+    assert ok.sum() >= 4 and ok[list(r).index(1.0)], excited
+    np.testing.assert_allclose(mode1[ok], np.abs(np.cos(np.pi * r[ok] / 2)), atol=0.03)

@@ -186,7 +186,7 @@ def test_shape_figure(arts):
     ax = _fig(root / "shape.h5").axes[0]
     total = [ln for ln in ax.get_lines() if ln.get_label() == "ZV: total residual"][0]
     assert np.array_equal(total.get_xdata(), [0.9, 1.1])
-    assert np.array_equal(total.get_ydata(), a["sensitivity/zv/residual_ratio"])
+    assert np.array_equal(total.get_ydata(), a["sensitivity/zv/relative_residual"])
 
 
 def test_plot_of_a_stored_artefact_lands_outside_the_store(arts):

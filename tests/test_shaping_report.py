@@ -75,8 +75,8 @@ def test_chapter_renders_from_the_artefacts(chapter, tmp_path):
     assert f"| {cut:.1f} % |" in text
     sens = sensitivity_of(idx)
     assert sens["case"] == "set2, bangbang" and sens["ratios"] == [1.0]
-    assert sens["shapers"]["zv"]["residual_ratio"][0] < 0.2        # ZV at its design frequency
-    assert f"| zv | {sens['shapers']['zv']['residual_ratio'][0]:.3f} |" in text
+    assert sens["shapers"]["zv"]["relative_residual"][0] < 0.2     # ZV at its design frequency
+    assert f"| zv | {sens['shapers']['zv']['relative_residual'][0]:.3f} |" in text
     assert (tmp_path / "figures" / "shaping_residuals.png").exists()
     assert (tmp_path / "figures" / "shaping_sensitivity.png").exists()
 

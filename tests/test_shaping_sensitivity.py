@@ -22,7 +22,7 @@ def test_zv_mode_1_follows_the_undamped_closed_form():
 def test_ei_below_zv_where_zv_exceeds_ten_percent():
     case = load_case("cases/thesis/set2.yaml", ["profile.law=bangbang", "sampling.rate=10000"])  # 100 us steps
     out = sensitivity_curves(case, ["zv", "ei"], [0.8, 1.2], modes=(1, 2), space="task")
-    zv, ei = (np.array(out["shapers"][s]["residual_ratio"]) for s in ("zv", "ei"))
+    zv, ei = (np.array(out["shapers"][s]["relative_residual"]) for s in ("zv", "ei"))
     big = zv > 0.10
     assert big.any()
     assert np.all(ei[big] < zv[big]), (zv, ei)

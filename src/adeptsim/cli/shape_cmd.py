@@ -1,9 +1,10 @@
-"""``adeptsim shape CASE``: sensitivity of input shapers to frequency error (issue 10, item 5).
+"""``adeptsim shape CASE``: sensitivity of input shapers to frequency error.
 
 Thin layer over :mod:`adeptsim.stages.shape_stage`: each ``--shaper`` is designed on the
 case's robot and simulated (full elastic model) on robots whose frequencies are ``r`` times
-the design values (Young's modulus x r^2) for every ``--ratio``; the result is the ratio of
-the shaped to the unshaped residual vibration per shaper and per mode (artefact shape.h5).
+the design values (Young's modulus x r^2) for every ``--ratio``; the result is, per shaper,
+the shaped residual vibration at each ``r`` over that of the unshaped base law at ``r = 1``,
+and per mode the shaped over the unshaped amplitude at the same ``r`` (artefact shape.h5).
 """
 
 from __future__ import annotations

@@ -143,29 +143,49 @@ def _draw_simulate(art: Artifact) -> Figure:
 # ----------------------------------------------------------------------------- shape
 @figure_for("shape")
 def _draw_shape(art: Artifact) -> Figure:
+    """(a) the shaped residual of each shaper against r, over the unshaped base law's residual
+    at r = 1 (one reference per shaper); (b) per shaped mode, shaped / unshaped amplitude at
+    the same r with the closed form V(r) of one undamped mode; (c) the unshaped base law's
+    residual at r."""
+    from ..profile import get_shaper, sensitivity
+
     r = np.asarray(art["sensitivity/ratios"], dtype=float)
     shapers = sorted({k.split("/")[1] for k in art.datasets if k.startswith("sensitivity/") and k.count("/") == 2})
     modes = art.json.get("modes", [])
-    fig = Figure(figsize=(9.0, 7.6), layout="constrained")
-    ax_t, ax_u = fig.subplots(2, 1, sharex=True, height_ratios=[2.0, 1.0])
+    fig = Figure(figsize=(9.0, 9.6), layout="constrained")
+    ax_t, ax_m, ax_u = fig.subplots(3, 1, sharex=True, height_ratios=[2.0, 2.0, 1.0])
+    rr = np.linspace(min(float(r.min()), 0.7), max(float(r.max()), 1.3), 241)
+    refs = []
     for i, sname in enumerate(shapers):
         colour = f"C{i}"
-        ax_t.semilogy(r, art[f"sensitivity/{sname}/residual_ratio"], "o-", color=colour, lw=1.4,
+        ref = float(art[f"sensitivity/{sname}/reference_residual"])
+        refs.append(f"{sname.upper()} {ref * 1e6:.3g} µm")
+        ax_t.semilogy(r, art[f"sensitivity/{sname}/relative_residual"], "o-", color=colour, lw=1.4,
                       label=f"{sname.upper()}: total residual")
         M = np.atleast_2d(art[f"sensitivity/{sname}/modal_ratio"])
-        for k in range(M.shape[1]):
-            name = f"mode {k + 1}" + (" (shaped)" if k + 1 in modes else "")
-            ax_t.semilogy(r, M[:, k], ls=(":", "--", "-.")[k % 3], color=colour, lw=1.0, label=f"{sname.upper()}: {name}")
+        for k in (m - 1 for m in modes if m - 1 < M.shape[1]):
+            ax_m.semilogy(r, M[:, k], ls=(":", "--", "-.")[k % 3], marker=".", color=colour, lw=1.0,
+                          label=f"{sname.upper()}: mode {k + 1}")
+        ax_m.semilogy(rr, np.maximum(sensitivity(get_shaper(sname), rr), 1e-4), color=colour, lw=0.6, alpha=0.5,
+                      label=f"{sname.upper()}: V(r), one undamped mode")
         ax_u.plot(r, np.asarray(art[f"sensitivity/{sname}/unshaped_residual"]) * 1e6, "o-", color=colour, lw=1.2,
                   label=f"base law of {sname.upper()}")
-    ax_t.axhline(1.0, color="0.4", lw=0.8)
-    ax_t.axvline(1.0, color="0.6", lw=0.8, ls=":")
-    ax_t.set_ylabel("residual, shaped / unshaped [–]")
-    ax_t.set_title("(a) residual vibration relative to the unshaped base law (full elastic simulation)", loc="left")
-    ax_t.legend(loc="best", fontsize=7, ncols=2)
+    for ax in (ax_t, ax_m):
+        ax.axhline(1.0, color="0.4", lw=0.8)
+        ax.axvline(1.0, color="0.6", lw=0.8, ls=":")
+        _plain_log_ticks(ax)
+    ax_t.set_ylabel("shaped residual at r / unshaped at r = 1 [–]")
+    ax_t.set_title("(a) residual vibration of the shaped law, over that of its unshaped base law at the design "
+                   f"frequencies, r = 1 ({', '.join(refs)}; full elastic simulation)", loc="left", wrap=True)
+    ax_t.legend(loc="best", fontsize=7)
+    ax_m.set_ylabel("mode amplitude, shaped / unshaped at r [–]")
+    ax_m.set_title("(b) amplitude of each shaped mode, shaped over unshaped at the same r, and the closed form",
+                   loc="left")
+    ax_m.set_ylim(bottom=max(ax_m.get_ylim()[0], 1e-3))
+    ax_m.legend(loc="best", fontsize=7, ncols=2)
     ax_u.set_ylabel("unshaped residual [µm]")
     ax_u.set_xlabel("frequency ratio r = f / f$_{design}$ [–] (Young's modulus × r²)")
-    ax_u.set_title("(b) residual vibration of the unshaped base law", loc="left")
+    ax_u.set_title("(c) residual vibration of the unshaped base law at r", loc="left")
     ax_u.legend(loc="best", fontsize=7)
     S.suptitle(fig, f"Input-shaper sensitivity ({art.attrs.get('space', art.json.get('space', ''))} space): "
                    f"{_describe(art)}")

@@ -1,5 +1,5 @@
-"""Figures of the vibration-suppression chapter (issue 10): the sensitivity curves of the input
-shapers and the residual vibration, shaped against unshaped.  matplotlib is imported here only."""
+"""Figures of the vibration-suppression chapter: the sensitivity curves of the input shapers
+and the residual vibration, shaped against unshaped.  matplotlib is imported here only."""
 
 from __future__ import annotations
 
@@ -32,24 +32,35 @@ def _save(fig, out: Path) -> Path:
 
 
 def draw_sensitivity(sens: dict, out: Path) -> Path:
-    """Residual ratio (shaped / base law alone) against f / f_design, one curve per shaper, with
-    the closed form of one undamped mode for ZV (|cos(pi r / 2)|) as reference."""
+    """Shaped residual at each f / f_design over the residual of the unshaped base law at the
+    design frequencies (r = 1), one curve per shaper (log axis), with the closed form V(r) of
+    one undamped mode (shaped / unshaped at the same r, ZV: |cos(pi r / 2)|) for its shape."""
     from ..profile import get_shaper, sensitivity
 
+    from .artifact_figures import _plain_log_ticks
+
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
     r = np.asarray(sens["ratios"], dtype=float)
     rr = np.linspace(min(r.min(), 0.7), max(r.max(), 1.3), 241)
+    values = [100 * np.asarray(v["relative_residual"]) for v in sens["shapers"].values()]
+    floor = min(0.1 * min(float(np.min(y[y > 0])) for y in values if np.any(y > 0)), 1.0) if values else 1.0
     for k, (name, v) in enumerate(sens["shapers"].items()):
-        ax.plot(r, 100 * np.asarray(v["residual_ratio"]), "o-", color=f"C{k}", label=f"{name}, elastic model")
-        ax.plot(rr, 100 * sensitivity(get_shaper(name), rr), ":", color=f"C{k}", lw=1,
-                label=f"{name}, one undamped mode (closed form)")
+        ref = v.get("reference_residual_m")
+        ax.plot(r, 100 * np.asarray(v["relative_residual"]), "o-", color=f"C{k}",
+                label=f"{name}, elastic model" + (f" (reference {1e6 * ref:.3g} µm)" if ref is not None else ""))
+        ax.plot(rr, np.maximum(100 * sensitivity(get_shaper(name), rr), floor), ":", color=f"C{k}", lw=1,
+                label=f"{name}: V(r), one undamped mode (closed form)")
     ax.axhline(5, color="0.5", lw=0.8, ls="--", label="5 % (EI tolerance)")
+    ax.axhline(100, color="0.3", lw=0.8, label="100 %: the unshaped base law at r = 1")
+    ax.set_yscale("log")
+    _plain_log_ticks(ax)
     ax.set_xlabel("frequency ratio r = f / f_design [-]")
-    ax.set_ylabel("residual vibration, shaped / unshaped [%]")
-    ax.set_ylim(0, max(60.0, 100 * max(max(v["residual_ratio"]) for v in sens["shapers"].values()) * 1.05))
+    ax.set_ylabel("shaped residual at r / unshaped at r = 1 [%]")
+    top = max([100.0] + [float(np.max(y)) for y in values if y.size])
+    ax.set_ylim(floor, 2.0 * top)
     ax.set_title(f"Shaper sensitivity, {sens['case']} (modes {sens['modes']}, {sens['space']} space)")
-    ax.grid(True, alpha=0.3)
+    ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.16))
     return _save(fig, out)
 

@@ -63,15 +63,17 @@ def chapter_rows(idx: Index) -> list[dict]:
 
 
 def sensitivity_of(idx: Index) -> dict | None:
-    """The sensitivity curves of the last ``shape`` artefact (ratios and residual ratios from its
-    datasets), or None."""
+    """The sensitivity curves of the last ``shape`` artefact (ratios, and per shaper the shaped
+    residual over the unshaped base law's at r = 1 with that reference), or None."""
     e = idx.one("shape")
     if e is None:
         return None
     a, j = e.art, e.art.json
     return {"ratios": a["sensitivity/ratios"].tolist(), "modes": j["modes"], "space": j["space"],
             "case": f"{e.case['name']}, {e.law}",
-            "shapers": {s: {"residual_ratio": a[f"sensitivity/{s}/residual_ratio"].tolist()} for s in j["shapers"]}}
+            "shapers": {s: {"relative_residual": a[f"sensitivity/{s}/relative_residual"].tolist(),
+                            "reference_residual_m": float(a[f"sensitivity/{s}/reference_residual"])}
+                        for s in j["shapers"]}}
 
 
 def _num(v, scale=1.0, fmt="{:.3g}") -> str:
@@ -105,11 +107,14 @@ def table_lines(rows: list[dict], set_name: str) -> list[str]:
 def sensitivity_lines(sens: dict) -> list[str]:
     r = sens["ratios"]
     lines = [f"Sensitivity ({sens['case']}, modes {sens['modes']}, {sens['space']} space): residual vibration of "
-             "the shaped law over that of its base law alone (same base duration), robot frequencies scaled "
-             "by r (Young's modulus x r^2), shaper designed for r = 1.", "",
-             "| shaper | " + " | ".join(f"r = {x:g}" for x in r) + " |", "|---|" + "---|" * len(r)]
+             "the shaped law on a robot whose frequencies are scaled by r (Young's modulus x r^2), over the "
+             "residual of its base law alone (same base duration) at r = 1, the robot the shaper is designed for "
+             "(one reference per shaper, given in the last column).", "",
+             "| shaper | " + " | ".join(f"r = {x:g}" for x in r) + " | reference [um] |",
+             "|---|" + "---|" * (len(r) + 1)]
     for name, v in sens["shapers"].items():
-        lines.append(f"| {name} | " + " | ".join(f"{x:.3f}" for x in v["residual_ratio"]) + " |")
+        lines.append(f"| {name} | " + " | ".join(f"{x:.3f}" for x in v["relative_residual"])
+                     + f" | {_num(v.get('reference_residual_m'), 1e6)} |")
     return lines
 
 

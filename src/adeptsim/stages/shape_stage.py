@@ -1,23 +1,32 @@
 """Stage ``shape``: how the input shapers hold up when the robot is not the one they were
-designed for (issue 10, item 5; docs/shaping.md).
+designed for (docs/shaping.md).
 
 Every shaper is designed on the case's robot (its frequencies, ``frequency: auto``, come from
 the nominal modal model) and the shaped and the unshaped law are both run through the full
 elastic simulation (:func:`adeptsim.dynamics.simulate.simulate_cycle`) of a robot whose
 Young's modulus is scaled by ``r^2``, so that every natural frequency is ``r`` times the design
-value (``f ~ sqrt(E)``; the masses are unchanged).  The sensitivity curve of a shaper is the
-ratio of the shaped residual vibration to that of its unshaped base law (the same law over the
-same base duration ``t_f - shaper duration``: at equal *base* duration the ratio is the
-shaper's own transfer, while at equal total time it would also carry the zeros of the base
-law's spectrum, which move with the duration), against ``r``, the classic picture of input shaping (Singer and Seering 1990, figure 3), here from
-the elastic model rather than from the shaper's own single-mode model.
+value (``f ~ sqrt(E)``; the masses are unchanged).  The unshaped reference is the shaper's base
+law alone over the same base duration ``t_f - shaper duration`` (the law the shaper is applied
+to).
+
+The sensitivity curve of a shaper (``relative_residual``) is its shaped residual vibration at
+each ``r`` divided by ONE number: the residual of the unshaped base law on the design robot,
+``r = 1`` (``reference_residual_m``).  The curve is thus the shaped residual's own dependence on
+``r``, in units of what the shaper was meant to remove, and it is smallest where the shaper is
+designed to work.  Dividing each point by the unshaped residual at the same ``r`` instead
+would mix in the base law's own residual, which swings by an order of magnitude with ``r`` as
+the modes move across the zeros of the base law's spectrum (on set 2, bang-bang: 12 µm at
+``r = 1``, 208 µm at ``r = 0.9``), and make the curve jagged.  Both residuals at every ``r`` are
+kept (``shaped_residual_m``, ``unshaped_residual_m``).
 
 Besides the total residual (``residual_vibration_m``), the residual motion of the settle
 window is split into its modes by a least-squares fit of ``cos``/``sin`` at the natural
 frequencies of the place pose (:func:`modal_residual`): in the hold the actuators are still and
 the linearised model vibrates exactly at those frequencies, so the fit is exact up to the
-period elongation of the integrator.  The ratio of one mode's amplitude is what the closed
-form ``V(r)`` of a single undamped mode predicts (ZV: ``|cos(pi r / 2)|``).
+period elongation of the integrator.  Per mode, ``modal_ratio`` is the shaped over the
+unshaped amplitude at the same ``r``: for one mode driven through a convolution this is the
+shaper's own transfer, the closed form ``V(r)`` of a single undamped mode (ZV on the mode it
+is designed for: ``|cos(pi r / 2)|``), whatever the base law's spectrum.
 """
 
 from __future__ import annotations
@@ -93,7 +102,7 @@ def with_shaper(case: Case, shaper: dict | None) -> Case:
 
 def base_case_of(case: Case, shaper: dict) -> Case:
     """The unshaped reference of a shaped ``case``: its base law alone, over the base law's
-    duration ``t_f - shaper duration`` (so that the ratio isolates the shaper, module doc)."""
+    duration ``t_f - shaper duration`` (the law the shaper is applied to, module doc)."""
     shaped = with_shaper(case, shaper)
     path = build_path(case.path)
     law = build_law(shaped, path)
@@ -102,12 +111,21 @@ def base_case_of(case: Case, shaper: dict) -> Case:
 
 
 def sensitivity_curves(case: Case, shapers, ratios, *, modes=(1, 2), space: str = "task", progress=None) -> dict:
-    """Residual of each shaper relative to its unshaped base law (same base duration), total
-    and per mode, for every frequency ratio (module doc).  Returns a dict of lists."""
+    """Residual of each shaper for every frequency ratio, relative to the residual of its
+    unshaped base law (same base duration) on the design robot, ``r = 1``; per mode, shaped
+    over unshaped amplitude at the same ratio (module doc).  Returns a dict of lists."""
     ratios = [float(r) for r in ratios]
     nominal = case.robot.to_core()
-    runs, done = 2 * len(ratios) * len(shapers), 0
+    extra = 0 if 1.0 in ratios else 1  # the reference at r = 1 when it is not one of the ratios
+    runs, done = (2 * len(ratios) + extra) * len(shapers), 0
     out = {"ratios": ratios, "modes": list(modes), "space": space, "shapers": {}}
+
+    def step():
+        nonlocal done
+        done += 1
+        if progress:
+            progress(done / runs)
+
     for s in shapers:
         spec = {"type": s, "modes": list(modes), "frequency": "auto", "space": space}
         shaped_case, ref_case = with_shaper(case, spec), base_case_of(case, spec)
@@ -116,12 +134,17 @@ def sensitivity_curves(case: Case, shapers, ratios, *, modes=(1, 2), space: str 
             robot = dataclasses.replace(nominal, youngs_modulus=nominal.youngs_modulus * r * r)
             for key, c in (("shaped", shaped_case), ("unshaped", ref_case)):
                 rows[key].append(run_case(c, robot=robot, damping_ratio=0.0))
-                done += 1
-                if progress:
-                    progress(done / runs)
+                step()
+        if extra:
+            reference = run_case(ref_case, robot=nominal, damping_ratio=0.0)["residual_vibration_m"]
+            step()
+        else:
+            reference = rows["unshaped"][ratios.index(1.0)]["residual_vibration_m"]
         tot = {k: np.array([x["residual_vibration_m"] for x in v]) for k, v in rows.items()}
         mod = {k: np.array([x["modal_residual_m"] for x in v]) for k, v in rows.items()}
-        out["shapers"][s] = {"residual_ratio": (tot["shaped"] / tot["unshaped"]).tolist(),
+        out["shapers"][s] = {"relative_residual": (tot["shaped"] / reference).tolist(),
+                             "reference_residual_m": float(reference),
+                             "shaped_residual_m": tot["shaped"].tolist(),
                              "modal_ratio": (mod["shaped"] / mod["unshaped"]).tolist(),
                              "unshaped_residual_m": tot["unshaped"].tolist(),
                              "unshaped_modal_residual_m": mod["unshaped"].tolist(),
@@ -130,10 +153,16 @@ def sensitivity_curves(case: Case, shapers, ratios, *, modes=(1, 2), space: str 
     return out
 
 
+#: What ``relative_residual`` is divided by (part of the artefact's identity: artefacts of the
+#: earlier per-ratio normalisation are not reused).
+REFERENCE = "unshaped base law at r = 1"
+
+
 def shape_key(case: Case, o: dict) -> dict:
     return {"shapers": list(o.get("shapers") or ("zv", "zvd", "ei")),
             "ratios": [float(r) for r in (o.get("ratios") or DEFAULT_RATIOS)],
-            "modes": [int(m) for m in (o.get("modes") or (1, 2))], "space": o.get("space") or "task"}
+            "modes": [int(m) for m in (o.get("modes") or (1, 2))], "space": o.get("space") or "task",
+            "reference": REFERENCE}
 
 
 @register("shape", sections=SECTIONS, key=shape_key)
@@ -153,9 +182,15 @@ def run_shape(case: Case, upstream: dict, *, shapers=None, ratios=None, modes=No
     out = sensitivity_curves(case, k["shapers"], k["ratios"], modes=k["modes"], space=k["space"], progress=progress)
     ds = {"sensitivity/ratios": Quantity(np.array(out["ratios"]), "1", "f / f_design (Young's modulus x r^2)")}
     for s, v in out["shapers"].items():
+        ds[f"sensitivity/{s}/relative_residual"] = Quantity(
+            np.array(v["relative_residual"]), "1",
+            "shaped residual at r / residual of the unshaped base law (same base duration) at r = 1")
+        ds[f"sensitivity/{s}/reference_residual"] = Quantity(
+            np.array(v["reference_residual_m"]), "m", "unshaped base law (same base duration) at r = 1")
+        ds[f"sensitivity/{s}/shaped_residual"] = Quantity(np.array(v["shaped_residual_m"]), "m", "shaped law at r")
         ds[f"sensitivity/{s}/unshaped_residual"] = Quantity(np.array(v["unshaped_residual_m"]), "m",
-                                                             "base law alone, same base duration")
-        ds[f"sensitivity/{s}/residual_ratio"] = Quantity(np.array(v["residual_ratio"]), "1", "shaped / unshaped")
-        ds[f"sensitivity/{s}/modal_ratio"] = Quantity(np.array(v["modal_ratio"]), "1", "(ratio, mode)")
+                                                             "base law alone (same base duration) at r")
+        ds[f"sensitivity/{s}/modal_ratio"] = Quantity(
+            np.array(v["modal_ratio"]), "1", "(ratio, mode): shaped / unshaped amplitude of the mode at the same r")
     summary = {"ratios": Quantity(np.array(out["ratios"]), "1")}
     return StageResult(datasets=ds, summary=summary, json=out, attrs={"space": out["space"]})
