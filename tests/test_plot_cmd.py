@@ -135,7 +135,7 @@ def test_modal_figures(arts, name):
 def test_simulate_figure(arts):
     _plot(arts, "simulate")
     a = read_artifact(arts[1]["simulate"])
-    ax_tau, ax_err, ax_qe, ax_psd = _fig(arts[1]["simulate"]).axes
+    ax_tau, ax_err, ax_settle, ax_qe, ax_psd = _fig(arts[1]["simulate"]).axes
     assert "[N m]" in ax_tau.get_ylabel() and "[Hz]" in ax_psd.get_xlabel()
     tau = [ln for ln in ax_tau.get_lines() if ln.get_label().startswith("τ")]
     assert np.array_equal(tau[0].get_ydata(), a["sim/tau"][:, 0])
@@ -186,7 +186,7 @@ def test_shape_figure(arts):
     ax = _fig(root / "shape.h5").axes[0]
     total = [ln for ln in ax.get_lines() if ln.get_label() == "ZV: total residual"][0]
     assert np.array_equal(total.get_xdata(), [0.9, 1.1])
-    assert np.array_equal(total.get_ydata(), a["sensitivity/zv/residual_ratio"])
+    assert np.array_equal(total.get_ydata(), a["sensitivity/zv/relative_residual"])
 
 
 def test_plot_of_a_stored_artefact_lands_outside_the_store(arts):
