@@ -36,7 +36,7 @@ print(f"settling to 10 um, 2 % damping   {settle(d)}")
 print(f"spectrum peaks of q_e            {', '.join(f'{f:.0f}' for f in m['psd_peaks_hz'][:4])} Hz")
 print(f"{m['n_steps']} time steps of {1e6 * m['dt_s']:.0f} us; both runs (with upstream stages) took {t1 - t0:.1f} s")
 PY
-echo "== figure of the run (torques, end-effector error, elastic coordinates, spectrum):"
+echo "== figure of the run (torques, end-effector error, settling, elastic coordinates, spectrum):"
 "$adeptsim" plot outputs/set1/simulate.h5 | sed 's/^wrote //'
 echo "== artefacts: outputs/set1/ (path, profile, ik, simulate .h5), JSON in outputs/demo-set1*.json"
 echo "   draw any of them with: $adeptsim plot outputs/set1/<stage>.h5"
