@@ -28,6 +28,39 @@ def workdir(tmp_path, monkeypatch):
     return tmp_path
 
 
+@contextmanager
+def scratch_copy(tmp_path_factory, name: str):
+    """A module-scoped ``workdir``: a fresh folder holding a copy of cases/, the cwd for the
+    block (outputs/ lands there); yields the folder."""
+    root = tmp_path_factory.mktemp(name)
+    shutil.copytree(CASES, root / "cases")
+    cwd = os.getcwd()
+    os.chdir(root)
+    try:
+        yield root
+    finally:
+        os.chdir(cwd)
+
+
+def small_sweep_table(folder: Path, metric: str, value) -> Path:
+    """A sweep table (sweep.h5 in ``folder``) of payload x cycle time x law, every row ``ok``
+    with ``metric = value(payload, t_f, law)``: 2 laws x 3 payloads x 2 cycle times."""
+    from adeptsim.study.sweep_table import SweepTable
+
+    t = SweepTable(folder, ["payload", "profile.cycle_time", "profile.law"])
+    t.start()
+    i = 0
+    for law in ("poly7", "bangbang"):
+        for p in (0.5, 1.0, 2.0):
+            for tf in (0.3, 0.4):
+                t.add({"case": i, "payload": p, "profile.cycle_time": tf, "profile.law": law, "status": "ok",
+                       "error": "", "artifact": "a.h5", "wall_time_s": 0.1, "case_id": "x", "identity": "y",
+                       metric: value(p, tf, law)})
+                i += 1
+    t.close()
+    return folder / "sweep.h5"
+
+
 @pytest.fixture
 def runner():
     from typer.testing import CliRunner

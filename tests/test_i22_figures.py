@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import re
-import os
 import shutil
 from pathlib import Path
 
@@ -14,6 +13,7 @@ import pytest
 from typer.testing import CliRunner
 
 from cli_helpers import run
+from conftest import scratch_copy, small_sweep_table
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -21,11 +21,7 @@ REPO = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def sims(tmp_path_factory):
     """``simulate`` artefacts of set 1 and of damped set 2 (2 % modal damping), through the CLI."""
-    root = tmp_path_factory.mktemp("i22")
-    shutil.copytree(REPO / "cases", root / "cases")
-    cwd = os.getcwd()
-    os.chdir(root)
-    try:
+    with scratch_copy(tmp_path_factory, "i22") as root:
         r = CliRunner()
         out = {}
         for name, args in (("set1", ["cases/thesis/set1.yaml"]),
@@ -34,8 +30,6 @@ def sims(tmp_path_factory):
             assert res.exit_code == 0, res.stderr
             out[name] = (root / f"{name}.h5", json.loads(res.stdout))
         yield out
-    finally:
-        os.chdir(cwd)
 
 
 # ----------------------------------------------------------------------------- 1. settle band
@@ -166,19 +160,7 @@ def _sweep_figures(tmp_path, monkeypatch, metric: str, value):
     """The heat map and the lines of a small in-memory sweep table (payload x cycle time x law,
     ``metric = value(payload, t_f, law)``), as matplotlib figures (drawn, not only saved)."""
     from adeptsim.plot import sweep_figures as SF
-    from adeptsim.study.sweep_table import SweepTable
-
-    t = SweepTable(tmp_path, ["payload", "profile.cycle_time", "profile.law"])
-    t.start()
-    i = 0
-    for law in ("poly7", "bangbang"):
-        for p in (0.5, 1.0, 2.0):
-            for tf in (0.3, 0.4):
-                t.add({"case": i, "payload": p, "profile.cycle_time": tf, "profile.law": law, "status": "ok",
-                       "error": "", "artifact": "a.h5", "wall_time_s": 0.1, "case_id": "x", "identity": "y",
-                       metric: value(p, tf, law)})
-                i += 1
-    t.close()
+    small_sweep_table(tmp_path, metric, value)
     figs = []
     monkeypatch.setattr(SF, "_save", lambda fig, target: figs.append(fig) or target)
     SF.draw_sweep_figures(tmp_path / "sweep.h5", "payload", "profile.cycle_time", metric, tmp_path / "figures")

@@ -8,7 +8,6 @@ case's cycle time (0.3 s in cases/thesis/set1.yaml), the axes carry units.
 from __future__ import annotations
 
 import os
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +16,7 @@ from typer.testing import CliRunner
 
 from adeptsim.artifacts import read_artifact
 from cli_helpers import failed_cleanly, run
+from conftest import scratch_copy
 
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("test_plot_cmd")]  # runs simulate, shape and fecheck once and renders 10 figures
 
@@ -29,11 +29,7 @@ SETTLE_SET1 = 0.2  # simulation.hold_time of cases/thesis/set1.yaml
 @pytest.fixture(scope="module")
 def arts(tmp_path_factory):
     """Artefacts of every stage of set 1, made once through the CLI in a scratch folder."""
-    root = tmp_path_factory.mktemp("plot")
-    shutil.copytree(REPO / "cases", root / "cases")
-    cwd = os.getcwd()
-    os.chdir(root)
-    try:
+    with scratch_copy(tmp_path_factory, "plot") as root:
         r = CliRunner()
         for args in (["simulate", SET1], ["ik", SET1, "--workspace", "--grid", "41", "-o", "workspace.h5"],
                      ["modal", SET1, "--grid", "24", "-o", "modal_grid.h5"],
@@ -44,8 +40,6 @@ def arts(tmp_path_factory):
         found = {p.stem: p for p in (root / "outputs" / "set1").glob("*.h5")}
         found.update({p.stem: p for p in root.glob("*.h5")})
         yield root, found, r
-    finally:
-        os.chdir(cwd)
 
 
 def _png_ok(path: Path) -> None:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from adeptsim.errors import InputError
-from adeptsim.study.sweep_table import SweepTable
+from conftest import small_sweep_table
 
 
 def test_grid_mean_averages_each_cell_and_leaves_failures_empty():
@@ -33,18 +33,8 @@ def test_labels_carry_units():
 def test_figures_from_a_table(tmp_path):
     from adeptsim.plot.sweep_figures import draw_sweep_figures
 
-    t = SweepTable(tmp_path, ["payload", "profile.cycle_time", "profile.law"])
-    t.start()
-    i = 0
-    for law in ("poly7", "bangbang"):
-        for p in (0.5, 1.0, 2.0):
-            for tf in (0.3, 0.4):
-                # a closed-form metric: m = payload / tf^2 (x2 for bang-bang)
-                t.add({"case": i, "payload": p, "profile.cycle_time": tf, "profile.law": law, "status": "ok",
-                       "error": "", "artifact": "a.h5", "wall_time_s": 0.1, "case_id": "x", "identity": "y",
-                       "max_torque_nm_0": p / tf**2 * (2 if law == "bangbang" else 1)})
-                i += 1
-    t.close()
+    # a closed-form metric: m = payload / tf^2 (x2 for bang-bang)
+    small_sweep_table(tmp_path, "max_torque_nm_0", lambda p, tf, law: p / tf**2 * (2 if law == "bangbang" else 1))
     figs = draw_sweep_figures(tmp_path / "sweep.h5", "payload", "profile.cycle_time", "max_torque_nm_0",
                               tmp_path / "figures")
     assert [f.suffix for f in figs] == [".png", ".png"]
