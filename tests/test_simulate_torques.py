@@ -87,7 +87,11 @@ def test_loop_closure_lost_in_the_inverse_model_names_the_cycle_time(workdir, ru
 
 @pytest.mark.slow
 def test_the_driven_run_gives_the_main_metrics(workdir, runner):
-    res = run(runner, "simulate", SET1, *FAST, "--json")
+    # the case's 20 kHz (the step is 1 / sampling.rate): the file's torques on every other node,
+    # 100 us apart, interpolate to the IDM's peak within the tolerance below; at FAST's 2 kHz
+    # (1 ms apart) the interpolation alone moves the peak by 1.5 %
+    fine = ["--set", "simulation.hold_time=0.02"]
+    res = run(runner, "simulate", SET1, *fine, "--json")
     assert res.exit_code == 0, res.stderr
     idm = json.loads(res.stdout)
     assert idm["metrics_run"] == "inverse" and idm["direct"] is False
@@ -98,7 +102,7 @@ def test_the_driven_run_gives_the_main_metrics(workdir, runner):
     keep = np.unique(np.r_[np.arange(0, t.size, 2), t.size - 1])
     np.savetxt("tau.csv", np.column_stack([t[keep], 1.01 * tau[keep]]), delimiter=",", header="t,tau_l,tau_r",
                comments="")
-    res = run(runner, "simulate", SET1, *FAST, "--direct", "--torques", "tau.csv", "--json")
+    res = run(runner, "simulate", SET1, *fine, "--direct", "--torques", "tau.csv", "--json")
     assert res.exit_code == 0, res.stderr
     assert "interpolated" in res.stderr
     m = json.loads(res.stdout)

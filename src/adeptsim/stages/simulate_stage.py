@@ -63,25 +63,32 @@ def _at(exc: ClosureError) -> str:
 
 
 def _idm_closure(exc: ClosureError, case: Case, rigid: dict, nonlinear: bool) -> InputError:
-    """A loop-closure failure of the inverse model, in the case's terms: a robot that cannot
-    hold its own weight at the pick pose is too soft or too loaded (no cycle time helps), else
-    the motion is too fast."""
+    """A loop-closure failure of the inverse model, in the case's terms: a robot whose loops do
+    not close at rest under gravity at the pick pose is too soft or too loaded (no cycle time
+    helps), else the motion is too fast (a robot that already sags beyond the linearised model's
+    range at rest is told so: a 1000 kg payload fails a 50 ms cycle and runs a 0.3 s one)."""
     t_f, t = case.profile.cycle_time, getattr(exc, "t", None)
-    sag = static_sag(case.robot.to_core(), rigid["q_a"][0], rigid["q_p"][0], payload=case.payload,
+    robot = case.robot.to_core()
+    sag = static_sag(robot, rigid["q_a"][0], rigid["q_p"][0], payload=case.payload,
                      gravity=case.gravity, nonlinear=nonlinear)
-    if sag is None or deflection_ratio(case.robot.to_core(), sag) > LINEAR_DEFLECTION_LIMIT:
-        at_rest = "its loops do not close" if sag is None else f"it sags {1e3 * sag:.3g} mm"
+    if sag is None:
         return InputError("robot.youngs_modulus",
                           f"the elastic robot cannot hold its own weight at the pick pose (at rest under gravity, "
-                          f"payload {case.payload:g} kg, {at_rest}; robot.youngs_modulus = "
+                          f"payload {case.payload:g} kg, its loops do not close; robot.youngs_modulus = "
                           f"{case.robot.youngs_modulus:g} Pa): stiffen the links (robot.youngs_modulus, "
                           f"robot.proximal.diameter, robot.distal.diameter) or lower the payload; a longer "
                           f"profile.cycle_time does not help")
     when = (f"{_at(exc)} of the {t_f:g} s cycle" if t is None or t <= t_f
             else f"{_at(exc)}, in the hold after the {t_f:g} s cycle")
+    soft = ""
+    if deflection_ratio(robot, sag) > LINEAR_DEFLECTION_LIMIT:
+        soft = (f"; at rest it already sags {1e3 * sag:.3g} mm, beyond the "
+                f"{1e3 * LINEAR_DEFLECTION_LIMIT * min(robot.proximal.length, robot.distal.length):.2g} mm where the "
+                f"linearised model holds (stiffer links: robot.youngs_modulus, robot.proximal.diameter, "
+                f"robot.distal.diameter)")
     return InputError("profile.cycle_time",
                       f"the elastic robot cannot follow this motion (loop closure lost at {when}, payload "
-                      f"{case.payload:g} kg): lengthen profile.cycle_time or lower the payload")
+                      f"{case.payload:g} kg): lengthen profile.cycle_time or lower the payload{soft}")
 
 
 def _ddm_failure(exc: ReachError, torques: Path | None) -> InputError:
