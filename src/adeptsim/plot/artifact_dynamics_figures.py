@@ -168,7 +168,9 @@ def _draw_shape(art: Artifact) -> Figure:
                           label=f"{sname.upper()}: mode {k + 1}")
         ax_m.semilogy(rr, np.maximum(sensitivity(get_shaper(sname), rr), 1e-4), color=colour, lw=0.6, alpha=0.5,
                       label=f"{sname.upper()}: V(r), one undamped mode")
-        ax_u.plot(r, np.asarray(art[f"sensitivity/{sname}/unshaped_residual"]) * 1e6, "o-", color=colour, lw=1.2,
+        # shapers of one duration have (nearly) one base law: distinct line styles keep both visible
+        ax_u.plot(r, np.asarray(art[f"sensitivity/{sname}/unshaped_residual"]) * 1e6, color=colour, lw=1.2,
+                  ls=("-", "--", ":")[i % 3], marker="os^"[i % 3], ms=(7, 5, 4)[i % 3],
                   label=f"base law of {sname.upper()}")
     for ax in (ax_t, ax_m):
         ax.axhline(1.0, color="0.4", lw=0.8)
