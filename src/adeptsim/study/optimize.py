@@ -11,16 +11,35 @@ The process that creates the study enqueues the start trial (:func:`enqueue_star
 creation in the storage is atomic), so a resumed study, the other ``--jobs`` processes and a
 cluster client never add it again; a start trial interrupted before it finished is enqueued
 once more by the next run (:func:`ensure_start`).
+
+Creating a SQLite storage and its study happens under a file lock beside the database
+(:func:`~.runguard.creation_lock`), so that concurrent runs on one new database create its
+tables and the study exactly once.  Every trial records the run that started it
+(:data:`RUN_ATTR`, ``host:pid`` of the command's process); a trial left RUNNING by a run that
+ended (Ctrl-C, a killed process) is failed by :func:`fail_running` (on interrupt) and
+:func:`fail_stale` (when the next run opens the study), so that a study never keeps a
+RUNNING trial nobody runs.
 """
 
 from __future__ import annotations
 
 import copy
+import os
+import socket
 from typing import Callable
 
 from ..errors import InputError
 from ..spec import Case
 from .optimize_problem import START_LAW, Problem, constraint_names, problem_identity, start_params
+from .runguard import children_ignore_interrupts, creation_lock
+
+#: User attribute of a trial: the run (``host:pid`` of the command's process) that started it.
+RUN_ATTR = "run"
+
+
+def run_tag() -> str:
+    """This process's :data:`RUN_ATTR` value."""
+    return f"{socket.gethostname()}:{os.getpid()}"
 
 def make_sampler(case, worker: int = 0):
     """TPE for one objective, NSGA-II for several (``optimize.sampler``), seeded; worker ``i``
@@ -56,7 +75,7 @@ def open_storage(url: str):
     sqlite = url.startswith("sqlite")
     kwargs = {"connect_args": {"timeout": 120}} if sqlite else {}
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), creation_lock(url):  # concurrent runs create the tables once
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
             storage = optuna.storages.RDBStorage(url, engine_kwargs=kwargs, heartbeat_interval=30, grace_period=120)
     except Exception as exc:  # sqlalchemy/driver errors of every kind: a user's URL
@@ -86,11 +105,12 @@ def _sqlite_pragmas(engine) -> None:
 def check_study(storage, name: str, fp: str, url: str) -> bool:
     """True if study ``name`` exists in ``storage`` with the problem identity ``fp``, False if absent;
     :class:`InputError` if it exists with another problem (nothing is written)."""
-    try:
-        sid = storage.get_study_id_from_name(name)
-    except KeyError:
-        return False
-    attrs = storage.get_study_user_attrs(sid)
+    with creation_lock(getattr(storage, "url", "")):  # a study being created has its identity
+        try:
+            sid = storage.get_study_id_from_name(name)
+        except KeyError:
+            return False
+        attrs = storage.get_study_user_attrs(sid)
     found = attrs.get("identity", attrs.get("fingerprint"))  # "fingerprint": a study of an older adeptsim
     if found != fp:
         raise InputError("--storage", f"{url}: study '{name}' was created with another problem "
@@ -112,19 +132,20 @@ def open_study(case, storage, name: str, worker: int = 0):
     optuna.logging.set_verbosity(optuna.logging.ERROR)
     opt = case.optimize
     sampler = make_sampler(case, worker)
-    try:
-        study = optuna.create_study(study_name=name, storage=storage, sampler=sampler,
-                                    directions=["minimize"] * len(opt.objectives))
-        created = True
-    except optuna.exceptions.DuplicatedStudyError:
-        study = optuna.load_study(study_name=name, storage=storage, sampler=sampler)
-        created = False
-    if "identity" not in study.user_attrs and "fingerprint" not in study.user_attrs:
-        study.set_user_attr("identity", problem_identity(case))
-        study.set_user_attr("objectives", list(opt.objectives))
-        study.set_user_attr("constraints", constraint_names(opt.constraints))
-    if created:
-        enqueue_start(study, case)
+    with creation_lock(getattr(storage, "url", "")):  # the study, its identity and start trial at once
+        try:
+            study = optuna.create_study(study_name=name, storage=storage, sampler=sampler,
+                                        directions=["minimize"] * len(opt.objectives))
+            created = True
+        except optuna.exceptions.DuplicatedStudyError:
+            study = optuna.load_study(study_name=name, storage=storage, sampler=sampler)
+            created = False
+        if "identity" not in study.user_attrs and "fingerprint" not in study.user_attrs:
+            study.set_user_attr("identity", problem_identity(case))
+            study.set_user_attr("objectives", list(opt.objectives))
+            study.set_user_attr("constraints", constraint_names(opt.constraints))
+        if created:
+            enqueue_start(study, case)
     return study, created
 
 
@@ -156,6 +177,58 @@ def ensure_start(study, case) -> bool:
     return False
 
 
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
+def _fail(study, trials) -> int:
+    from optuna.trial import TrialState
+
+    n = 0
+    for t in trials:
+        study.tell(t.number, state=TrialState.FAIL, skip_if_finished=True)
+        n += 1
+    return n
+
+
+def _running(study) -> list:
+    from optuna.trial import TrialState
+
+    return study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
+
+
+def fail_stale(study, exclusive: bool) -> int:
+    """Fail the RUNNING trials of runs that ended (interrupted or killed): all of them when
+    this run has the study to itself (``exclusive``: the default storage in the output folder
+    this run holds locked), else those started on this machine by a process that is gone and
+    those whose storage heartbeat stopped.  Returns how many were failed."""
+    import optuna
+
+    here = socket.gethostname()
+
+    def stale(t) -> bool:
+        if exclusive:
+            return True
+        host, _, pid = str(t.user_attrs.get(RUN_ATTR, "")).rpartition(":")
+        return host == here and pid.isdigit() and not _pid_alive(int(pid))
+
+    n = _fail(study, [t for t in _running(study) if stale(t)])
+    optuna.storages.fail_stale_trials(study)  # those of a run elsewhere whose heartbeat stopped
+    return n
+
+
+def fail_running(study, tag: str, exclusive: bool) -> int:
+    """After an interrupt: fail the RUNNING trials of this run (``tag``; every RUNNING trial
+    when ``exclusive``, see :func:`fail_stale`).  Returns how many were failed."""
+    return _fail(study, [t for t in _running(study) if exclusive or t.user_attrs.get(RUN_ATTR) == tag])
+
+
 def finished(study) -> int:
     from optuna.trial import TrialState
 
@@ -172,9 +245,10 @@ def best_feasible(study) -> float | None:
 
 
 def run_trials(case, storage, name: str, *, worker: int = 0,
-               progress: Callable[[int, int, float | None], None] | None = None) -> None:
+               progress: Callable[[int, int, float | None], None] | None = None, tag: str | None = None) -> None:
     """Run trials on study ``name`` until ``optimize.trials`` are finished (complete or pruned),
-    counting those of earlier runs and of other processes on the same storage."""
+    counting those of earlier runs and of other processes on the same storage; each trial
+    records ``tag`` (:data:`RUN_ATTR`, default :func:`run_tag`)."""
     import optuna
     from optuna.study import MaxTrialsCallback
     from optuna.trial import TrialState
@@ -186,34 +260,44 @@ def run_trials(case, storage, name: str, *, worker: int = 0,
     if remaining <= 0:
         return
     problem = Problem.of(case)
+    tag = tag or run_tag()
+
+    def objective(trial):
+        trial.set_user_attr(RUN_ATTR, tag)
+        return problem.objective(trial)
+
     callbacks = [MaxTrialsCallback(total, states=(TrialState.COMPLETE, TrialState.PRUNED))]
     if progress is not None:
         def cb(st, ft):
             progress(finished(st), total, best_feasible(st))
         callbacks.append(cb)
         progress(total - remaining, total, best_feasible(study))
-    study.optimize(problem.objective, n_trials=remaining, callbacks=callbacks, catch=())
+    study.optimize(objective, n_trials=remaining, callbacks=callbacks, catch=())
 
 
-def _worker(data: dict, url: str, name: str, worker: int) -> None:  # pragma: no cover - other process
-    """Entry point of a ``--jobs`` process: the same case, storage and study."""
-
-    case = Case.model_validate(data)
+def _worker(data: dict, url: str, name: str, worker: int, tag: str) -> None:  # pragma: no cover - other process
+    """Entry point of a ``--jobs`` process: the same case, storage and study.  It never sees
+    a Ctrl-C (born with SIGINT blocked, :func:`start_workers`): the command's process stops
+    it and fails its running trial.  Whatever ends it early ends it quietly (the command's
+    process reports)."""
     try:
-        run_trials(case, open_storage(url), name, worker=worker)
-    except KeyboardInterrupt:  # Ctrl-C reaches every process of the group; the parent reports it
-        pass
+        case = Case.model_validate(data)
+        run_trials(case, open_storage(url), name, worker=worker, tag=tag)
+    except BaseException:  # noqa: BLE001  no traceback of a helper process on the user's terminal
+        os._exit(1)
 
 
-def start_workers(case, url: str, name: str, jobs: int) -> list:
-    """Start ``jobs - 1`` extra processes on the storage (the caller is the first)."""
+def start_workers(case, url: str, name: str, jobs: int, tag: str | None = None) -> list:
+    """Start ``jobs - 1`` extra processes on the storage (the caller is the first), with
+    SIGINT blocked (:func:`~.runguard.children_ignore_interrupts`); their trials record ``tag``."""
     import multiprocessing as mp
 
     ctx = mp.get_context("spawn")
     procs = []
     data = copy.deepcopy(case.model_dump(mode="json"))
-    for i in range(1, jobs):
-        p = ctx.Process(target=_worker, args=(data, url, name, i), daemon=True)
-        p.start()
-        procs.append(p)
+    with children_ignore_interrupts():
+        for i in range(1, jobs):
+            p = ctx.Process(target=_worker, args=(data, url, name, i, tag or run_tag()), daemon=True)
+            p.start()
+            procs.append(p)
     return procs

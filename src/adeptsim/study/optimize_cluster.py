@@ -25,7 +25,8 @@ import warnings
 from typing import Callable
 
 from ..errors import AdeptError
-from .optimize import best_feasible, finished, load_or_create
+from .optimize import RUN_ATTR, best_feasible, finished, load_or_create, run_tag
+from .runguard import shielded
 from .optimize_problem import Problem
 
 
@@ -42,9 +43,11 @@ def trial_metrics(data: dict) -> dict:
 
 
 def run_trials_on_cluster(case, storage, name: str, client, *,
-                          progress: Callable[[int, int, float | None], None] | None = None) -> None:
+                          progress: Callable[[int, int, float | None], None] | None = None,
+                          tag: str | None = None) -> None:
     """Run trials of study ``name`` on the Dask ``client``'s cluster until ``optimize.trials``
-    are finished (complete or pruned), counting those of earlier runs."""
+    are finished (complete or pruned), counting those of earlier runs; each trial records
+    ``tag`` (:data:`~.optimize.RUN_ATTR`)."""
     import optuna
     from distributed import as_completed
     from optuna.trial import TrialState
@@ -61,6 +64,7 @@ def run_trials_on_cluster(case, storage, name: str, client, *,
     pending = as_completed()
     launched = 0
     run_id = uuid.uuid4().hex[:8]
+    tag = tag or run_tag()
 
     def report() -> None:
         if progress is not None:
@@ -72,6 +76,7 @@ def run_trials_on_cluster(case, storage, name: str, client, *,
         with warnings.catch_warnings():  # the storage's heartbeat serves --jobs; ask/tell runs one client
             warnings.filterwarnings("ignore", message="Heartbeat of storage", category=UserWarning)
             trial = study.ask()
+        trial.set_user_attr(RUN_ATTR, tag)
         try:
             data = problem.suggest(trial)
         except optuna.TrialPruned:
@@ -111,7 +116,9 @@ def run_trials_on_cluster(case, storage, name: str, client, *,
                 study.tell(trial, problem.record(trial, res["metrics"]))
             report()
             fill()
-    finally:  # Ctrl-C or a failure: the running trials are FAIL (made up by the next run)
-        for fut, trial in running.values():
-            fut.cancel()
-            study.tell(trial, state=TrialState.FAIL, skip_if_finished=True)
+    finally:  # Ctrl-C or a failure: the running trials are FAIL (made up by the next run); one
+        # asked but not yet submitted is failed by the caller (optimize_run._fail_this_run)
+        with shielded():
+            for fut, trial in running.values():
+                fut.cancel()
+                study.tell(trial, state=TrialState.FAIL, skip_if_finished=True)

@@ -16,9 +16,11 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import ArtifactError, InputError
-from .optimize import START_ATTR, check_study, ensure_start, finished, open_storage, open_study, run_trials, start_workers
+from .optimize import (START_ATTR, check_study, ensure_start, fail_running, fail_stale, finished, open_storage,
+                       open_study, run_tag, run_trials, start_workers)
 from .optimize_problem import METRICS, check_problem, problem_identity
 from .optimize_results import Results, best_case_yaml, collect, dominated_by_front, evaluate_references, row_json
+from .runguard import folder_lock, shielded, writing
 
 BEST_MARK = "# written by adeptsim optimize"
 
@@ -88,9 +90,10 @@ def run(case, out_dir: Path, *, storage_url: str | None = None, study_name: str 
 
     ``workers`` (a local Dask cluster of that many processes) or ``scheduler`` (an existing
     one) evaluate the trials on a cluster (:mod:`.optimize_cluster`); without them the trials
-    run in this process (and ``jobs - 1`` more processes sharing the storage)."""
-    import optuna
+    run in this process (and ``jobs - 1`` more processes sharing the storage).
 
+    One run at a time writes ``out_dir`` (:func:`~.runguard.folder_lock`: a second one is
+    refused at once); a failed write names the file (:func:`~.runguard.writing`)."""
     if case.optimize is None:
         raise InputError("optimize", "this case has no optimize section (space, objectives, constraints, trials)")
     check_problem(case)
@@ -103,30 +106,87 @@ def run(case, out_dir: Path, *, storage_url: str | None = None, study_name: str 
     if workers is not None and scheduler:
         raise InputError("--workers", "applies to the local cluster; the workers of --scheduler are its own")
     out_dir = Path(out_dir)
+    guard_outputs(out_dir)
     client = cluster = None
-    try:
-        if on_cluster:  # an unreachable scheduler ends here, before anything is written
-            from .sweep_cluster import connect
+    if on_cluster:  # an unreachable scheduler ends here, before anything is written
+        from .sweep_cluster import connect
 
-            guard_outputs(out_dir)
-            client, cluster = connect(workers, scheduler, connect_timeout)
-            if log:
-                n = len(client.nthreads())
-                where = f"a local cluster of {n} workers" if cluster is not None else f"scheduler {scheduler} ({n} workers)"
-                log(f"optimize: trials evaluated on {where}")
+        client, cluster = connect(workers, scheduler, connect_timeout)
+        if log:
+            n = len(client.nthreads())
+            where = f"a local cluster of {n} workers" if cluster is not None else f"scheduler {scheduler} ({n} workers)"
+            log(f"optimize: trials evaluated on {where}")
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        lock = folder_lock(out_dir, "optimize", " (or --jobs N to run trials in parallel)")
+    except BaseException:
+        with shielded():
+            _close(client, cluster)
+        raise
+    with lock:
+        storage, url, name = _run_trials(case, out_dir, storage_url, study_name, jobs, progress, log,
+                                         client, cluster)
+        return _write_all(case, out_dir, storage, url, name, figures, log, draw)
+
+
+def _run_trials(case, out_dir: Path, storage_url, study_name, jobs, progress, log, client, cluster):
+    """The trials of :func:`run`, in the output folder this run holds locked, on the Dask
+    ``client`` if one is given (closed, with its ``cluster``, at the end).  On Ctrl-C (or any
+    failure) the workers are stopped and this run's RUNNING trials failed, with further
+    Ctrl-C ignored meanwhile (:func:`~.runguard.shielded`), before the exception goes on."""
+    storage = None
+    name = study_name or case.name
+    tag = run_tag()
+    try:
         storage, url, name = prepare(case, out_dir, storage_url, study_name)
-        create(case, storage, name, log)  # here, before the --jobs processes or the cluster start
+        create(case, storage, name, log, exclusive=storage_url is None)  # before the --jobs processes or the cluster start
         if client is not None:
             from .optimize_cluster import run_trials_on_cluster
 
-            run_trials_on_cluster(case, storage, name, client, progress=progress)
+            run_trials_on_cluster(case, storage, name, client, progress=progress, tag=tag)
         else:
-            _run_local(case, storage, url, name, jobs, progress)
+            _run_local(case, storage, url, name, jobs, progress, tag)
+    except BaseException:
+        with shielded():
+            if client is not None:
+                from .sweep import _quiet_teardown
+
+                _quiet_teardown()  # the cluster stops with trials in flight
+            _close(client, cluster)
+            client = cluster = None
+            if storage is not None:
+                _fail_this_run(storage, name, tag, exclusive=storage_url is None)
+        raise
     finally:
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
+        _close(client, cluster)
+    return storage, url, name
+
+
+def _close(client, cluster) -> None:
+    if client is not None:
+        client.close()
+    if cluster is not None:
+        cluster.close()
+
+
+def _fail_this_run(storage, name: str, tag: str, exclusive: bool) -> None:
+    """Fail the RUNNING trials this run leaves (:func:`~.optimize.fail_running`); a storage that
+    refuses now is left to the next run, which fails them as stale."""
+    import gc
+
+    import optuna
+
+    gc.collect()  # a connection an interrupt left in a transaction is closed, not waited for
+    try:
+        fail_running(optuna.load_study(study_name=name, storage=storage), tag, exclusive)
+    except Exception:  # noqa: BLE001  the next run's fail_stale does it
+        pass
+
+
+def _write_all(case, out_dir: Path, storage, url: str, name: str, figures: bool, log, draw) -> dict:
+    """The outputs of :func:`run` from the study's trials."""
+    import optuna
+
     study = optuna.load_study(study_name=name, storage=storage)
     res = collect(study, case)
     refs = []
@@ -201,11 +261,17 @@ def residual_designs(case, res: Results, out_dir: Path, log: Callable[[str], Non
     return out
 
 
-def create(case, storage, name: str, log: Callable[[str], None] | None = None):
+def create(case, storage, name: str, log: Callable[[str], None] | None = None, exclusive: bool = False):
     """Create study ``name`` (or open it) in this process, the only one that may enqueue its
     start trial: when new (:func:`~adeptsim.study.optimize.enqueue_start`), or again when the
-    start trial of an earlier run was interrupted (:func:`~adeptsim.study.optimize.ensure_start`)."""
+    start trial of an earlier run was interrupted (:func:`~adeptsim.study.optimize.ensure_start`).
+    The trials an earlier run left RUNNING are failed first (:func:`~.optimize.fail_stale`;
+    ``exclusive``: this run has the study to itself)."""
     study, created = open_study(case, storage, name)
+    stale = 0 if created else fail_stale(study, exclusive)
+    if log and stale:
+        log(f"optimize: {stale} trial{'s' if stale != 1 else ''} left running by an interrupted run "
+            "recorded as failed")
     again = not created and ensure_start(study, case)
     if log and (created or again):
         notes = study.user_attrs.get("start_notes", [])
@@ -219,18 +285,27 @@ def create(case, storage, name: str, log: Callable[[str], None] | None = None):
     return study
 
 
-def _run_local(case, storage, url: str, name: str, jobs: int, progress) -> None:
-    """The trials in this process and ``jobs - 1`` more on the same storage."""
-    procs = start_workers(case, url, name, jobs) if jobs > 1 else []
+def _run_local(case, storage, url: str, name: str, jobs: int, progress, tag: str) -> None:
+    """The trials in this process and ``jobs - 1`` more on the same storage.  The extra
+    processes never see a Ctrl-C; on one (or a failure) here they are stopped (SIGTERM ends
+    them at once; SQLite rolls back what one of them had not committed), and :func:`run`
+    fails their running trials."""
+    procs: list = []
     try:
-        run_trials(case, storage, name, worker=0, progress=progress)
+        procs = start_workers(case, url, name, jobs, tag) if jobs > 1 else []
+        run_trials(case, storage, name, worker=0, progress=progress, tag=tag)
         for p in procs:
             p.join()
     finally:
-        for p in procs:
-            if p.is_alive():
-                p.terminate()
+        with shielded():
+            for p in procs:
+                if p.is_alive():
+                    p.terminate()
+            for p in procs:
                 p.join(5)
+                if p.is_alive():
+                    p.kill()
+                    p.join(5)
 
 
 def summarise(case, res: Results, refs: list[dict], url: str, name: str) -> dict:
@@ -311,11 +386,14 @@ def write_outputs(case, res: Results, refs: list[dict], summary: dict, out_dir: 
                          attrs={"study": name, "storage": url, "objectives": list(res.objectives),
                                 "constraint_names": list(res.constraint_names), "identity": problem_identity(case)})
     out_dir = Path(out_dir)
-    write_artifact(out_dir / "optimize.h5", stage="optimize", case_yaml=case.to_yaml(),
-                   case_hash=case.full_hash(), identity=problem_identity(case), upstream={}, result=result)
-    write_text_atomic(out_dir / "pareto.csv", pareto_csv(res))
+    with writing(out_dir / "optimize.h5"):
+        write_artifact(out_dir / "optimize.h5", stage="optimize", case_yaml=case.to_yaml(),
+                       case_hash=case.full_hash(), identity=problem_identity(case), upstream={}, result=result)
+    with writing(out_dir / "pareto.csv"):
+        write_text_atomic(out_dir / "pareto.csv", pareto_csv(res))
     if res.best is not None:
-        write_text_atomic(out_dir / "best.yaml", best_case_yaml(case, res.best))
+        with writing(out_dir / "best.yaml"):
+            write_text_atomic(out_dir / "best.yaml", best_case_yaml(case, res.best))
     elif (out_dir / "best.yaml").exists():  # ours (guard_outputs): no feasible design any more
         (out_dir / "best.yaml").unlink()
 

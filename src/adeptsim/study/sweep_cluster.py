@@ -10,6 +10,7 @@ import os
 from pathlib import Path
 
 from ..errors import AdeptError, InputError
+from .runguard import children_ignore_interrupts
 
 
 def _ignore_sigint() -> None:
@@ -38,6 +39,7 @@ def connect(workers: int | None, scheduler: str | None, timeout: float = 10.0):
         return client, None
     n = workers or os.cpu_count() or 1
     logging.getLogger("distributed").setLevel(logging.ERROR)
+    client = cluster = None
     try:
         # So that a case on a worker costs what it costs in-process: no statistical profiler
         # (it samples the task's stack every 10 ms), and glibc's malloc left as it is: Dask sets
@@ -58,17 +60,41 @@ def connect(workers: int | None, scheduler: str | None, timeout: float = 10.0):
                        "distributed.admin.system-monitor.interval": "2s",
                        "distributed.admin.system-monitor.disk": False,
                        "distributed.worker.memory.monitor-interval": "1s"}
-        with warnings.catch_warnings(), dask.config.set(no_overhead):
+        with warnings.catch_warnings(), dask.config.set(no_overhead), children_ignore_interrupts():
             # "Port 8787 is already in use ... on port N instead": the link printed says where
             warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
+            # the workers are born with SIGINT blocked (their start-up never sees a Ctrl-C; the
+            # client stops them in order); a Ctrl-C meanwhile is raised when the block ends
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, silence_logs=logging.ERROR)
+            client = Client(cluster)
+            client.run(_ignore_sigint)  # Ctrl-C is handled by the client, which stops the workers in order
+    except KeyboardInterrupt:
+        _close_quietly(client, cluster)
+        raise
     except (OSError, RuntimeError, TimeoutError) as exc:
+        _close_quietly(client, cluster)
         cause = exc.__cause__ or exc
         raise AdeptError(f"cannot start a local Dask cluster of {n} workers ({type(cause).__name__}: "
                          f"{' '.join(str(cause).split())[:160]})") from None
-    client = Client(cluster)
-    client.run(_ignore_sigint)  # Ctrl-C is handled by the client, which stops the workers in order
     return client, cluster
+
+
+def _close_quietly(*things) -> None:
+    """Close a client and cluster stopped during their start (Ctrl-C ignored meanwhile, the
+    event loop's loggers silenced: its callbacks find the workers gone)."""
+    import logging
+
+    from .runguard import shielded
+
+    for name in ("tornado", "tornado.application", "asyncio", "distributed"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+    with shielded():
+        for t in things:
+            if t is not None:
+                try:
+                    t.close()
+                except Exception:  # noqa: BLE001  stopping anyway
+                    pass
 
 
 def remove_worker_tmp(out_root: Path, pids: list[int]) -> None:

@@ -1,0 +1,190 @@
+"""What keeps a study (``optimize``, ``sweep``) whole under concurrent runs, Ctrl-C and a
+failing disk: the lock of its output folder, the interrupts held back while processes start
+or while the study is put in order, and the one-line message of a failed write.
+
+* :func:`folder_lock`: one run at a time writes an output folder.  A second run on the same
+  folder is refused at once, in one line naming the folder and the process that holds it
+  (``fcntl.flock`` on a hidden lock file in the folder, removed when the run ends); waiting
+  would leave a user staring at a silent command, and its outputs would be the first run's.
+* :func:`creation_lock`: a blocking lock around the creation of a SQLite study database,
+  so that runs sharing one ``--storage`` create its tables and the study exactly once.
+* :func:`children_ignore_interrupts`: processes (``--jobs``, the Dask cluster's) started
+  inside it are born with SIGINT blocked, so that a terminal's Ctrl-C (sent to the whole
+  process group) reaches only this process, which stops them in order; a Ctrl-C that
+  arrives meanwhile is delivered when the block ends.
+* :func:`shielded`: the clean-up after an interrupt (failing the running trials, stopping
+  the workers) runs with SIGINT ignored, so a second Ctrl-C cannot leave it half done.
+* :func:`write_failure`: an :class:`ArtifactError` ``cannot write TARGET: reason`` for an
+  OSError of the file system or HDF5's RuntimeError of a failed write (a full disk).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import threading
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator
+
+from ..errors import ArtifactError
+
+#: Name of the lock file in an output folder.
+LOCK_NAME = ".adeptsim.lock"
+
+
+def _holder(path: Path) -> str:
+    try:
+        text = path.read_text().strip()
+    except OSError:
+        return ""
+    return f" (pid {text})" if text.isdigit() else ""
+
+
+@contextmanager
+def folder_lock(folder: Path, what: str, hint: str = "") -> Iterator[Path]:
+    """Hold the exclusive lock of ``folder`` (which must exist) for the block; raise
+    :class:`ArtifactError` at once if another run holds it.  The lock file is removed at the
+    end (a run that finds the file it locked unlinked takes the new one)."""
+    import fcntl
+
+    path = Path(folder) / LOCK_NAME
+    while True:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise ArtifactError(f"{folder}: another adeptsim {what} is writing this folder{_holder(path)}; "
+                                f"wait for it to finish or give another --out{hint}") from None
+        except BaseException:
+            os.close(fd)
+            raise
+        try:
+            same = os.fstat(fd).st_ino == os.stat(path).st_ino
+        except FileNotFoundError:  # the run before removed it after we opened it
+            same = False
+        if same:
+            break
+        os.close(fd)
+    try:
+        os.ftruncate(fd, 0)
+        os.write(fd, str(os.getpid()).encode())
+        yield path
+    finally:
+        try:
+            os.unlink(path)
+        except OSError:
+            pass
+        os.close(fd)
+
+
+@contextmanager
+def creation_lock(url: str) -> Iterator[None]:
+    """For a SQLite file URL, the exclusive (waiting) lock of ``<db>.lock`` beside the database
+    for the block, the file removed after; other URLs: nothing (a database server serialises
+    the creation itself)."""
+    import fcntl
+
+    db = sqlite_file(url)
+    if db is None or not db.parent.is_dir():
+        yield
+        return
+    path = db.with_name(db.name + ".lock")
+    while True:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+            same = os.fstat(fd).st_ino == os.stat(path).st_ino
+        except FileNotFoundError:
+            same = False
+        except BaseException:
+            os.close(fd)
+            raise
+        if same:
+            break
+        os.close(fd)
+    try:
+        yield
+    finally:
+        try:
+            os.unlink(path)
+        except OSError:
+            pass
+        os.close(fd)
+
+
+def sqlite_file(url: str) -> Path | None:
+    """The database file of a ``sqlite:///PATH`` URL (None for memory or another database)."""
+    m = re.match(r"^sqlite(\+\w+)?:///(.+?)(\?.*)?$", url)
+    if not m or m.group(2) in (":memory:", ""):
+        return None
+    return Path(m.group(2))
+
+
+@contextmanager
+def children_ignore_interrupts() -> Iterator[None]:
+    """SIGINT blocked in this thread for the block: the threads and processes started in it
+    inherit the block (and never see a Ctrl-C); one that arrives meanwhile is raised here as
+    :class:`KeyboardInterrupt` when the block ends.
+
+    The resource tracker of :mod:`multiprocessing` is started first: starting it later, inside
+    the block, would unblock SIGINT in the thread that starts it (its ``SIG_UNBLOCK``), and the
+    processes spawned from that thread would be born with SIGINT unblocked."""
+    from multiprocessing import resource_tracker
+
+    resource_tracker.ensure_running()
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+@contextmanager
+def shielded() -> Iterator[None]:
+    """SIGINT ignored for the block (main thread only; elsewhere nothing changes)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _reason(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    m = re.search(r"errno = (\d+), error message = '([^']*)'", text)
+    if m:
+        return m.group(2)
+    strerror = getattr(exc, "strerror", None)
+    if strerror:
+        return strerror
+    return text[:200] or type(exc).__name__
+
+
+def is_write_failure(exc: BaseException) -> bool:
+    """An OSError, or the RuntimeError by which HDF5 reports a write that failed."""
+    if isinstance(exc, OSError):
+        return True
+    return isinstance(exc, RuntimeError) and bool(re.search(r"errno = \d+, error message = '", str(exc)))
+
+
+def write_failure(target: Path, exc: BaseException) -> ArtifactError:
+    """``cannot write TARGET: reason`` (the OS error's text: "File too large", "No space left
+    on device") for a failed write of ``target``."""
+    return ArtifactError(f"cannot write {target}: {_reason(exc)}")
+
+
+@contextmanager
+def writing(target: Path) -> Iterator[None]:
+    """Turn a failed write of ``target`` in the block into :func:`write_failure`."""
+    try:
+        yield
+    except (OSError, RuntimeError) as exc:
+        if not is_write_failure(exc):
+            raise
+        raise write_failure(target, exc) from None
