@@ -218,8 +218,12 @@ def fail_stale(study, exclusive: bool) -> int:
         host, _, pid = str(t.user_attrs.get(RUN_ATTR, "")).rpartition(":")
         return host == here and pid.isdigit() and not _pid_alive(int(pid))
 
+    import warnings
+
     n = _fail(study, [t for t in _running(study) if stale(t)])
-    optuna.storages.fail_stale_trials(study)  # those of a run elsewhere whose heartbeat stopped
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        optuna.storages.fail_stale_trials(study)  # those of a run elsewhere whose heartbeat stopped
     return n
 
 

@@ -22,7 +22,7 @@ THESIS_LAWS = (("poly7", None), ("bangbang", None), ("trapezoid", 0.25), ("trape
 @dataclass
 class TrialRow:
     number: int
-    state: str                      # COMPLETE, PRUNED, FAIL, RUNNING, WAITING
+    state: str                      # COMPLETE, PRUNED, FAIL (interrupted)
     params: dict[str, Any]
     metrics: dict[str, float]
     constraints: list[float]
@@ -72,10 +72,14 @@ def pareto_axes(objectives: list[str]) -> list[str]:
 
 
 def collect(study, case) -> Results:
-    """The trial table of ``study`` and its feasible Pareto front and best trial."""
+    """The trial table of ``study`` (its ended trials: COMPLETE, PRUNED, FAIL; a trial another
+    run is still running, or one enqueued and not started, is not a result) and its feasible
+    Pareto front and best trial."""
+    from optuna.trial import TrialState
+
     opt = case.optimize
     rows = []
-    for t in study.get_trials(deepcopy=False):
+    for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.PRUNED, TrialState.FAIL)):
         rows.append(TrialRow(
             number=t.number, state=t.state.name, params=dict(t.user_attrs.get("params", {})),
             metrics=dict(t.user_attrs.get("metrics", {})), constraints=list(t.user_attrs.get("constraints", [])),

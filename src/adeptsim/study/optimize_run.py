@@ -21,6 +21,7 @@ from .optimize import (START_ATTR, check_study, ensure_start, fail_running, fail
 from .optimize_problem import METRICS, check_problem, problem_identity
 from .optimize_results import Results, best_case_yaml, collect, dominated_by_front, evaluate_references, row_json
 from .runguard import folder_lock, shielded, writing
+from .sweep_table import remove_dirs
 
 BEST_MARK = "# written by adeptsim optimize"
 
@@ -116,6 +117,7 @@ def run(case, out_dir: Path, *, storage_url: str | None = None, study_name: str 
             n = len(client.nthreads())
             where = f"a local cluster of {n} workers" if cluster is not None else f"scheduler {scheduler} ({n} workers)"
             log(f"optimize: trials evaluated on {where}")
+    created = [p for p in (out_dir, *out_dir.parents) if not p.exists()]  # innermost first
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
         lock = folder_lock(out_dir, "optimize", " (or --jobs N to run trials in parallel)")
@@ -123,10 +125,14 @@ def run(case, out_dir: Path, *, storage_url: str | None = None, study_name: str 
         with shielded():
             _close(client, cluster)
         raise
-    with lock:
-        storage, url, name = _run_trials(case, out_dir, storage_url, study_name, jobs, progress, log,
-                                         client, cluster)
-        return _write_all(case, out_dir, storage, url, name, figures, log, draw)
+    try:
+        with lock:
+            storage, url, name = _run_trials(case, out_dir, storage_url, study_name, jobs, progress, log,
+                                             client, cluster)
+            return _write_all(case, out_dir, storage, url, name, figures, log, draw)
+    except BaseException:
+        remove_dirs(created)  # those still empty: a run refused before it wrote anything
+        raise
 
 
 def _run_trials(case, out_dir: Path, storage_url, study_name, jobs, progress, log, client, cluster):
@@ -359,7 +365,7 @@ def write_outputs(case, res: Results, refs: list[dict], summary: dict, out_dir: 
     ds: dict[str, Quantity] = {
         "trials/number": Quantity(np.array([r.number for r in rows], dtype=int), "1"),
         "trials/state": Quantity(np.array([r.state for r in rows], dtype=h5py.string_dtype()), "1",
-                                 "COMPLETE, PRUNED (cannot be evaluated: see reason), FAIL (interrupted), RUNNING"),
+                                 "COMPLETE, PRUNED (cannot be evaluated: see reason), FAIL (interrupted)"),
         "trials/feasible": Quantity(np.array([r.feasible for r in rows], dtype=np.uint8), "1"),
         "trials/reason": Quantity(np.array([r.reason for r in rows], dtype=h5py.string_dtype()), "1"),
         "trials/constraints": Quantity(

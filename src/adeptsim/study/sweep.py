@@ -42,6 +42,7 @@ from .. import pipeline
 from ..stages.registry import stage_options
 from ..spec.sweep import Sweep, SweepCase, load_sweep
 from .sweep_cluster import connect, dashboard_note, preload, remove_worker_tmp
+from .runguard import folder_lock, is_write_failure
 from .sweep_table import SweepTable, check_writable, flatten, guard_table, read_rows, remove_dirs
 
 
@@ -84,9 +85,22 @@ def evaluate_case(case_data: dict, overrides: list[str], stage: str, options: di
     except AdeptError as exc:
         msg = str(exc)
     except Exception as exc:  # noqa: BLE001  a numerical failure of one case must not end the sweep
-        msg = f"{type(exc).__name__}: {exc}"
+        msg = write_failure_text(exc, out_root) if is_write_failure(exc) else f"{type(exc).__name__}: {exc}"
     return {"status": "failed", "error": " ".join(msg.split()), "artifact": None, "identity": None,
             "metrics": {}, "wall_time_s": time.perf_counter() - t0}
+
+
+def write_failure_text(exc: BaseException, out_root: str) -> str:
+    """The row's error for a failed write of the case's artefacts (a full disk): the file if
+    the error names it, and the OS's reason; not HDF5's "Can't decrement id ref count"."""
+    import re
+
+    from .runguard import write_failure
+
+    text = " ".join(str(exc).split())
+    m = re.search(r"filename = '([^']*)'", text)
+    name = getattr(exc, "filename", None) or (m.group(1) if m else None)
+    return str(write_failure(name or f"an artefact under {out_root}", exc))
 
 
 def evaluate_cases(case_data: dict, overrides: list[list[str]], stage: str, options: dict, out_root: str,
@@ -285,10 +299,22 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, schedu
     finished have their artefacts, from which the next run takes their rows)."""
     t0 = time.monotonic()
     out_dir = Path(out_dir)
-    out_root = Path(out_root).resolve()
-    summary = SweepSummary(total=len(sweep.cases), table=out_dir / "sweep.csv", h5=out_dir / "sweep.h5")
     guard_table(out_dir)
     created = check_writable(out_dir)
+    try:
+        with folder_lock(out_dir, "sweep"):
+            return _locked_sweep(sweep, out_dir, workers, scheduler, out_root, resume, progress, log, evaluator,
+                                 in_flight_per_thread, connect_timeout, batch_seconds, t0)
+    except BaseException:
+        remove_dirs(created)  # those still empty: nothing was written
+        raise
+
+
+def _locked_sweep(sweep, out_dir, workers, scheduler, out_root, resume, progress, log, evaluator,
+                  in_flight_per_thread, connect_timeout, batch_seconds, t0) -> SweepSummary:
+    """:func:`run_sweep` in the output folder this run holds locked."""
+    out_root = Path(out_root).resolve()
+    summary = SweepSummary(total=len(sweep.cases), table=out_dir / "sweep.csv", h5=out_dir / "sweep.h5")
     ids = {c.index: c.case_id(sweep.base_data, sweep.stage, sweep.options) for c in sweep.cases}
     kept = fresh_rows(sweep, out_dir, ids) if resume else []
     done_ids = {r["case"] for r in kept}
@@ -305,11 +331,7 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None, schedu
     todo = [c for c, _ in todo]
     client = cluster = None
     if todo:
-        try:
-            client, cluster = connect(workers, scheduler, connect_timeout)
-        except BaseException:
-            remove_dirs(created)
-            raise
+        client, cluster = connect(workers, scheduler, connect_timeout)
     table = SweepTable(out_dir, sweep.key_names, attrs={
         "sweep_file": str(sweep.source), "base": sweep.base_label, "stage": sweep.stage,
         "n_cases": summary.total})

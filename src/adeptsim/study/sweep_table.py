@@ -12,12 +12,14 @@ a flush, so a crash loses no finished row (at most an unfinished last line, whic
 temporary name and renamed into place.  ``sweep.h5`` is rewritten the same way (temporary
 file, then rename) at most every ``h5_interval`` seconds (longer for a big table, so that the
 rewrites stay a small share of the time) and when the sweep ends, so a reader
-never sees a partial file.  At the end both hold the rows in case order.
+never sees a partial file.  At the end both hold the rows in case order.  A write that fails
+(a full disk) raises ``cannot write sweep.csv: reason`` (:func:`~.runguard.writing`).
 """
 
 from __future__ import annotations
 
 from ..atomic import atomic_path
+from .runguard import writing
 
 import csv
 import io
@@ -140,8 +142,9 @@ class SweepTable:
                 for r in rows:
                     w.writerow([_cell(r.get(c)) for c in self.columns])
 
-        _write_atomic(self.csv_path, write)
-        self._fh = self.csv_path.open("a", newline="")
+        with writing(self.csv_path):
+            _write_atomic(self.csv_path, write)
+            self._fh = self.csv_path.open("a", newline="")
 
     def add(self, row: dict) -> None:
         """Record one finished case (appended to the CSV at once)."""
@@ -150,16 +153,20 @@ class SweepTable:
         else:
             buf = io.StringIO()
             csv.writer(buf, lineterminator="\n").writerow([_cell(row.get(c)) for c in self.columns])
-            self._fh.write(buf.getvalue())
-            self._fh.flush()
+            with writing(self.csv_path):
+                self._fh.write(buf.getvalue())
+                self._fh.flush()
         if time.monotonic() - self._h5_written > self.h5_interval:
             self.write_h5()
 
     def close(self) -> None:
-        """Final state: both files in case order."""
-        self._rewrite_csv(ordered=True)
-        self._fh.close()
-        self._fh = None
+        """Final state: both files in case order (the CSV's handle closed even if a write fails)."""
+        try:
+            self._rewrite_csv(ordered=True)
+        finally:
+            if self._fh is not None:
+                self._fh.close()
+                self._fh = None
         self.write_h5()
 
     def write_h5(self) -> None:
@@ -194,7 +201,8 @@ class SweepTable:
                         g.create_dataset(name, data=data)
 
         t0 = time.monotonic()
-        _write_atomic(self.h5_path, write)
+        with writing(self.h5_path):
+            _write_atomic(self.h5_path, write)
         self._h5_written = time.monotonic()
         # a big table: keep the rewrites to a small share of the time (at most ~10 %)
         self.h5_interval = max(self.h5_interval, 10 * (self._h5_written - t0))
