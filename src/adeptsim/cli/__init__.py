@@ -245,8 +245,12 @@ def report_cmd(
                 resolved.append(output_dir(load_case(p), []))
             else:
                 resolved.append(p)
+        from ..report.index import skipped_note
         from .progress import ProgressBar
 
+        note = skipped_note(resolved)  # a sweep's or a study's table among the artefacts
+        if note:
+            log(note)
         with ProgressBar("figures") as bar:
             summary = write_report(resolved, out, figures=figures, log=log, progress=bar)
     if as_json:
@@ -272,6 +276,11 @@ def collect_cmd(
         if stage is not None and stage not in STAGES:
             raise InputError("--stage", f"unknown stage '{stage}'; allowed: {', '.join(STAGES)}")
         _guards.check_writable(csv_out, option="--csv")
+        from ..report.index import skipped_note
+
+        note = skipped_note(inputs)  # a sweep's or a study's table among the artefacts
+        if note:
+            log(note)
         columns, rows = collect_rows(inputs, stage)
         text = to_csv(columns, rows)
         if csv_out is None:

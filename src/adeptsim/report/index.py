@@ -100,10 +100,34 @@ def _get(d: dict, dotted: str):
     return d
 
 
-def collect_artifacts(paths: list[Path]) -> list[Path]:
+def is_stage_artifact(path: Path) -> bool:
+    """Whether ``path`` is to be read as a stage artefact: an HDF5 file with the root attributes
+    of one (``schema_version``, ``identity``, ``case_yaml``) whose ``stage`` names a stage of
+    the pipeline.  A table of a study (``sweep.h5``, ``optimize.h5``) or an
+    HDF5 file of another program is not; a file that is not HDF5 at all, or cannot be opened,
+    is left to :func:`~adeptsim.artifacts.read_artifact` to refuse (a corrupt artefact)."""
+    import h5py
+
+    from ..pipeline import STAGES
+
+    try:
+        if not h5py.is_hdf5(path):
+            return True
+        with h5py.File(path, "r") as f:
+            stage = f.attrs.get("stage")
+            marks = all(k in f.attrs for k in ("schema_version", "identity", "case_yaml"))
+    except OSError:
+        return True
+    if isinstance(stage, bytes):
+        stage = stage.decode(errors="replace")
+    return marks and isinstance(stage, str) and stage in STAGES
+
+
+def collect_artifacts(paths: list[Path], skipped: list[Path] | None = None) -> list[Path]:
     """Every ``*.h5`` under the given files/folders (sorted, deterministic), skipping hidden
     files and folders (temporary files, the artefact store ``.store/``, whose artefacts the
-    case folders show)."""
+    case folders show) and what is not a stage artefact (:func:`is_stage_artifact`: a sweep's
+    or a study's table, another program's file), which is appended to ``skipped``."""
     files: list[Path] = []
     for p in paths:
         p = Path(p)
@@ -114,9 +138,28 @@ def collect_artifacts(paths: list[Path]) -> list[Path]:
             files.append(p)
         else:
             raise ArtifactError(f"{p}: no such file or folder")
-    if not files:
-        raise ArtifactError(f"{', '.join(map(str, paths))}: no artefacts (*.h5) found")
-    return files
+    kept = [f for f in files if is_stage_artifact(f)]
+    if skipped is not None:
+        skipped.extend(f for f in files if f not in kept)
+    if not kept:
+        raise ArtifactError(f"{', '.join(map(str, paths))}: no artefacts (*.h5) found"
+                            + (f" (skipped {len(files)} that are not stage artefacts)" if files else ""))
+    return kept
+
+
+def skipped_note(paths: list[Path]) -> str | None:
+    """The note a command prints on stderr for the files among ``paths`` that are not stage
+    artefacts and are skipped (None if there are none)."""
+    skipped: list[Path] = []
+    try:
+        collect_artifacts(paths, skipped)
+    except ArtifactError:
+        pass  # the command itself reports it
+    if not skipped:
+        return None
+    shown = ", ".join(map(str, skipped[:5])) + (f" and {len(skipped) - 5} more" if len(skipped) > 5 else "")
+    return f"skipped {len(skipped)} file{'s' if len(skipped) != 1 else ''} that {'are' if len(skipped) != 1 else 'is'} " \
+           f"not a stage artefact: {shown}"
 
 
 def build_index(paths: list[Path], *, stages: tuple[str, ...] | None = None) -> Index:

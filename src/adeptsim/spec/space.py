@@ -120,7 +120,9 @@ def optional_parent(key: str, root: type[BaseModel]) -> str | None:
 
 def check_space(space: dict[str, Any], root: type[BaseModel]) -> list[Dimension]:
     """Validate ``space`` against the case schema; return its dimensions (``ValueError`` with a
-    one-line message otherwise)."""
+    one-line message otherwise).  A range's ends and the numeric choices must lie within the
+    bounds the schema gives the key (:func:`field_bounds`: a cycle time > 0, a damping ratio
+    in [0, 1), ...), read from the field itself, so every key is covered."""
     dims = []
     for key, dom in space.items():
         field = resolve_key(key, root)
@@ -132,11 +134,85 @@ def check_space(space: dict[str, Any], root: type[BaseModel]) -> list[Dimension]
                 if bad:
                     raise ValueError(f"space.{key}: {bad[0]!r} is not allowed; allowed: "
                                      f"{', '.join(map(str, values))}")
+            bounds = field_bounds(field)
+            for v in dom:
+                msg = bounds_error(key, v, bounds, "choice")
+                if msg:
+                    raise ValueError(f"space.{key}: {msg}")
             dims.append(Dimension(key, choices=tuple(dom), optional_section=parent))
         else:
             if kind not in ("float", "int"):
                 raise ValueError(f"space.{key}: a range needs a numeric key; give a list of choices"
                                  + (f" from {', '.join(map(str, values))}" if values else ""))
             r = range_of(dom)
+            bounds = field_bounds(field)  # every value of the range is one the case takes
+            for end, v in (("low", r.low), ("high", r.high)):
+                msg = bounds_error(key, v, bounds, end)
+                if msg:
+                    raise ValueError(f"space.{key}: {msg}")
             dims.append(Dimension(key, low=r.low, high=r.high, log=r.log, integer=kind == "int"))
     return dims
+
+
+# ---- the schema's bounds of a searched or swept key ------------------------------------------
+
+
+def _constraints_in(annotation) -> list:
+    """The numeric constraints (annotated_types Gt/Ge/Lt/Le) inside an annotation's
+    ``Annotated[...]`` parts (``Annotated[float, Field(gt=0)] | None`` and the like)."""
+    out: list = []
+    origin = typing.get_origin(annotation)
+    if origin is typing.Annotated:
+        base, *meta = typing.get_args(annotation)
+        for m in meta:
+            out.extend(m.metadata if hasattr(m, "metadata") else [m])
+        out.extend(_constraints_in(base))
+    elif origin in (typing.Union, types.UnionType):
+        for arg in typing.get_args(annotation):
+            out.extend(_constraints_in(arg))
+    return out
+
+
+def field_bounds(field) -> list[tuple[str, float]]:
+    """The bounds the case schema puts on a numeric field: ``[(op, value)]`` with op one of
+    ``>``, ``>=``, ``<``, ``<=`` (pydantic ``Field(gt=.., ge=.., lt=.., le=..)``), read from
+    the field and from the numeric members of its annotation."""
+    ops = (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="))
+    out = []
+    for c in [*field.metadata, *_constraints_in(field.annotation)]:
+        for attr, op in ops:
+            v = getattr(c, attr, None)
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                out.append((op, float(v)))
+    return out
+
+
+def _ok(value: float, op: str, bound: float) -> bool:
+    return {">": value > bound, ">=": value >= bound, "<": value < bound, "<=": value <= bound}[op]
+
+
+def describe_bounds(bounds: list[tuple[str, float]]) -> str:
+    return " and ".join(f"{op} {b:g}" for op, b in bounds)
+
+
+def bounds_error(key: str, value: Any, bounds: list[tuple[str, float]], what: str = "") -> str | None:
+    """The message for a number ``value`` of ``key`` outside ``bounds`` (None if inside, or
+    not a number)."""
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return None
+    bad = [(op, b) for op, b in bounds if not _ok(float(value), op, b)]
+    if not bad:
+        return None
+    return f"{what or 'value'} {value:g} is outside the range of {key}; allowed: {describe_bounds(bounds)}"
+
+
+def leaf_field(key: str, root: type[BaseModel]):
+    """The schema field that dotted ``key`` names, or None (a section, an unknown key)."""
+    models: list[type[BaseModel]] = [root]
+    field = None
+    for part in key.split("."):
+        field = next((m.model_fields[part] for m in models if part in m.model_fields), None)
+        if field is None:
+            return None
+        models = _models_in(field.annotation)
+    return field

@@ -133,11 +133,27 @@ def _mapping(src: Path, data: Any, fieldname: str) -> dict:
     return data
 
 
+def check_values(src: Path, fieldname: str, key: str, values: list, what: str = "value") -> None:
+    """Refuse a number of ``values`` outside the bounds the case schema gives ``key``
+    (:func:`adeptsim.spec.space.field_bounds`): every case of the sweep would fail with it."""
+    from .space import bounds_error, field_bounds, leaf_field
+
+    field = leaf_field(key, Case)
+    if field is None:
+        return
+    bounds = field_bounds(field)
+    for v in values:
+        msg = bounds_error(key, v, bounds, what)
+        if msg:
+            raise _err(src, fieldname, msg)
+
+
 def _lists(src: Path, data: Any, fieldname: str) -> dict[str, list]:
     data = _mapping(src, data, fieldname)
     for k, v in data.items():
         if not isinstance(v, list) or not v:
             raise _err(src, f"{fieldname}.{k}", f"must be a non-empty list of values, got {v!r}")
+        check_values(src, f"{fieldname}.{k}", k, v)
     return data
 
 
@@ -165,6 +181,7 @@ def _random(src: Path, data: Any) -> tuple[list[str], list[list]]:
             ch = spec["choices"]
             if not isinstance(ch, list) or not ch:
                 raise _err(src, f"{f}.choices", "must be a non-empty list")
+            check_values(src, f"{f}.choices", k, ch, "choice")
             columns.append([ch[i] for i in rng.integers(0, len(ch), size=n)])
             continue
         if not {"low", "high"} <= set(spec) or set(spec) - {"low", "high", "log"}:
@@ -173,6 +190,8 @@ def _random(src: Path, data: Any) -> tuple[list[str], list[list]]:
         ok = all(isinstance(x, (int, float)) and not isinstance(x, bool) and np.isfinite(x) for x in (lo, hi))
         if not ok or not lo < hi or (log and lo <= 0):
             raise _err(src, f, f"needs finite numbers low < high{' (> 0 with log)' if log else ''}, got low={lo!r}, high={hi!r}")
+        check_values(src, f"{f}.low", k, [lo], "low")
+        check_values(src, f"{f}.high", k, [hi], "high")
         u = rng.random(n)
         vals = np.exp(np.log(lo) + u * (np.log(hi) - np.log(lo))) if log else lo + u * (hi - lo)
         columns.append([float(x) for x in vals])
@@ -210,6 +229,8 @@ def _csv_rows(src: Path, rel: Any) -> tuple[list[str], list[list]]:
             except yaml.YAMLError:
                 raise _err(src, "overrides_csv", f"{path}: line {i}, column '{h}': '{cell}' is not valid YAML") from None
         values.append(row)
+    for j, h in enumerate(header):
+        check_values(src, f"overrides_csv ({path}, column '{h}')", h, [r[j] for r in values if r[j] is not None])
     return header, values
 
 
