@@ -38,6 +38,13 @@ def optimize_cmd(
 ) -> None:
     """Find the trajectory that minimises the case's optimize.objectives under its constraints
     (a durable Optuna study: Ctrl-C and run again to resume)."""
+    from ..study.runguard import exit_quickly_after_hdf5_failure
+
+    with exit_quickly_after_hdf5_failure():  # a full disk: the one line, then exit 2 at once
+        _optimize(case, set_, as_json, out, storage, study, jobs, figures, workers, scheduler, timeout)
+
+
+def _optimize(case, set_, as_json, out, storage, study, jobs, figures, workers, scheduler, timeout) -> None:
     import time
 
     from ..pipeline import output_dir

@@ -156,10 +156,14 @@ def shielded() -> Iterator[None]:
 
 
 def _reason(exc: BaseException) -> str:
+    """The OS's words for a failed write ("File too large"), also out of HDF5's message."""
     text = " ".join(str(exc).split())
     m = re.search(r"errno = (\d+), error message = '([^']*)'", text)
     if m:
-        return m.group(2)
+        return os.strerror(int(m.group(1))) if int(m.group(1)) else m.group(2)
+    errno = getattr(exc, "errno", None)
+    if isinstance(errno, int) and errno > 0:
+        return os.strerror(errno)
     strerror = getattr(exc, "strerror", None)
     if strerror:
         return strerror
@@ -179,12 +183,54 @@ def write_failure(target: Path, exc: BaseException) -> ArtifactError:
     return ArtifactError(f"cannot write {target}: {_reason(exc)}")
 
 
+#: Set when a write through HDF5 failed in this process (see :func:`exit_quickly_after_hdf5_failure`).
+_hdf5_failed = False
+
+
 @contextmanager
 def writing(target: Path) -> Iterator[None]:
     """Turn a failed write of ``target`` in the block into :func:`write_failure`."""
+    global _hdf5_failed
     try:
         yield
     except (OSError, RuntimeError) as exc:
         if not is_write_failure(exc):
             raise
+        if Path(target).suffix == ".h5":
+            _hdf5_failed = True
         raise write_failure(target, exc) from None
+
+
+@contextmanager
+def exit_quickly_after_hdf5_failure() -> Iterator[None]:
+    """For a command's body: after a failed HDF5 write (a full disk), leave with the command's
+    exit code at once (``os._exit``, the streams flushed).  HDF5 keeps the file it could not
+    close open, and its own clean-up at the interpreter's exit then crashes on it
+    (segmentation fault, exit code 139, after the one-line message)."""
+    try:
+        yield
+    except BaseException as exc:
+        code = getattr(exc, "exit_code", getattr(exc, "code", None))
+        if _hdf5_failed and isinstance(code, int):
+            import sys
+
+            for stream in (sys.stdout, sys.stderr):
+                try:
+                    stream.flush()
+                except Exception:  # noqa: BLE001  leaving anyway
+                    pass
+            os._exit(code)
+        raise
+
+
+def h5_image(fill) -> bytes:
+    """The bytes of an HDF5 file made in memory by ``fill(h5py.File)``: written to disk with a
+    plain write, a full disk is an ordinary OSError, never a failure inside HDF5."""
+    import io
+
+    import h5py
+
+    buf = io.BytesIO()
+    with h5py.File(buf, "w", track_order=True) as f:
+        fill(f)
+    return buf.getvalue()

@@ -19,7 +19,7 @@ never sees a partial file.  At the end both hold the rows in case order.  A writ
 from __future__ import annotations
 
 from ..atomic import atomic_path
-from .runguard import writing
+from .runguard import h5_image, writing
 
 import csv
 import io
@@ -186,23 +186,23 @@ class SweepTable:
                 return np.asarray([np.nan if v is None else float(v) for v in vals], dtype=float)
             return np.asarray(["" if v is None else str(v) for v in vals], dtype=object)
 
-        def write(tmp: Path) -> None:
-            with h5py.File(tmp, "w", track_order=True) as f:
-                f.attrs["adeptsim_version"] = __version__
-                f.attrs["columns"] = list(self.columns)
-                for k, v in self.attrs.items():
-                    f.attrs[k] = v
-                g = f.create_group("table", track_order=True)
-                for name in self.columns:
-                    data = column(name)
-                    if data.dtype == object:
-                        g.create_dataset(name, data=data.astype(str).tolist(), dtype=h5py.string_dtype())
-                    else:
-                        g.create_dataset(name, data=data)
+        def fill(f) -> None:
+            f.attrs["adeptsim_version"] = __version__
+            f.attrs["columns"] = list(self.columns)
+            for k, v in self.attrs.items():
+                f.attrs[k] = v
+            g = f.create_group("table", track_order=True)
+            for name in self.columns:
+                data = column(name)
+                if data.dtype == object:
+                    g.create_dataset(name, data=data.astype(str).tolist(), dtype=h5py.string_dtype())
+                else:
+                    g.create_dataset(name, data=data)
 
         t0 = time.monotonic()
+        image = h5_image(fill)  # made in memory: a full disk fails the plain write below
         with writing(self.h5_path):
-            _write_atomic(self.h5_path, write)
+            _write_atomic(self.h5_path, lambda tmp: tmp.write_bytes(image))
         self._h5_written = time.monotonic()
         # a big table: keep the rewrites to a small share of the time (at most ~10 %)
         self.h5_interval = max(self.h5_interval, 10 * (self._h5_written - t0))
