@@ -158,8 +158,9 @@ def skipped_note(paths: list[Path]) -> str | None:
     if not skipped:
         return None
     shown = ", ".join(map(str, skipped[:5])) + (f" and {len(skipped) - 5} more" if len(skipped) > 5 else "")
-    return f"skipped {len(skipped)} file{'s' if len(skipped) != 1 else ''} that {'are' if len(skipped) != 1 else 'is'} " \
-           f"not a stage artefact: {shown}"
+    if len(skipped) == 1:
+        return f"skipped 1 file that is not a stage artefact: {shown}"
+    return f"skipped {len(skipped)} files that are not stage artefacts: {shown}"
 
 
 def build_index(paths: list[Path], *, stages: tuple[str, ...] | None = None) -> Index:
