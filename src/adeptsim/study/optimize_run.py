@@ -20,7 +20,7 @@ from .optimize import (START_ATTR, check_study, ensure_start, fail_running, fail
                        open_study, run_tag, run_trials, start_workers)
 from .optimize_problem import METRICS, check_problem, problem_identity
 from .optimize_results import Results, best_case_yaml, collect, dominated_by_front, evaluate_references, row_json
-from .runguard import folder_lock, shielded, writing
+from .runguard import WriteFailed, folder_lock, shielded, writing
 from .sweep_table import remove_dirs
 
 BEST_MARK = "# written by adeptsim optimize"
@@ -256,8 +256,11 @@ def residual_designs(case, res: Results, out_dir: Path, log: Callable[[str], Non
         data = design_data(case, p)
         data["name"] = f"{case.name}-{suffix}"   # one case folder per design
         try:
-            art = evaluate(data, stage="simulate", write=True, out_root=Path(out_dir) / DESIGNS)
+            with writing(Path(out_dir) / DESIGNS):  # a full disk ends the command, named in one line
+                art = evaluate(data, stage="simulate", write=True, out_root=Path(out_dir) / DESIGNS)
             out.append((label, Path(art["artifact"]), ""))
+        except WriteFailed:
+            raise
         except AdeptError as exc:
             out.append((label, None, str(exc)))
     if other is None:

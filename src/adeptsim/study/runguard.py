@@ -177,27 +177,48 @@ def is_write_failure(exc: BaseException) -> bool:
     return isinstance(exc, RuntimeError) and bool(re.search(r"errno = \d+, error message = '", str(exc)))
 
 
-def write_failure(target: Path, exc: BaseException) -> ArtifactError:
+class WriteFailed(ArtifactError):
+    """A write that failed (a full disk, a file size limit): ``cannot write TARGET: reason``."""
+
+
+def write_failure(target: Path, exc: BaseException) -> WriteFailed:
     """``cannot write TARGET: reason`` (the OS error's text: "File too large", "No space left
     on device") for a failed write of ``target``."""
-    return ArtifactError(f"cannot write {target}: {_reason(exc)}")
+    return WriteFailed(f"cannot write {target}: {_reason(exc)}")
 
 
 #: Set when a write through HDF5 failed in this process (see :func:`exit_quickly_after_hdf5_failure`).
 _hdf5_failed = False
 
 
+def _through_hdf5(exc: BaseException) -> bool:
+    """Whether ``exc`` is HDF5's report of a failed write (its block of fields)."""
+    text = str(exc)
+    return "file write failed" in text or bool(re.search(r"errno = \d+, error message = '", text))
+
+
+def note_hdf5_failure(exc: BaseException | None = None) -> None:
+    """Record that a write through HDF5 failed in this process (``exc`` None: it did; else if
+    ``exc`` is HDF5's report), so that the command leaves at once after its one line."""
+    global _hdf5_failed
+    if exc is None or isinstance(exc, WriteFailed) or _through_hdf5(exc):
+        _hdf5_failed = True
+
+
 @contextmanager
 def writing(target: Path) -> Iterator[None]:
-    """Turn a failed write of ``target`` in the block into :func:`write_failure`."""
-    global _hdf5_failed
+    """Turn a failed write of ``target`` in the block into :func:`write_failure` (a failure
+    already reported as one, of a file inside ``target``, is named by ``target`` too)."""
     try:
         yield
+    except WriteFailed as exc:
+        reason = str(exc).rpartition(": ")[2]
+        raise WriteFailed(f"cannot write {target}: {reason}") from None
     except (OSError, RuntimeError) as exc:
         if not is_write_failure(exc):
             raise
-        if Path(target).suffix == ".h5":
-            _hdf5_failed = True
+        if Path(target).suffix == ".h5" or _through_hdf5(exc):
+            note_hdf5_failure()
         raise write_failure(target, exc) from None
 
 
