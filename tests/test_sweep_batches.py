@@ -75,7 +75,8 @@ def _sweep(tmp_path, data):
 def test_cases_that_share_their_upstream_are_ordered_together(tmp_path):
     """payload x cycle time on set 2: the payload does not change path, profile or ik, the
     cycle time does; so the groups are the cycle times, in the order of their first case,
-    and a case that does not validate has a message and no group."""
+    and a case that does not validate (a value its law does not take; a value outside the
+    schema's bounds is refused when the sweep is read) has a message and no group."""
     sweep = _sweep(tmp_path, {"base": str(REPO / "cases/thesis/set2.yaml"), "stage": "simulate",
                               "grid": {"payload": [0.5, 1.0, 2.0], "profile.cycle_time": [0.3, 0.4]}})
     checked = {c.index: check_case(sweep, c) for c in sweep.cases}
@@ -89,9 +90,9 @@ def test_cases_that_share_their_upstream_are_ordered_together(tmp_path):
     assert [cycle[c.index] for c in ordered] == [0.3, 0.3, 0.3, 0.4, 0.4, 0.4]
     assert [c.index for c in ordered] == [0, 2, 4, 1, 3, 5]  # the sweep's order within a group
     bad = _sweep(tmp_path, {"base": str(REPO / "cases/thesis/set2.yaml"), "stage": "simulate",
-                            "grid": {"payload": [-1.0]}})
+                            "grid": {"profile.accel_fraction": [0.2]}})
     err, group, resolved = check_case(bad, bad.cases[0])
-    assert err and "payload" in err and group == () and resolved is None
+    assert err and "accel_fraction" in err and group == () and resolved is None
 
 
 def test_a_case_whose_artefact_is_fresh_is_not_evaluated_again_without_a_row(workdir):
