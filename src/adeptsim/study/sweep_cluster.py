@@ -14,9 +14,12 @@ from .runguard import children_ignore_interrupts
 
 
 def _ignore_sigint() -> None:
+    """On a local worker: Ctrl-C is the client's, and the closed connections of a cluster it
+    stops are not reported (:func:`_quiet_closed_comms`)."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _quiet_closed_comms()
 
 
 def connect(workers: int | None, scheduler: str | None, timeout: float = 10.0):
