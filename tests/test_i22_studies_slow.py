@@ -312,10 +312,10 @@ def test_a_second_sweep_on_a_folder_being_written_is_refused(workdir):
                             capture_output=True, text=True, timeout=60)
     still = first.poll() is None
     err = interrupt(first, 120)
-    assert still, "the first sweep ended before the second started: nothing was checked"
-    assert second.returncode == 2, second.stderr[-4000:]
+    assert second.returncode == 2, (second.returncode, second.stderr[-4000:])
     lines = one_clean_line(second.stderr, 1)
     assert "outputs/s" in lines[0] and "another adeptsim sweep" in lines[0], lines
+    assert still, "the first sweep ended before the second was refused: nothing was checked"
     assert first.returncode == 130, err[-3000:]
     rows = read_rows(table)
     assert len({r["case"] for r in rows}) == len(rows)  # one writer: no row twice
