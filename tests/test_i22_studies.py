@@ -196,3 +196,23 @@ def test_a_trial_another_live_run_is_running_is_kept_but_not_recorded(workdir, r
     assert [x.state.name for x in _study(workdir / "shared.db").trials].count("RUNNING") == 1
     h5 = _h5_states(workdir / "o2" / "optimize.h5")
     assert set(h5) <= ENDED and len(h5) == 3, h5
+
+
+def test_temporaries_of_dead_processes_are_removed_after_a_sweep(tmp_path):
+    """A worker that died mid-write (and the one Dask started in its place) leaves its
+    temporary file; the sweep's clean-up removes those of processes that are gone, and only
+    those (a live process, here this one, may still be writing its own)."""
+    import subprocess
+
+    from adeptsim.study.sweep_cluster import remove_worker_tmp
+
+    gone = subprocess.Popen(["true"])
+    gone.wait()
+    store = tmp_path / ".store" / "path"
+    store.mkdir(parents=True)
+    dead = store / f"..abc.h5.tmp-{gone.pid}-0123abcd.tmp-{gone.pid}-4567ef01"
+    live = store / f".abc.h5.tmp-{os.getpid()}-89abcdef"
+    for p in (dead, live):
+        p.write_bytes(b"partial")
+    remove_worker_tmp(tmp_path, [])
+    assert not dead.exists() and live.exists()

@@ -101,16 +101,38 @@ def _close_quietly(*things) -> None:
 
 
 def remove_worker_tmp(out_root: Path, pids: list[int]) -> None:
-    """Remove the temporary artefact files of stopped local workers (an interrupted write)."""
+    """Remove the temporary artefact files of stopped local workers (an interrupted write),
+    and those of any other process of this machine that is gone (a worker that died, e.g. in
+    HDF5 after a failed write on a full disk, and the one Dask started in its place)."""
+    import re
+
     root = Path(out_root)
     if not root.is_dir():
         return
     for pid in pids:
         for tmp in temporaries_of(root, pid):
-            try:
-                tmp.unlink()
-            except OSError:
-                pass
+            _unlink(tmp)
+    for tmp in root.rglob(".*.tmp-*"):
+        m = re.search(r"\.tmp-(\d+)-", tmp.name)
+        if m and int(m.group(1)) != os.getpid() and not _alive(int(m.group(1))):
+            _unlink(tmp)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # another user's process
+        return True
+    return True
+
+
+def _unlink(path: Path) -> None:
+    try:
+        path.unlink()
+    except OSError:
+        pass
 
 
 def _closed_comm(exc: BaseException | None) -> bool:
