@@ -200,8 +200,9 @@ def test_a_trial_another_live_run_is_running_is_kept_but_not_recorded(workdir, r
 
 def test_temporaries_of_dead_processes_are_removed_after_a_sweep(tmp_path):
     """A worker that died mid-write (and the one Dask started in its place) leaves its
-    temporary file; the sweep's clean-up removes those of processes that are gone, and only
-    those (a live process, here this one, may still be writing its own)."""
+    temporary file; the clean-up after a local cluster removes those that processes now gone
+    wrote during the sweep, and only those (a live process, here this one, may still be
+    writing its own; an older one is not the sweep's)."""
     import subprocess
 
     from adeptsim.study.sweep_cluster import remove_worker_tmp
@@ -214,5 +215,8 @@ def test_temporaries_of_dead_processes_are_removed_after_a_sweep(tmp_path):
     live = store / f".abc.h5.tmp-{os.getpid()}-89abcdef"
     for p in (dead, live):
         p.write_bytes(b"partial")
-    remove_worker_tmp(tmp_path, [])
-    assert not dead.exists() and live.exists()
+    old = store / f".old.h5.tmp-{gone.pid}-76543210"  # from before this sweep: not its own
+    old.write_bytes(b"partial")
+    os.utime(old, (1e9, 1e9))
+    remove_worker_tmp(tmp_path, [], since=1e9 + 3600)
+    assert not dead.exists() and live.exists() and old.exists()

@@ -330,6 +330,7 @@ def _locked_sweep(sweep, out_dir, workers, scheduler, out_root, resume, progress
         (invalid if err else todo).append((c, err))
     todo = [c for c, _ in todo]
     client = cluster = None
+    started = time.time()
     if todo:
         client, cluster = connect(workers, scheduler, connect_timeout)
     table = SweepTable(out_dir, sweep.key_names, attrs={
@@ -367,7 +368,8 @@ def _locked_sweep(sweep, out_dir, workers, scheduler, out_root, resume, progress
                 client.close()
             if cluster is not None:
                 cluster.close()
-            remove_worker_tmp(out_root, local_pids)
+            # a local cluster's: also those of its workers that died (and their replacements)
+            remove_worker_tmp(out_root, local_pids, since=started if cluster is not None else None)
             summary.wall_time_s = time.monotonic() - t0
             summary.teardown_s = summary.wall_time_s - (t_end - t0)
     return summary

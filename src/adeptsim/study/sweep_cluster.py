@@ -100,10 +100,11 @@ def _close_quietly(*things) -> None:
                     pass
 
 
-def remove_worker_tmp(out_root: Path, pids: list[int]) -> None:
-    """Remove the temporary artefact files of stopped local workers (an interrupted write),
-    and those of any other process of this machine that is gone (a worker that died, e.g. in
-    HDF5 after a failed write on a full disk, and the one Dask started in its place)."""
+def remove_worker_tmp(out_root: Path, pids: list[int], since: float | None = None) -> None:
+    """Remove the temporary artefact files of stopped local workers (an interrupted write).
+    ``since`` (a time, for a local cluster, which has stopped): also those written since then
+    by a process that is gone (a worker that died, e.g. in HDF5 after a failed write on a full
+    disk, and the one Dask started in its place); a live process's are left alone."""
     import re
 
     root = Path(out_root)
@@ -112,9 +113,15 @@ def remove_worker_tmp(out_root: Path, pids: list[int]) -> None:
     for pid in pids:
         for tmp in temporaries_of(root, pid):
             _unlink(tmp)
+    if since is None:
+        return
     for tmp in root.rglob(".*.tmp-*"):
         m = re.search(r"\.tmp-(\d+)-", tmp.name)
-        if m and int(m.group(1)) != os.getpid() and not _alive(int(m.group(1))):
+        try:
+            recent = tmp.stat().st_mtime >= since - 1.0
+        except OSError:
+            continue
+        if m and recent and int(m.group(1)) != os.getpid() and not _alive(int(m.group(1))):
             _unlink(tmp)
 
 
