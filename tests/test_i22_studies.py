@@ -220,3 +220,26 @@ def test_temporaries_of_dead_processes_are_removed_after_a_sweep(tmp_path):
     os.utime(old, (1e9, 1e9))
     remove_worker_tmp(tmp_path, [], since=1e9 + 3600)
     assert not dead.exists() and live.exists() and old.exists()
+
+
+def test_a_heartbeat_thread_left_by_an_interrupt_is_stopped():
+    """Optuna's heartbeat thread of a trial whose start a Ctrl-C cut short (its stop never
+    called) would keep the interpreter from exiting; the clean-up after an interrupt stops it."""
+    from optuna.storages._heartbeat import HeartbeatThread
+
+    from adeptsim.study.optimize import stop_heartbeats
+
+    class Beat:
+        beats = 0
+
+        def get_heartbeat_interval(self):
+            return 30
+
+        def record_heartbeat(self, trial_id):
+            Beat.beats += 1
+
+    hb = HeartbeatThread(0, Beat())
+    hb.start()  # and never joined, as when the interrupt lands right after the start
+    stop_heartbeats()
+    hb._thread.join(5)
+    assert not hb._thread.is_alive() and Beat.beats == 1

@@ -66,8 +66,13 @@ def make_sampler(case, worker: int = 0):
     return optuna.samplers.RandomSampler(seed=seed)
 
 
-def open_storage(url: str):
-    """An Optuna RDB storage for ``url``; :class:`InputError` (``--storage``) if it cannot be opened."""
+def open_storage(url: str, create: bool = True):
+    """An Optuna RDB storage for ``url``; :class:`InputError` (``--storage``) if it cannot be opened.
+
+    ``create`` False: the tables exist and were checked (a ``--jobs`` process, started after
+    the command's process opened the storage).  Such a process then reads no schema while
+    the command's process writes its first trials: on SQLite, that reading and a commit could
+    wait for each other for the whole busy timeout."""
     import optuna
 
     import warnings
@@ -75,9 +80,11 @@ def open_storage(url: str):
     sqlite = url.startswith("sqlite")
     kwargs = {"connect_args": {"timeout": 120}} if sqlite else {}
     try:
-        with warnings.catch_warnings(), creation_lock(url):  # concurrent runs create the tables once
+        with warnings.catch_warnings(), creation_lock(url if create else ""):  # concurrent runs create the tables once
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            storage = optuna.storages.RDBStorage(url, engine_kwargs=kwargs, heartbeat_interval=30, grace_period=120)
+            storage = optuna.storages.RDBStorage(url, engine_kwargs=kwargs, heartbeat_interval=30, grace_period=120,
+                                                 skip_table_creation=not create,
+                                                 skip_compatibility_check=not create)
     except Exception as exc:  # sqlalchemy/driver errors of every kind: a user's URL
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
         raise InputError("--storage", f"cannot open storage '{url}' ({exc.__class__.__name__}: {first[:160]})") from None
@@ -276,7 +283,42 @@ def run_trials(case, storage, name: str, *, worker: int = 0,
             progress(finished(st), total, best_feasible(st))
         callbacks.append(cb)
         progress(total - remaining, total, best_feasible(study))
-    study.optimize(objective, n_trials=remaining, callbacks=callbacks, catch=())
+    try:
+        study.optimize(objective, n_trials=remaining, callbacks=callbacks, catch=())
+    except BaseException as exc:
+        stop_heartbeats()
+        if not isinstance(exc, KeyboardInterrupt) and _after_interrupt(exc):
+            # a Ctrl-C while Optuna records a trial ends there in an error of its clean-up
+            # (an UnboundLocalError of its ``finally``): it is the interrupt
+            raise KeyboardInterrupt from None
+        raise
+
+
+def _after_interrupt(exc: BaseException) -> bool:
+    """Whether ``exc`` was raised while a KeyboardInterrupt was being handled."""
+    seen = 0
+    while exc is not None and seen < 20:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        exc, seen = exc.__context__, seen + 1
+    return False
+
+
+def stop_heartbeats() -> None:
+    """Stop the storage heartbeat threads Optuna left running.  A Ctrl-C that lands while
+    Optuna starts a trial's heartbeat thread, before the block that stops it is entered,
+    leaves the thread beating (every ``heartbeat_interval``) for ever; it is not a daemon,
+    so the interpreter would wait for it at exit and the command would hang after its
+    interrupt line."""
+    import threading
+
+    for t in threading.enumerate():
+        target = getattr(t, "_target", None)
+        if getattr(target, "__qualname__", "") != "HeartbeatThread._record_heartbeat":
+            continue
+        stop = next((a for a in getattr(t, "_args", ()) if isinstance(a, threading.Event)), None)
+        if stop is not None:
+            stop.set()
 
 
 def _worker(data: dict, url: str, name: str, worker: int, tag: str) -> None:  # pragma: no cover - other process
@@ -286,7 +328,7 @@ def _worker(data: dict, url: str, name: str, worker: int, tag: str) -> None:  # 
     process reports)."""
     try:
         case = Case.model_validate(data)
-        run_trials(case, open_storage(url), name, worker=worker, tag=tag)
+        run_trials(case, open_storage(url, create=False), name, worker=worker, tag=tag)
     except BaseException:  # noqa: BLE001  no traceback of a helper process on the user's terminal
         os._exit(1)
 

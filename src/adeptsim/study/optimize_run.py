@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import ArtifactError, InputError
 from .optimize import (START_ATTR, check_study, ensure_start, fail_running, fail_stale, finished, open_storage,
-                       open_study, run_tag, run_trials, start_workers)
+                       open_study, run_tag, run_trials, start_workers, stop_heartbeats)
 from .optimize_problem import METRICS, check_problem, problem_identity
 from .optimize_results import Results, best_case_yaml, collect, dominated_by_front, evaluate_references, row_json
 from .runguard import WriteFailed, folder_lock, shielded, writing
@@ -160,6 +160,7 @@ def _run_trials(case, out_dir: Path, storage_url, study_name, jobs, progress, lo
                 _quiet_teardown()  # the cluster stops with trials in flight
             _close(client, cluster)
             client = cluster = None
+            stop_heartbeats()  # one a Ctrl-C left would keep this process from ending
             if storage is not None:
                 _fail_this_run(storage, name, tag, exclusive=storage_url is None)
         raise
@@ -182,7 +183,14 @@ def _fail_this_run(storage, name: str, tag: str, exclusive: bool) -> None:
 
     import optuna
 
-    gc.collect()  # a connection an interrupt left in a transaction is closed, not waited for
+    # The session an interrupt cut short may hold SQLite's write lock in an open transaction
+    # (Optuna rolls back on an Exception, not on KeyboardInterrupt): closed (rolled back), it
+    # is not waited for by the writes below, the busy timeout long.
+    try:
+        storage.scoped_session.remove()
+    except Exception:  # noqa: BLE001  a connection broken by the interrupt: dropped below
+        pass
+    gc.collect()  # and a connection of a session no longer referenced
     try:
         fail_running(optuna.load_study(study_name=name, storage=storage), tag, exclusive)
     except Exception:  # noqa: BLE001  the next run's fail_stale does it
