@@ -31,7 +31,8 @@ import yaml
 
 pytestmark = pytest.mark.slow
 
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
+# PYTHONFAULTHANDLER: a command that hangs shows where, on the SIGABRT of finish()
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p), "PYTHONFAULTHANDLER": "1"}
 ENDED = {"COMPLETE", "PRUNED", "FAIL"}
 
 
@@ -62,9 +63,11 @@ def finish(proc: subprocess.Popen, timeout: float = 60) -> str:
     try:
         _, err = proc.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGABRT)  # the stacks of its threads on stderr
+        time.sleep(2)
         os.killpg(proc.pid, signal.SIGKILL)
         _, err = proc.communicate()
-        pytest.fail(f"still running {timeout} s later; stderr:\n{err[-3000:]}")
+        pytest.fail(f"still running {timeout} s later; stderr:\n{err[-6000:]}")
     return err
 
 

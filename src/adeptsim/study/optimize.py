@@ -321,21 +321,26 @@ def stop_heartbeats() -> None:
             stop.set()
 
 
-def _worker(data: dict, url: str, name: str, worker: int, tag: str) -> None:  # pragma: no cover - other process
+def _worker(data: dict, url: str, name: str, worker: int, tag: str, ready=None) -> None:  # pragma: no cover - other process
     """Entry point of a ``--jobs`` process: the same case, storage and study.  It never sees
     a Ctrl-C (born with SIGINT blocked, :func:`start_workers`): the command's process stops
     it and fails its running trial.  Whatever ends it early ends it quietly (the command's
-    process reports)."""
+    process reports).  ``ready`` is set once the storage is open (:func:`wait_ready`)."""
     try:
         case = Case.model_validate(data)
-        run_trials(case, open_storage(url, create=False), name, worker=worker, tag=tag)
+        storage = open_storage(url, create=False)
+        storage.get_study_id_from_name(name)
+        if ready is not None:
+            ready.set()
+        run_trials(case, storage, name, worker=worker, tag=tag)
     except BaseException:  # noqa: BLE001  no traceback of a helper process on the user's terminal
         os._exit(1)
 
 
 def start_workers(case, url: str, name: str, jobs: int, tag: str | None = None) -> list:
     """Start ``jobs - 1`` extra processes on the storage (the caller is the first), with
-    SIGINT blocked (:func:`~.runguard.children_ignore_interrupts`); their trials record ``tag``."""
+    SIGINT blocked (:func:`~.runguard.children_ignore_interrupts`); their trials record ``tag``.
+    Each process has an ``adeptsim_ready`` event, set when it has opened the storage."""
     import multiprocessing as mp
 
     ctx = mp.get_context("spawn")
@@ -343,7 +348,24 @@ def start_workers(case, url: str, name: str, jobs: int, tag: str | None = None) 
     data = copy.deepcopy(case.model_dump(mode="json"))
     with children_ignore_interrupts():
         for i in range(1, jobs):
-            p = ctx.Process(target=_worker, args=(data, url, name, i, tag or run_tag()), daemon=True)
+            ready = ctx.Event()
+            p = ctx.Process(target=_worker, args=(data, url, name, i, tag or run_tag(), ready), daemon=True)
             p.start()
+            p.adeptsim_ready = ready
             procs.append(p)
     return procs
+
+
+def wait_ready(procs: list, timeout: float = 120.0) -> None:
+    """Wait until the ``--jobs`` processes have opened the storage (or ended), before this
+    process writes trials.  On SQLite, a process reading the database for the first time
+    while another commits could wait on it (and it on the first) for the whole busy timeout,
+    a Ctrl-C unanswered meanwhile.  Short waits: a Ctrl-C is answered at once."""
+    import time
+
+    deadline = time.monotonic() + timeout
+    for p in procs:
+        ready = getattr(p, "adeptsim_ready", None)
+        while ready is not None and p.is_alive() and time.monotonic() < deadline:
+            if ready.wait(0.1):
+                break

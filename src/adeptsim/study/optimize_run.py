@@ -17,7 +17,8 @@ import numpy as np
 
 from ..errors import ArtifactError, InputError
 from .optimize import (START_ATTR, check_study, ensure_start, fail_running, fail_stale, finished, open_storage,
-                       open_study, run_tag, run_trials, start_workers, stop_heartbeats)
+                       open_study, run_tag, run_trials, start_workers, stop_heartbeats,
+                       wait_ready)
 from .optimize_problem import METRICS, check_problem, problem_identity
 from .optimize_results import Results, best_case_yaml, collect, dominated_by_front, evaluate_references, row_json
 from .runguard import WriteFailed, folder_lock, shielded, writing
@@ -178,21 +179,40 @@ def _close(client, cluster) -> None:
 
 def _fail_this_run(storage, name: str, tag: str, exclusive: bool) -> None:
     """Fail the RUNNING trials this run leaves (:func:`~.optimize.fail_running`); a storage that
-    refuses now is left to the next run, which fails them as stale."""
+    refuses now is left to the next run, which fails them as stale.
+
+    An interrupt can leave one of this process's SQLite connections inside a transaction that
+    holds the database's lock (Optuna rolls back on an Exception, not on KeyboardInterrupt):
+    every SQLite connection of the process is rolled back first, and the trials are failed
+    through a fresh engine with a short busy timeout, so that this never waits long."""
     import gc
+    import sqlite3
+    import warnings
 
     import optuna
 
-    # The session an interrupt cut short may hold SQLite's write lock in an open transaction
-    # (Optuna rolls back on an Exception, not on KeyboardInterrupt): closed (rolled back), it
-    # is not waited for by the writes below, the busy timeout long.
     try:
         storage.scoped_session.remove()
-    except Exception:  # noqa: BLE001  a connection broken by the interrupt: dropped below
+    except Exception:  # noqa: BLE001  a connection broken by the interrupt
         pass
-    gc.collect()  # and a connection of a session no longer referenced
+    gc.collect()
+    for obj in gc.get_objects():
+        if isinstance(obj, sqlite3.Connection):
+            try:
+                obj.rollback()
+            except Exception:  # noqa: BLE001  closed already
+                pass
+    url = str(getattr(storage, "url", ""))
     try:
-        fail_running(optuna.load_study(study_name=name, storage=storage), tag, exclusive)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            fresh = optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 5}}
+                                               if url.startswith("sqlite") else {},
+                                               skip_table_creation=True, skip_compatibility_check=True)
+        try:
+            fail_running(optuna.load_study(study_name=name, storage=fresh), tag, exclusive)
+        finally:
+            fresh.engine.dispose()
     except Exception:  # noqa: BLE001  the next run's fail_stale does it
         pass
 
@@ -310,6 +330,7 @@ def _run_local(case, storage, url: str, name: str, jobs: int, progress, tag: str
     procs: list = []
     try:
         procs = start_workers(case, url, name, jobs, tag) if jobs > 1 else []
+        wait_ready(procs)  # no first reads of the database under this process's commits
         run_trials(case, storage, name, worker=0, progress=progress, tag=tag)
         for p in procs:
             p.join()
