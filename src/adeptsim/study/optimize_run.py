@@ -163,7 +163,8 @@ def _run_trials(case, out_dir: Path, storage_url, study_name, jobs, progress, lo
             client = cluster = None
             stop_heartbeats()  # one a Ctrl-C left would keep this process from ending
             if storage is not None:
-                _fail_this_run(storage, name, tag, exclusive=storage_url is None)
+                _fail_this_run(storage, name, tag, exclusive=storage_url is None,
+                               fresh=jobs > 1)
         raise
     finally:
         _close(client, cluster)
@@ -177,14 +178,16 @@ def _close(client, cluster) -> None:
         cluster.close()
 
 
-def _fail_this_run(storage, name: str, tag: str, exclusive: bool) -> None:
+def _fail_this_run(storage, name: str, tag: str, exclusive: bool, fresh: bool) -> None:
     """Fail the RUNNING trials this run leaves (:func:`~.optimize.fail_running`); a storage that
     refuses now is left to the next run, which fails them as stale.
 
     An interrupt can leave one of this process's SQLite connections inside a transaction that
-    holds the database's lock (Optuna rolls back on an Exception, not on KeyboardInterrupt):
-    every SQLite connection of the process is rolled back first, and the trials are failed
-    through a fresh engine with a short busy timeout, so that this never waits long."""
+    holds the database's lock (Optuna rolls back on an Exception, not on KeyboardInterrupt).
+    Alone on the storage (a cluster's trials: this process writes them all) the run's own
+    storage goes on with that connection.  With ``--jobs`` processes (``fresh``) every SQLite
+    connection of this process is rolled back and the trials are failed through a fresh
+    engine with a short busy timeout, so that this never waits long."""
     import gc
     import sqlite3
     import warnings
@@ -196,6 +199,12 @@ def _fail_this_run(storage, name: str, tag: str, exclusive: bool) -> None:
     except Exception:  # noqa: BLE001  a connection broken by the interrupt
         pass
     gc.collect()
+    if not fresh:
+        try:
+            fail_running(optuna.load_study(study_name=name, storage=storage), tag, exclusive)
+        except Exception:  # noqa: BLE001  the next run's fail_stale does it
+            pass
+        return
     for obj in gc.get_objects():
         if isinstance(obj, sqlite3.Connection):
             try:
@@ -206,13 +215,13 @@ def _fail_this_run(storage, name: str, tag: str, exclusive: bool) -> None:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            fresh = optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 5}}
+            other = optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 5}}
                                                if url.startswith("sqlite") else {},
                                                skip_table_creation=True, skip_compatibility_check=True)
         try:
-            fail_running(optuna.load_study(study_name=name, storage=fresh), tag, exclusive)
+            fail_running(optuna.load_study(study_name=name, storage=other), tag, exclusive)
         finally:
-            fresh.engine.dispose()
+            other.engine.dispose()
     except Exception:  # noqa: BLE001  the next run's fail_stale does it
         pass
 
