@@ -10,12 +10,16 @@ import os
 from pathlib import Path
 
 from ..errors import AdeptError, InputError
+from .runguard import children_ignore_interrupts
 
 
 def _ignore_sigint() -> None:
+    """On a local worker: Ctrl-C is the client's, and the closed connections of a cluster it
+    stops are not reported (:func:`_quiet_closed_comms`)."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _quiet_closed_comms()
 
 
 def connect(workers: int | None, scheduler: str | None, timeout: float = 10.0):
@@ -38,6 +42,7 @@ def connect(workers: int | None, scheduler: str | None, timeout: float = 10.0):
         return client, None
     n = workers or os.cpu_count() or 1
     logging.getLogger("distributed").setLevel(logging.ERROR)
+    client = cluster = None
     try:
         # So that a case on a worker costs what it costs in-process: no statistical profiler
         # (it samples the task's stack every 10 ms), and glibc's malloc left as it is: Dask sets
@@ -58,30 +63,83 @@ def connect(workers: int | None, scheduler: str | None, timeout: float = 10.0):
                        "distributed.admin.system-monitor.interval": "2s",
                        "distributed.admin.system-monitor.disk": False,
                        "distributed.worker.memory.monitor-interval": "1s"}
-        with warnings.catch_warnings(), dask.config.set(no_overhead):
+        with warnings.catch_warnings(), dask.config.set(no_overhead), children_ignore_interrupts():
             # "Port 8787 is already in use ... on port N instead": the link printed says where
             warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
+            # the workers are born with SIGINT blocked (their start-up never sees a Ctrl-C; the
+            # client stops them in order); a Ctrl-C meanwhile is raised when the block ends
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, silence_logs=logging.ERROR)
+            client = Client(cluster)
+            client.run(_ignore_sigint)  # Ctrl-C is handled by the client, which stops the workers in order
+    except KeyboardInterrupt:
+        _close_quietly(client, cluster)
+        raise
     except (OSError, RuntimeError, TimeoutError) as exc:
+        _close_quietly(client, cluster)
         cause = exc.__cause__ or exc
         raise AdeptError(f"cannot start a local Dask cluster of {n} workers ({type(cause).__name__}: "
                          f"{' '.join(str(cause).split())[:160]})") from None
-    client = Client(cluster)
-    client.run(_ignore_sigint)  # Ctrl-C is handled by the client, which stops the workers in order
     return client, cluster
 
 
-def remove_worker_tmp(out_root: Path, pids: list[int]) -> None:
-    """Remove the temporary artefact files of stopped local workers (an interrupted write)."""
+def _close_quietly(*things) -> None:
+    """Close a client and cluster stopped during their start (Ctrl-C ignored meanwhile, the
+    event loop's loggers silenced: its callbacks find the workers gone)."""
+    import logging
+
+    from .runguard import shielded
+
+    for name in ("tornado", "tornado.application", "asyncio", "distributed"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+    with shielded():
+        for t in things:
+            if t is not None:
+                try:
+                    t.close()
+                except Exception:  # noqa: BLE001  stopping anyway
+                    pass
+
+
+def remove_worker_tmp(out_root: Path, pids: list[int], since: float | None = None) -> None:
+    """Remove the temporary artefact files of stopped local workers (an interrupted write).
+    ``since`` (a time, for a local cluster, which has stopped): also those written since then
+    by a process that is gone (a worker that died, e.g. in HDF5 after a failed write on a full
+    disk, and the one Dask started in its place); a live process's are left alone."""
+    import re
+
     root = Path(out_root)
     if not root.is_dir():
         return
     for pid in pids:
         for tmp in temporaries_of(root, pid):
-            try:
-                tmp.unlink()
-            except OSError:
-                pass
+            _unlink(tmp)
+    if since is None:
+        return
+    for tmp in root.rglob(".*.tmp-*"):
+        m = re.search(r"\.tmp-(\d+)-", tmp.name)
+        try:
+            recent = tmp.stat().st_mtime >= since - 1.0
+        except OSError:
+            continue
+        if m and recent and int(m.group(1)) != os.getpid() and not _alive(int(m.group(1))):
+            _unlink(tmp)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # another user's process
+        return True
+    return True
+
+
+def _unlink(path: Path) -> None:
+    try:
+        path.unlink()
+    except OSError:
+        pass
 
 
 def _closed_comm(exc: BaseException | None) -> bool:
