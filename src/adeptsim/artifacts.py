@@ -77,6 +77,19 @@ class Artifact:
         return self.datasets[name]
 
 
+def h5_image(fill) -> bytes:
+    """The bytes of an HDF5 file made in memory by ``fill(h5py.File)``: written to disk with a
+    plain write, a full disk is an ordinary OSError, never a failure inside HDF5."""
+    import uuid
+
+    # HDF5's core driver without a backing store: the name is only a key, nothing touches disk
+    with h5py.File(f"adeptsim-image-{uuid.uuid4().hex}.h5", "w", driver="core", backing_store=False,
+                   track_order=True) as f:
+        fill(f)
+        f.flush()
+        return f.id.get_file_image()
+
+
 def write_h5(
     path: Path,
     *,
@@ -89,8 +102,12 @@ def write_h5(
     options: dict[str, Any] | None = None,
 ) -> None:
     """Write ``result`` to ``path`` in place (a temporary file: :func:`write_artifact` and the
-    store publish it)."""
-    with h5py.File(path, "w", track_order=True) as f:
+    store publish it).  The file is made in memory and written with one plain write
+    (:func:`h5_image`), so a full disk or a file-size limit is an ``OSError`` of that write,
+    never a failed write inside HDF5 (whose clean-up of the file it could not close can crash
+    the process at exit)."""
+
+    def fill(f) -> None:
         f.attrs["adeptsim_version"] = __version__
         f.attrs["stage"] = stage
         f.attrs["schema_version"] = SCHEMA_VERSION
@@ -118,6 +135,10 @@ def write_h5(
         units = {name: q.units for name, q in result.datasets.items()}
         units.update({f"summary/{name}": q.units for name, q in result.summary.items()})
         f.attrs["units_json"] = json.dumps(units, sort_keys=True)
+
+    image = h5_image(fill)
+    with open(path, "wb") as fh:
+        fh.write(image)
 
 
 def write_artifact(target: Path, **fields: Any) -> Path:

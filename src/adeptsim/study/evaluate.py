@@ -27,7 +27,7 @@ from pydantic import ValidationError
 
 from .. import spec
 from ..canonical import jsonable
-from ..errors import AdeptError, ArtifactError, InputError, os_error_message
+from ..errors import AdeptError, InputError, os_error_message
 from ..spec.loading import format_validation_error
 
 __all__ = ["evaluate", "evaluate_many", "clear_cache", "resolve_case"]

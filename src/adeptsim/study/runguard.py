@@ -28,6 +28,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
+from ..atomic import WriteError
 from ..errors import ArtifactError
 
 #: Name of the lock file in an output folder.
@@ -177,8 +178,13 @@ def is_write_failure(exc: BaseException) -> bool:
     return isinstance(exc, RuntimeError) and bool(re.search(r"errno = \d+, error message = '", str(exc)))
 
 
-class WriteFailed(ArtifactError):
-    """A write that failed (a full disk, a file size limit): ``cannot write TARGET: reason``."""
+class WriteFailed(WriteError):
+    """A write that failed (a full disk, a file size limit): ``cannot write TARGET: reason``
+    (the store's :class:`~adeptsim.atomic.WriteError` with the whole line given)."""
+
+    def __init__(self, message: str):
+        ArtifactError.__init__(self, message)
+        self.path, self.reason = None, message.rpartition(": ")[2]
 
 
 def write_failure(target: Path, exc: BaseException) -> WriteFailed:
@@ -201,7 +207,7 @@ def note_hdf5_failure(exc: BaseException | None = None) -> None:
     """Record that a write through HDF5 failed in this process (``exc`` None: it did; else if
     ``exc`` is HDF5's report), so that the command leaves at once after its one line."""
     global _hdf5_failed
-    if exc is None or isinstance(exc, WriteFailed) or _through_hdf5(exc):
+    if exc is None or isinstance(exc, WriteError) or _through_hdf5(exc):
         _hdf5_failed = True
 
 
@@ -211,9 +217,8 @@ def writing(target: Path) -> Iterator[None]:
     already reported as one, of a file inside ``target``, is named by ``target`` too)."""
     try:
         yield
-    except WriteFailed as exc:
-        reason = str(exc).rpartition(": ")[2]
-        raise WriteFailed(f"cannot write {target}: {reason}") from None
+    except WriteError as exc:  # the store's refusal, or one already reported for a file inside target
+        raise WriteFailed(f"cannot write {target}: {exc.reason}") from None
     except (OSError, RuntimeError) as exc:
         if not is_write_failure(exc):
             raise
@@ -242,16 +247,3 @@ def exit_quickly_after_hdf5_failure() -> Iterator[None]:
                     pass
             os._exit(code)
         raise
-
-
-def h5_image(fill) -> bytes:
-    """The bytes of an HDF5 file made in memory by ``fill(h5py.File)``: written to disk with a
-    plain write, a full disk is an ordinary OSError, never a failure inside HDF5."""
-    import io
-
-    import h5py
-
-    buf = io.BytesIO()
-    with h5py.File(buf, "w", track_order=True) as f:
-        fill(f)
-    return buf.getvalue()

@@ -19,7 +19,8 @@ never sees a partial file.  At the end both hold the rows in case order.  A writ
 from __future__ import annotations
 
 from ..atomic import atomic_path
-from .runguard import h5_image, writing
+from ..artifacts import h5_image
+from .runguard import writing
 
 import csv
 import io
