@@ -319,6 +319,7 @@ def test_a_second_sweep_on_a_folder_being_written_is_refused(workdir):
     lines = one_clean_line(second.stderr, 1)
     assert "outputs/s" in lines[0] and "another adeptsim sweep" in lines[0], lines
     assert still, "the first sweep ended before the second was refused: nothing was checked"
-    assert first.returncode == 130, err[-3000:]
+    # interrupted (130), or finished (0) in the moment between the check above and the signal
+    assert first.returncode in (0, 130), err[-3000:]
     rows = read_rows(table)
     assert len({r["case"] for r in rows}) == len(rows)  # one writer: no row twice

@@ -102,13 +102,11 @@ def _get(d: dict, dotted: str):
 
 def is_stage_artifact(path: Path) -> bool:
     """Whether ``path`` is to be read as a stage artefact: an HDF5 file with the root attributes
-    of one (``schema_version``, ``identity``, ``case_yaml``) whose ``stage`` names a stage of
-    the pipeline.  A table of a study (``sweep.h5``, ``optimize.h5``) or an
-    HDF5 file of another program is not; a file that is not HDF5 at all, or cannot be opened,
+    of one (``schema_version``, ``identity``, ``case_yaml``, ``stage``; ``optimize.h5`` has
+    them, and the report reads its trial count).  A sweep's table (``sweep.h5``) or an HDF5
+    file of another program is not; a file that is not HDF5 at all, or cannot be opened,
     is left to :func:`~adeptsim.artifacts.read_artifact` to refuse (a corrupt artefact)."""
     import h5py
-
-    from ..pipeline import STAGES
 
     try:
         if not h5py.is_hdf5(path):
@@ -120,14 +118,14 @@ def is_stage_artifact(path: Path) -> bool:
         return True
     if isinstance(stage, bytes):
         stage = stage.decode(errors="replace")
-    return marks and isinstance(stage, str) and stage in STAGES
+    return marks and isinstance(stage, str)
 
 
 def collect_artifacts(paths: list[Path], skipped: list[Path] | None = None) -> list[Path]:
     """Every ``*.h5`` under the given files/folders (sorted, deterministic), skipping hidden
     files and folders (temporary files, the artefact store ``.store/``, whose artefacts the
     case folders show) and what is not a stage artefact (:func:`is_stage_artifact`: a sweep's
-    or a study's table, another program's file), which is appended to ``skipped``."""
+    table, another program's file), which is appended to ``skipped``."""
     files: list[Path] = []
     for p in paths:
         p = Path(p)
