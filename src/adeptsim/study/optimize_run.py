@@ -163,8 +163,7 @@ def _run_trials(case, out_dir: Path, storage_url, study_name, jobs, progress, lo
             client = cluster = None
             stop_heartbeats()  # one a Ctrl-C left would keep this process from ending
             if storage is not None:
-                _fail_this_run(storage, name, tag, exclusive=storage_url is None,
-                               fresh=jobs > 1)
+                _fail_this_run(storage, name, tag, exclusive=storage_url is None)
         raise
     finally:
         _close(client, cluster)
@@ -178,14 +177,14 @@ def _close(client, cluster) -> None:
         cluster.close()
 
 
-def _fail_this_run(storage, name: str, tag: str, exclusive: bool, fresh: bool) -> None:
+def _fail_this_run(storage, name: str, tag: str, exclusive: bool) -> None:
     """Fail the RUNNING trials this run leaves (:func:`~.optimize.fail_running`); a storage that
     refuses now is left to the next run, which fails them as stale.
 
     An interrupt can leave one of this process's SQLite connections inside a transaction that
-    holds the database's lock (Optuna rolls back on an Exception, not on KeyboardInterrupt).
-    Alone on the storage (a cluster's trials: this process writes them all) the run's own
-    storage goes on with that connection.  With ``--jobs`` processes (``fresh``) every SQLite
+    holds the database's lock (Optuna rolls back on an Exception, not on KeyboardInterrupt),
+    also when this process is alone on the storage (a cluster's trials): a commit through the
+    run's own storage could then wait on it for the whole busy timeout.  So every SQLite
     connection of this process is rolled back and the trials are failed through a fresh
     engine with a short busy timeout, so that this never waits long."""
     import gc
@@ -199,12 +198,6 @@ def _fail_this_run(storage, name: str, tag: str, exclusive: bool, fresh: bool) -
     except Exception:  # noqa: BLE001  a connection broken by the interrupt
         pass
     gc.collect()
-    if not fresh:
-        try:
-            fail_running(optuna.load_study(study_name=name, storage=storage), tag, exclusive)
-        except Exception:  # noqa: BLE001  the next run's fail_stale does it
-            pass
-        return
     for obj in gc.get_objects():
         if isinstance(obj, sqlite3.Connection):
             try:
