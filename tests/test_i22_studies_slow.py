@@ -317,7 +317,7 @@ def test_a_second_sweep_on_a_folder_being_written_is_refused(workdir):
     naming the folder (exit 2), and the first one's table is left as it writes it."""
     from adeptsim.study.sweep_table import read_rows
 
-    sweep = _sweep_file(40)
+    sweep = _sweep_file(400)  # long enough to still run under a loaded machine's start-up of the second
     first = start(["sweep", sweep, "--workers", "1"], workdir)
     table = workdir / "outputs" / "s" / "sweep.csv"
     deadline = time.monotonic() + 90

@@ -31,7 +31,7 @@ from typing import Callable
 from ..errors import InputError
 from ..spec import Case
 from .optimize_problem import START_LAW, Problem, constraint_names, problem_identity, start_params
-from .runguard import children_ignore_interrupts, creation_lock
+from .runguard import children_ignore_interrupts, creation_lock, pid_alive
 
 #: User attribute of a trial: the run (``host:pid`` of the command's process) that started it.
 RUN_ATTR = "run"
@@ -184,16 +184,6 @@ def ensure_start(study, case) -> bool:
     return False
 
 
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # another user's process
-        return True
-    return True
-
-
 def _fail(study, trials) -> int:
     from optuna.trial import TrialState
 
@@ -223,7 +213,7 @@ def fail_stale(study, exclusive: bool) -> int:
         if exclusive:
             return True
         host, _, pid = str(t.user_attrs.get(RUN_ATTR, "")).rpartition(":")
-        return host == here and pid.isdigit() and not _pid_alive(int(pid))
+        return host == here and pid.isdigit() and not pid_alive(int(pid))
 
     import warnings
 

@@ -28,7 +28,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
-from ..atomic import WriteError
+from ..atomic import WriteError, locked
 from ..errors import ArtifactError
 
 #: Name of the lock file in an output folder.
@@ -83,37 +83,26 @@ def folder_lock(folder: Path, what: str, hint: str = "") -> Iterator[Path]:
 
 @contextmanager
 def creation_lock(url: str) -> Iterator[None]:
-    """For a SQLite file URL, the exclusive (waiting) lock of ``<db>.lock`` beside the database
-    for the block, the file removed after; other URLs: nothing (a database server serialises
-    the creation itself)."""
-    import fcntl
-
+    """For a SQLite file URL, the exclusive (waiting) lock of the database file for the block
+    (:func:`adeptsim.atomic.locked`: ``.<db>.lock`` beside it, removed after); other URLs:
+    nothing (a database server serialises the creation itself)."""
     db = sqlite_file(url)
     if db is None or not db.parent.is_dir():
         yield
         return
-    path = db.with_name(db.name + ".lock")
-    while True:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX)
-            same = os.fstat(fd).st_ino == os.stat(path).st_ino
-        except FileNotFoundError:
-            same = False
-        except BaseException:
-            os.close(fd)
-            raise
-        if same:
-            break
-        os.close(fd)
-    try:
+    with locked(db):
         yield
-    finally:
-        try:
-            os.unlink(path)
-        except OSError:
-            pass
-        os.close(fd)
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether process ``pid`` of this machine is alive (another user's counts as alive)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # another user's process
+        return True
+    return True
 
 
 def sqlite_file(url: str) -> Path | None:

@@ -10,7 +10,7 @@ import os
 from pathlib import Path
 
 from ..errors import AdeptError, InputError
-from .runguard import children_ignore_interrupts
+from .runguard import children_ignore_interrupts, pid_alive
 
 
 def _ignore_sigint() -> None:
@@ -121,18 +121,8 @@ def remove_worker_tmp(out_root: Path, pids: list[int], since: float | None = Non
             recent = tmp.stat().st_mtime >= since - 1.0
         except OSError:
             continue
-        if m and recent and int(m.group(1)) != os.getpid() and not _alive(int(m.group(1))):
+        if m and recent and int(m.group(1)) != os.getpid() and not pid_alive(int(m.group(1))):
             _unlink(tmp)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except OSError:  # another user's process
-        return True
-    return True
 
 
 def _unlink(path: Path) -> None:
