@@ -61,6 +61,17 @@ def small_sweep_table(folder: Path, metric: str, value) -> Path:
     return folder / "sweep.h5"
 
 
+def modules_loaded(code: str, prefixes: tuple[str, ...]) -> list[str]:
+    """The modules named ``prefixes*`` that a fresh interpreter has loaded after running
+    ``code`` (a layer that must not load another: the report and the dynamics)."""
+    import json
+    import subprocess
+
+    probe = f"{code}\nimport json as _j, sys as _s; print(_j.dumps(sorted(m for m in _s.modules if m.startswith({prefixes!r}))))"
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
 @pytest.fixture
 def runner():
     from typer.testing import CliRunner

@@ -9,11 +9,8 @@ checked against the artefacts' JSON, and the report is checked not to load the d
 from __future__ import annotations
 
 import csv
-import json
 import math
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -21,6 +18,7 @@ import pytest
 from adeptsim.artifacts import read_artifact
 from adeptsim.study import reproduce
 from adeptsim.report.elastic_section import CSV_NAME, HEADER, TITLE
+from conftest import modules_loaded
 
 CASES = Path(__file__).resolve().parents[1] / "cases" / "thesis"
 pytestmark = pytest.mark.xdist_group("test_report_elastic")
@@ -45,11 +43,8 @@ def test_reproduce_runs_the_section_for_sets_1_to_3_under_one_table_of_limits():
 
 
 def test_section_module_does_not_import_the_dynamics():
-    code = ("import sys, adeptsim.report.elastic_section, adeptsim.report.build; "
-            "print([m for m in sys.modules if m.startswith(('adeptsim.dynamics', 'adeptsim.model', "
-            "'adeptsim.stages', 'adeptsim.profile', 'casadi'))])")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "[]", out
+    assert modules_loaded("import adeptsim.report.elastic_section, adeptsim.report.build",
+                          ("adeptsim.dynamics", "adeptsim.model", "adeptsim.stages", "adeptsim.profile", "casadi")) == []
 
 
 @pytest.fixture(scope="module")
@@ -78,12 +73,9 @@ def test_section_renders_the_artefacts_numbers(folder, tmp_path):
     root, (to_path, eo_path, ref_path) = folder
     assert to_path.parent.parent.name == "elastic" and ref_path.parent.parent == root
     # the report is built in a fresh process that must not load the dynamics
-    code = ("import sys, json; from pathlib import Path; from adeptsim.report.build import write_report; "
-            f"write_report([Path({str(root)!r})], Path({str(tmp_path)!r}), figures=False); "
-            "print(json.dumps(sorted(m for m in sys.modules if m.startswith(('adeptsim.dynamics', "
-            "'adeptsim.stages', 'adeptsim.profile', 'casadi')))))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert json.loads(out.strip().splitlines()[-1]) == []
+    code = ("from pathlib import Path; from adeptsim.report.build import write_report; "
+            f"write_report([Path({str(root)!r})], Path({str(tmp_path)!r}), figures=False)")
+    assert modules_loaded(code, ("adeptsim.dynamics", "adeptsim.stages", "adeptsim.profile", "casadi")) == []
     text = (tmp_path / "REPORT.md").read_text()
     assert "set 2 (6 kg, t_f = 0.43 s)" in text and "Motors: 62.5 / 62.5 N m, 30 / 30 rad/s" in text
     rows = _table(text)

@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import csv
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -25,6 +23,7 @@ from adeptsim.report.index import build_index
 from adeptsim.report.render import table_csv
 from adeptsim.report.tracking_section import CSV_NAME, HEADER, TITLE
 from adeptsim.study import reproduce
+from conftest import modules_loaded
 
 CASES = Path(__file__).resolve().parents[1] / "cases" / "thesis"
 pytestmark = pytest.mark.xdist_group("test_report_tracking")
@@ -47,11 +46,9 @@ def test_reproduce_runs_the_section_for_sets_1_to_3():
 
 
 def test_section_module_does_not_import_the_dynamics():
-    code = ("import sys, adeptsim.report.tracking_section, adeptsim.report.build; "
-            "print([m for m in sys.modules if m.startswith(('adeptsim.dynamics', 'adeptsim.control', "
-            "'adeptsim.stages', 'adeptsim.model', 'control'))])")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "[]", out
+    assert modules_loaded("import adeptsim.report.tracking_section, adeptsim.report.build",
+                          ("adeptsim.dynamics", "adeptsim.control", "adeptsim.stages", "adeptsim.model",
+                           "control")) == []
 
 
 @pytest.fixture(scope="module")
