@@ -243,3 +243,63 @@ def test_a_heartbeat_thread_left_by_an_interrupt_is_stopped():
     stop_heartbeats()
     hb._thread.join(5)
     assert not hb._thread.is_alive() and Beat.beats == 1
+
+
+def test_a_ctrl_c_inside_a_storage_call_comes_after_the_call(tmp_path):
+    """A Ctrl-C that arrives while the study's storage commits (here: at the commit of a
+    trial's attribute) is raised when the call returns, not inside SQLAlchemy: the write is
+    committed and no connection is left holding SQLite's lock, so another writer gets in at
+    once.  Raised inside the commit (Optuna's storage as it is), the write is lost: in a run,
+    such a cut-short transaction is what left Optuna's clean-up of the interrupted trial
+    waiting for the busy timeout."""
+    import signal
+    import sqlite3
+
+    from sqlalchemy import event
+
+    from adeptsim.study.optimize import open_storage
+
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
+    db = tmp_path / "s.db"
+    storage = open_storage(f"sqlite:///{db}")
+    trial = optuna.create_study(storage=storage, study_name="s").ask()
+    kicks = []
+
+    def kick(session):
+        if not kicks:
+            kicks.append(session)
+            signal.raise_signal(signal.SIGINT)  # as a terminal's Ctrl-C, at this instant
+
+    event.listen(storage.scoped_session, "before_commit", kick)
+    with pytest.raises(KeyboardInterrupt):
+        trial.set_user_attr("k", 1)
+    assert kicks and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    other = sqlite3.connect(db, timeout=0.5)
+    other.execute("insert into studies (study_name) values ('another')")  # "database is locked" if held
+    other.commit()
+    assert other.execute("select count(*) from trial_user_attributes").fetchone()[0] == 1
+    other.close()
+    storage.engine.dispose()
+
+
+def test_a_held_ctrl_c_is_raised_at_the_end_of_the_outermost_block():
+    """:func:`deferred` holds a Ctrl-C to the end of the outermost of nested blocks, raises
+    it there once, and leaves an ignored SIGINT ignored."""
+    import signal
+
+    from adeptsim.study.runguard import deferred, shielded
+
+    reached = []
+    with pytest.raises(KeyboardInterrupt):
+        with deferred():
+            with deferred():
+                signal.raise_signal(signal.SIGINT)
+                reached.append("inner")
+            reached.append("outer")
+    assert reached == ["inner", "outer"]
+    with deferred():  # nothing held from before
+        reached.append("clean")
+    with shielded(), deferred():
+        signal.raise_signal(signal.SIGINT)
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler

@@ -130,20 +130,8 @@ def h5_states(path: Path) -> list[str]:
 # ---- Ctrl-C of a study -----------------------------------------------------------------------
 
 
-# A known fault, not yet fixed: the command's process can wait in SQLite's busy wait (120 s)
-# with a Ctrl-C unanswered, and a trial is then left RUNNING until the next run fails it.
-# Measured on 2 cores, 2026-12-22, single interrupts at 0-1.2 s after the first trial:
-# --jobs 2: 1 hang (2 trials left RUNNING) in 20; --workers 2: 1 hang in 12.  The stacks show
-# the process's own commit waiting (with --workers no other process opens the database, so
-# the lock is one of its own connections'; with --jobs the extra process may be dead already
-# by then).  Kept as a non-strict xfail so that CI records it without
-# failing on it.
-BUSY_WAIT = pytest.mark.xfail(reason="Ctrl-C can go unanswered in SQLite's busy wait (known, not fixed)",
-                              strict=False)
-
-
-@pytest.mark.parametrize("mode", [pytest.param(["--jobs", "2"], id="jobs", marks=BUSY_WAIT),
-                                  pytest.param(["--workers", "2"], id="workers", marks=BUSY_WAIT)])
+@pytest.mark.parametrize("mode", [pytest.param(["--jobs", "2"], id="jobs"),
+                                  pytest.param(["--workers", "2"], id="workers")])
 def test_ctrl_c_of_a_parallel_study_leaves_no_running_trial(tiny, workdir, mode):
     """Ctrl-C at three instants (as soon as a trial is in the study, then a little later in
     two more runs on the same study): each time one line, exit 130 within the timeout, and

@@ -73,18 +73,20 @@ def open_storage(url: str, create: bool = True):
     the command's process opened the storage).  Such a process then reads no schema while
     the command's process writes its first trials: on SQLite, that reading and a commit could
     wait for each other for the whole busy timeout."""
+    import warnings
+
     import optuna
 
-    import warnings
+    from .storage import InterruptSafeRDBStorage
 
     sqlite = url.startswith("sqlite")
     kwargs = {"connect_args": {"timeout": 120}} if sqlite else {}
     try:
         with warnings.catch_warnings(), creation_lock(url if create else ""):  # concurrent runs create the tables once
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            storage = optuna.storages.RDBStorage(url, engine_kwargs=kwargs, heartbeat_interval=30, grace_period=120,
-                                                 skip_table_creation=not create,
-                                                 skip_compatibility_check=not create)
+            storage = InterruptSafeRDBStorage(url, engine_kwargs=kwargs, heartbeat_interval=30, grace_period=120,
+                                              skip_table_creation=not create,
+                                              skip_compatibility_check=not create)
     except Exception as exc:  # sqlalchemy/driver errors of every kind: a user's URL
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
         raise InputError("--storage", f"cannot open storage '{url}' ({exc.__class__.__name__}: {first[:160]})") from None

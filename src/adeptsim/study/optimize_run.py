@@ -181,12 +181,13 @@ def _fail_this_run(storage, name: str, tag: str, exclusive: bool) -> None:
     """Fail the RUNNING trials this run leaves (:func:`~.optimize.fail_running`); a storage that
     refuses now is left to the next run, which fails them as stale.
 
-    An interrupt can leave one of this process's SQLite connections inside a transaction that
-    holds the database's lock (Optuna rolls back on an Exception, not on KeyboardInterrupt),
-    also when this process is alone on the storage (a cluster's trials): a commit through the
-    run's own storage could then wait on it for the whole busy timeout.  So every SQLite
-    connection of this process is rolled back and the trials are failed through a fresh
-    engine with a short busy timeout, so that this never waits long."""
+    The storage holds a Ctrl-C until its call returns (:mod:`.storage`), so no connection
+    should be left inside a transaction; Optuna rolls back on an Exception, not on
+    KeyboardInterrupt, and one left there (an interrupt in code around the storage, such as
+    Optuna's cache) would hold SQLite's lock, a commit through the run's own storage then
+    waiting on it for the whole busy timeout.  So, as a second line, every SQLite connection
+    of this process is rolled back and the trials are failed through a fresh engine with a
+    short busy timeout: this never waits long."""
     import gc
     import sqlite3
     import warnings

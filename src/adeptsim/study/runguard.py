@@ -14,6 +14,8 @@ or while the study is put in order, and the one-line message of a failed write.
   arrives meanwhile is delivered when the block ends.
 * :func:`shielded`: the clean-up after an interrupt (failing the running trials, stopping
   the workers) runs with SIGINT ignored, so a second Ctrl-C cannot leave it half done.
+* :func:`deferred`: a Ctrl-C during the block is held and raised when the block ends, so that
+  it never lands inside a call of the study's storage (:mod:`.storage`).
 * :func:`write_failure`: an :class:`ArtifactError` ``cannot write TARGET: reason`` for an
   OSError of the file system or HDF5's RuntimeError of a failed write (a full disk).
 """
@@ -143,6 +145,55 @@ def shielded() -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+class _Held:
+    """The state of :func:`deferred` (main thread only): nesting depth, a Ctrl-C held."""
+
+    depth = 0
+    pending = False
+
+
+def _hold(signum, frame) -> None:  # noqa: ARG001  a signal handler's signature
+    _Held.pending = True
+
+
+@contextmanager
+def deferred() -> Iterator[None]:
+    """A Ctrl-C during the block is held, and raised as the block ends (main thread only;
+    elsewhere, or with SIGINT ignored, nothing changes).  Nested blocks hold it to the end of
+    the outermost.
+
+    Python raises :class:`KeyboardInterrupt` between any two bytecodes of the main thread,
+    also inside a database driver's commit: a connection can then stay inside its
+    transaction, holding SQLite's lock, while the clean-up commits through another one and
+    waits on it for the whole busy timeout.  Held here, the interrupt comes before or after a
+    call, never within it."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    if _Held.depth:
+        _Held.depth += 1
+        try:
+            yield
+        finally:
+            _Held.depth -= 1
+        return
+    previous = signal.getsignal(signal.SIGINT)
+    if previous in (signal.SIG_IGN, None):
+        yield
+        return
+    _Held.pending = False
+    signal.signal(signal.SIGINT, _hold)
+    _Held.depth = 1
+    try:
+        yield
+    finally:
+        _Held.depth = 0
+        signal.signal(signal.SIGINT, previous)
+        if _Held.pending:
+            _Held.pending = False
+            signal.raise_signal(signal.SIGINT)  # again, to the handler it was meant for
 
 
 def _reason(exc: BaseException) -> str:
