@@ -196,8 +196,10 @@ def test_schema_lists_the_interface_keys(runner):
         assert key in text, key
 
 
-def test_example_case_of_the_issue_validates(tmp_path):
-    """The YAML of the foundation issue, verbatim, is a valid case."""
+def test_the_first_example_case_validates(tmp_path):
+    """The first example case of the project, verbatim, is a valid case; its old key names
+    (``modes``) are accepted with one renamed-key warning each."""
+    from adeptsim.errors import RenamedKeyWarning
     from adeptsim.spec import load_case
 
     text = """
@@ -221,8 +223,10 @@ sampling: {rate: 20000.0}
 """
     p = tmp_path / "c.yaml"
     p.write_text(text)
-    case = load_case(p)
-    assert case.robot.working_mode == (1, -1)
+    with pytest.warns(RenamedKeyWarning) as seen:
+        case = load_case(p)
+    assert sorted(str(w.message).split()[3] for w in seen) == ["robot.distal.modes", "robot.proximal.modes"]
+    assert case.robot.working_mode == (1, -1) and case.robot.proximal.n_modes == 3
     assert case.profile.cycle_time == 0.3
 
 

@@ -1,14 +1,12 @@
 """A file system that refuses a write (a full disk): one line naming the file and the reason,
-exit 2, nothing partial; h5py's finalizer noise after such a write is dropped, nothing else."""
+exit 2, nothing partial."""
 
 from __future__ import annotations
 
 import errno
-import sys
-import types
 from pathlib import Path
 
-from adeptsim.errors import os_error_message, quiet_failed_close_noise
+from adeptsim.errors import os_error_message
 from cli_helpers import failed_cleanly, run
 
 H5_TEXT = ("Can't close file (file write failed: time = Tue Dec 22 00:19:00 2026\n, filename = "
@@ -39,26 +37,3 @@ def test_a_full_disk_during_a_stage_is_one_line_exit_2_and_leaves_no_file(workdi
     res = run(runner, "path", "cases/thesis/set1.yaml")
     failed_cleanly(res, "No space left on device", "outputs/.store/path/")  # the file being written
     assert [p for p in Path("outputs").rglob("*") if p.is_file()] == []  # the temporary file removed
-
-
-def _unraisable(exc: BaseException):
-    return types.SimpleNamespace(exc_type=type(exc), exc_value=exc, exc_traceback=None,
-                                 err_msg=None, object=None)
-
-
-def test_only_h5pys_close_noise_after_a_failed_write_is_dropped(monkeypatch, capsys):
-    seen = []
-    monkeypatch.setattr(sys, "unraisablehook", lambda u: seen.append(("unraisable", str(u.exc_value))))
-    monkeypatch.setattr(sys, "excepthook", lambda t, v, tb: seen.append(("except", str(v))))
-    quiet_failed_close_noise()
-    quiet_failed_close_noise()  # once per process: a second call wraps nothing more
-    noise = RuntimeError("Can't decrement id ref count (file write failed: errno = 28, "
-                         "error message = 'No space left on device')")
-    sys.unraisablehook(_unraisable(noise))
-    other = RuntimeError("a finalizer failed for another reason")
-    sys.unraisablehook(_unraisable(other))
-    try:
-        raise noise
-    except RuntimeError as exc:  # raised here, not in h5py's _objects.pyx: kept
-        sys.excepthook(type(exc), exc, exc.__traceback__)
-    assert seen == [("unraisable", str(other)), ("except", str(noise))]

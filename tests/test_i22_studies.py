@@ -245,6 +245,7 @@ def test_a_heartbeat_thread_left_by_an_interrupt_is_stopped():
     assert not hb._thread.is_alive() and Beat.beats == 1
 
 
+@pytest.mark.filterwarnings("ignore:Heartbeat of storage:UserWarning")  # ask() outside optimize()
 def test_a_ctrl_c_inside_a_storage_call_comes_after_the_call(tmp_path):
     """A Ctrl-C that arrives while the study's storage commits (here: at the commit of a
     trial's attribute) is raised when the call returns, not inside SQLAlchemy: the write is

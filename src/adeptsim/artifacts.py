@@ -233,16 +233,18 @@ def memory_artifact(*, stage: str, case_yaml: str, case_hash: str, identity: str
 
 def restamp_case(src: Path, target: Path, case_yaml: str, case_hash: str) -> Path:
     """Copy the artefact ``src`` to ``target`` (atomically) with the case provenance of another
-    case that has the same identity (same inputs to this stage, other keys elsewhere)."""
-    import shutil
+    case that has the same identity (same inputs to this stage, other keys elsewhere).  The
+    copy is made in memory and written with one plain write, as every HDF5 file here
+    (:func:`h5_image`)."""
+    import io
 
     target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
+    image = io.BytesIO(Path(src).read_bytes())
+    with h5py.File(image, "r+") as f:
+        f.attrs["case_yaml"] = case_yaml
+        f.attrs["case_hash"] = case_hash
     with atomic_path(target) as tmp:
-        shutil.copyfile(src, tmp)
-        with h5py.File(tmp, "r+") as f:
-            f.attrs["case_yaml"] = case_yaml
-            f.attrs["case_hash"] = case_hash
+        tmp.write_bytes(image.getvalue())
     return target
 
 

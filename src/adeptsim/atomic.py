@@ -9,9 +9,10 @@ concurrent runs never share one, and the temporaries of a process that died can 
 
 A write the file system refuses (a full disk, a file-size limit, a read-only folder) raises
 :class:`WriteError` (an :class:`~adeptsim.errors.ArtifactError`: one line, ``cannot write
-<target>: <reason>``) whatever raised it: an ``OSError``, or h5py's ``RuntimeError`` when it
-closes a file whose write failed.  :func:`atomic_path` does that for its block; a writer that
-renames by other means wraps its block in :func:`write_errors`.
+<target>: <reason>``).  HDF5 files are made in memory and written with one plain write
+(:func:`adeptsim.artifacts.h5_image`), so such a refusal is always an ``OSError``, never a
+failure inside HDF5.  :func:`atomic_path` does that for its block; a writer that renames by
+other means wraps its block in :func:`write_errors`.
 
 :func:`locked` serialises the adeptsim runs that write one target: an ``fcntl.flock`` on a
 hidden lock file beside it (``.<name>.lock``), removed when released.
@@ -21,13 +22,12 @@ from __future__ import annotations
 
 import fcntl
 import os
-import re
 import uuid
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, Iterator
 
-from .errors import ArtifactError
+from .errors import ArtifactError, os_reason
 
 __all__ = ["atomic_path", "write_text", "temporary_name", "temporaries_of", "WriteError", "write_errors",
            "locked", "lock_name"]
@@ -42,25 +42,6 @@ class WriteError(ArtifactError):
         super().__init__(f"cannot write {path}: {reason}")
 
 
-def _reason(exc: BaseException) -> str:
-    """The file system's reason in an ``OSError`` or in HDF5's block of fields (``..., errno =
-    28, error message = 'No space left on device', ...``)."""
-    text = " ".join(str(getattr(exc, "strerror", None) or exc).split())
-    m = re.search(r"error message = '([^']*)'", text)
-    if m:
-        return m.group(1)
-    if isinstance(exc, OSError) and exc.errno and exc.strerror:
-        return exc.strerror
-    return text or exc.__class__.__name__
-
-
-def _failed_write(exc: BaseException) -> bool:
-    """An OSError, or h5py's RuntimeError after a failed write (raised when the file closes)."""
-    if isinstance(exc, OSError):
-        return True
-    return isinstance(exc, RuntimeError) and ("errno =" in str(exc) or isinstance(exc.__context__, OSError))
-
-
 @contextmanager
 def write_errors(target: str | Path) -> Iterator[None]:
     """Turn a failed write inside the block into :class:`WriteError` naming ``target``."""
@@ -68,11 +49,8 @@ def write_errors(target: str | Path) -> Iterator[None]:
         yield
     except WriteError:
         raise
-    except Exception as exc:  # noqa: BLE001 (only the file system's refusals are converted)
-        if not _failed_write(exc):
-            raise
-        cause = exc if isinstance(exc, OSError) or not isinstance(exc.__context__, OSError) else exc.__context__
-        raise WriteError(target, _reason(cause)) from None
+    except OSError as exc:
+        raise WriteError(target, os_reason(exc)) from None
 
 
 def temporary_name(target: Path, suffix: str = "") -> Path:

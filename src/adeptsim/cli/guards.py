@@ -161,10 +161,7 @@ def run_main(app: Callable[[], object]) -> None:
     the KeyboardInterrupt); here that one gets the interrupt line like every other interrupt.
     A command that handled the interrupt itself (and said so) is left alone; an interrupt that
     lands in a finalizer is raised again rather than lost (:func:`_redeliver_interrupts`)."""
-    from ..errors import quiet_failed_close_noise
-
     sys.unraisablehook = _redeliver_interrupts(sys.unraisablehook)
-    quiet_failed_close_noise()
     _one_line_warnings()
     try:
         app()

@@ -38,10 +38,7 @@ def optimize_cmd(
 ) -> None:
     """Find the trajectory that minimises the case's optimize.objectives under its constraints
     (a durable Optuna study: Ctrl-C and run again to resume)."""
-    from ..study.runguard import exit_quickly_after_hdf5_failure
-
-    with exit_quickly_after_hdf5_failure():  # a full disk: the one line, then exit 2 at once
-        _optimize(case, set_, as_json, out, storage, study, jobs, figures, workers, scheduler, timeout)
+    _optimize(case, set_, as_json, out, storage, study, jobs, figures, workers, scheduler, timeout)
 
 
 def _optimize(case, set_, as_json, out, storage, study, jobs, figures, workers, scheduler, timeout) -> None:
@@ -75,8 +72,8 @@ def _optimize(case, set_, as_json, out, storage, study, jobs, figures, workers, 
                               scheduler=scheduler, connect_timeout=timeout, draw=_drawer(figures))
             except KeyboardInterrupt:
                 bar.close()
-                typer.echo(f"adeptsim: interrupted; the finished trials are kept in the study "
-                           f"(run the same command to resume)", err=True)
+                typer.echo("adeptsim: interrupted; the finished trials are kept in the study "
+                           "(run the same command to resume)", err=True)
                 raise typer.Exit(130)
     if as_json:
         sys.stdout.write(json.dumps(summary) + "\n")

@@ -62,10 +62,7 @@ def sweep_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object with the sweep's summary on stdout")] = False,
 ) -> None:
     """Evaluate every case of a sweep on a Dask cluster; one table (sweep.csv, sweep.h5) of keys and metrics."""
-    from ..study.runguard import exit_quickly_after_hdf5_failure
-
-    with exit_quickly_after_hdf5_failure():  # a full disk: the one line, then exit 2 at once
-        _sweep(sweep_file, workers, scheduler, out, timeout, resume, plot, as_json)
+    _sweep(sweep_file, workers, scheduler, out, timeout, resume, plot, as_json)
 
 
 def _sweep(sweep_file, workers, scheduler, out, timeout, resume, plot, as_json) -> None:

@@ -146,28 +146,11 @@ def _evaluate(case: Any, overrides, stage: str, options, write: bool, out_root, 
     try:
         art = store.run_stage(st, c, root=root, folder=folder, options=opts, cache=_CACHE,
                               link_views=link_views, read_back=False)
-    except (OSError, RuntimeError) as exc:  # a folder that cannot be written, a full disk: a typed error
-        from .runguard import WriteFailed, is_write_failure, note_hdf5_failure
+    except OSError as exc:  # a folder that cannot be written, a full disk: a typed error
+        from .runguard import WriteFailed
 
-        if not is_write_failure(exc):
-            raise
-        note_hdf5_failure(exc)  # HDF5 may hold the file it could not close: leave at once
-        text = os_error_message(exc, root) if isinstance(exc, OSError) else write_failure_text(exc, root)
-        raise WriteFailed(f"cannot write the artefact: {text}") from None
+        raise WriteFailed(f"cannot write the artefact: {os_error_message(exc, root)}") from None
     return {**jsonable(art.json), "artifact": str(art.path)}
-
-
-def write_failure_text(exc: BaseException, root) -> str:
-    """``PATH: reason`` for HDF5's RuntimeError of a failed write ("Can't decrement id ref
-    count (file write failed: ..., filename = '...', ..., error message = '...')")."""
-    import os
-    import re
-
-    text = " ".join(str(exc).split())
-    f = re.search(r"filename = '([^']*)'", text)
-    m = re.search(r"errno = (\d+)", text)
-    reason = os.strerror(int(m.group(1))) if m and int(m.group(1)) else text[:200]
-    return f"{f.group(1) if f else root}: {reason}"
 
 
 def evaluate(case: Any, *, overrides: list[str] | None = None, stage: str = "simulate",

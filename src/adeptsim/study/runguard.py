@@ -17,7 +17,8 @@ or while the study is put in order, and the one-line message of a failed write.
 * :func:`deferred`: a Ctrl-C during the block is held and raised when the block ends, so that
   it never lands inside a call of the study's storage (:mod:`.storage`).
 * :func:`write_failure`: an :class:`ArtifactError` ``cannot write TARGET: reason`` for an
-  OSError of the file system or HDF5's RuntimeError of a failed write (a full disk).
+  OSError of the file system (a full disk; HDF5 files are made in memory, so a failed write
+  is always one).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from pathlib import Path
 from typing import Iterator
 
 from ..atomic import WriteError, locked
-from ..errors import ArtifactError
+from ..errors import ArtifactError, os_reason
 
 #: Name of the lock file in an output folder.
 LOCK_NAME = ".adeptsim.lock"
@@ -196,28 +197,6 @@ def deferred() -> Iterator[None]:
             signal.raise_signal(signal.SIGINT)  # again, to the handler it was meant for
 
 
-def _reason(exc: BaseException) -> str:
-    """The OS's words for a failed write ("File too large"), also out of HDF5's message."""
-    text = " ".join(str(exc).split())
-    m = re.search(r"errno = (\d+), error message = '([^']*)'", text)
-    if m:
-        return os.strerror(int(m.group(1))) if int(m.group(1)) else m.group(2)
-    errno = getattr(exc, "errno", None)
-    if isinstance(errno, int) and errno > 0:
-        return os.strerror(errno)
-    strerror = getattr(exc, "strerror", None)
-    if strerror:
-        return strerror
-    return text[:200] or type(exc).__name__
-
-
-def is_write_failure(exc: BaseException) -> bool:
-    """An OSError, or the RuntimeError by which HDF5 reports a write that failed."""
-    if isinstance(exc, OSError):
-        return True
-    return isinstance(exc, RuntimeError) and bool(re.search(r"errno = \d+, error message = '", str(exc)))
-
-
 class WriteFailed(WriteError):
     """A write that failed (a full disk, a file size limit): ``cannot write TARGET: reason``
     (the store's :class:`~adeptsim.atomic.WriteError` with the whole line given)."""
@@ -227,28 +206,10 @@ class WriteFailed(WriteError):
         self.path, self.reason = None, message.rpartition(": ")[2]
 
 
-def write_failure(target: Path, exc: BaseException) -> WriteFailed:
+def write_failure(target: Path, exc: OSError) -> WriteFailed:
     """``cannot write TARGET: reason`` (the OS error's text: "File too large", "No space left
     on device") for a failed write of ``target``."""
-    return WriteFailed(f"cannot write {target}: {_reason(exc)}")
-
-
-#: Set when a write through HDF5 failed in this process (see :func:`exit_quickly_after_hdf5_failure`).
-_hdf5_failed = False
-
-
-def _through_hdf5(exc: BaseException) -> bool:
-    """Whether ``exc`` is HDF5's report of a failed write (its block of fields)."""
-    text = str(exc)
-    return "file write failed" in text or bool(re.search(r"errno = \d+, error message = '", text))
-
-
-def note_hdf5_failure(exc: BaseException | None = None) -> None:
-    """Record that a write through HDF5 failed in this process (``exc`` None: it did; else if
-    ``exc`` is HDF5's report), so that the command leaves at once after its one line."""
-    global _hdf5_failed
-    if exc is None or isinstance(exc, WriteError) or _through_hdf5(exc):
-        _hdf5_failed = True
+    return WriteFailed(f"cannot write {target}: {os_reason(exc)}")
 
 
 @contextmanager
@@ -259,31 +220,5 @@ def writing(target: Path) -> Iterator[None]:
         yield
     except WriteError as exc:  # the store's refusal, or one already reported for a file inside target
         raise WriteFailed(f"cannot write {target}: {exc.reason}") from None
-    except (OSError, RuntimeError) as exc:
-        if not is_write_failure(exc):
-            raise
-        if Path(target).suffix == ".h5" or _through_hdf5(exc):
-            note_hdf5_failure()
+    except OSError as exc:
         raise write_failure(target, exc) from None
-
-
-@contextmanager
-def exit_quickly_after_hdf5_failure() -> Iterator[None]:
-    """For a command's body: after a failed HDF5 write (a full disk), leave with the command's
-    exit code at once (``os._exit``, the streams flushed).  HDF5 keeps the file it could not
-    close open, and its own clean-up at the interpreter's exit then crashes on it
-    (segmentation fault, exit code 139, after the one-line message)."""
-    try:
-        yield
-    except BaseException as exc:
-        code = getattr(exc, "exit_code", getattr(exc, "code", None))
-        if _hdf5_failed and isinstance(code, int):
-            import sys
-
-            for stream in (sys.stdout, sys.stderr):
-                try:
-                    stream.flush()
-                except Exception:  # noqa: BLE001  leaving anyway
-                    pass
-            os._exit(code)
-        raise

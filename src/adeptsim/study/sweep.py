@@ -42,7 +42,7 @@ from .. import pipeline
 from ..stages.registry import stage_options
 from ..spec.sweep import Sweep, SweepCase, load_sweep
 from .sweep_cluster import connect, dashboard_note, preload, remove_worker_tmp
-from .runguard import folder_lock, is_write_failure
+from .runguard import folder_lock
 from .sweep_table import SweepTable, check_writable, flatten, guard_table, read_rows, remove_dirs
 
 
@@ -85,22 +85,17 @@ def evaluate_case(case_data: dict, overrides: list[str], stage: str, options: di
     except AdeptError as exc:
         msg = str(exc)
     except Exception as exc:  # noqa: BLE001  a numerical failure of one case must not end the sweep
-        msg = write_failure_text(exc, out_root) if is_write_failure(exc) else f"{type(exc).__name__}: {exc}"
+        msg = write_failure_text(exc, out_root) if isinstance(exc, OSError) else f"{type(exc).__name__}: {exc}"
     return {"status": "failed", "error": " ".join(msg.split()), "artifact": None, "identity": None,
             "metrics": {}, "wall_time_s": time.perf_counter() - t0}
 
 
-def write_failure_text(exc: BaseException, out_root: str) -> str:
+def write_failure_text(exc: OSError, out_root: str) -> str:
     """The row's error for a failed write of the case's artefacts (a full disk): the file if
-    the error names it, and the OS's reason; not HDF5's "Can't decrement id ref count"."""
-    import re
-
+    the error names it, and the OS's reason."""
     from .runguard import write_failure
 
-    text = " ".join(str(exc).split())
-    m = re.search(r"filename = '([^']*)'", text)
-    name = getattr(exc, "filename", None) or (m.group(1) if m else None)
-    return str(write_failure(name or f"an artefact under {out_root}", exc))
+    return str(write_failure(exc.filename or f"an artefact under {out_root}", exc))
 
 
 def evaluate_cases(case_data: dict, overrides: list[list[str]], stage: str, options: dict, out_root: str,

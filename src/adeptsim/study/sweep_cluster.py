@@ -162,10 +162,8 @@ def preload(stage: str) -> int:
     """Import the API and the stage's modules on a worker before the first case arrives, so
     that no case pays the start-up (its wall time is its own); returns the worker's pid."""
     from .. import pipeline
-    from ..errors import quiet_failed_close_noise
     from . import evaluate  # noqa: F401
 
-    quiet_failed_close_noise()  # a full disk: the case's row says so, once
     _quiet_closed_comms()
     for name in (stage, *pipeline.upstream_of(stage)):
         pipeline.STAGES[name]
