@@ -157,7 +157,7 @@ def test_gravity_forces_are_minus_the_potential_gradient():
     Q = ma.gravity_forces(MECH, qa, qe, qp, g, payload=1.5)
     # V_g = -sum m g.(r_A + R c) - m_tool g.X, r_A of the proximal links fixed
     def V(q):
-        qa_, qe_, qp_ = q[:, :2], q[:, 2:14], q[:, 14:]
+        qe_, qp_ = q[:, 2:14], q[:, 14:]
         out = -1.5 * qp_[:, 6:8] @ g
         for name in mm.LINK_NAMES:
             link, idx = MECH.link(name), MECH.link_index[name]

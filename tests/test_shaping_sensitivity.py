@@ -4,7 +4,6 @@ simulation (Young's modulus x r^2, so every frequency is r x its design value)."
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from adeptsim.spec import load_case
 from adeptsim.stages.shape_stage import sensitivity_curves
