@@ -15,7 +15,7 @@ failure inside HDF5.  :func:`atomic_path` does that for its block; a writer that
 other means wraps its block in :func:`write_errors`.
 
 :func:`locked` serialises the adeptsim runs that write one target: an ``fcntl.flock`` on a
-hidden lock file beside it (``.<name>.lock``), removed when released.
+hidden lock file beside it (``.<name>.lock``, :func:`lock_file`), removed when released.
 """
 
 from __future__ import annotations
@@ -23,14 +23,14 @@ from __future__ import annotations
 import fcntl
 import os
 import uuid
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Callable, Iterator
 
 from .errors import ArtifactError, os_reason
 
 __all__ = ["atomic_path", "write_text", "temporary_name", "temporaries_of", "WriteError", "write_errors",
-           "locked", "lock_name"]
+           "locked", "lock_file", "lock_name"]
 
 
 class WriteError(ArtifactError):
@@ -106,37 +106,52 @@ def lock_name(target: str | Path) -> Path:
 
 
 @contextmanager
-def locked(target: str | Path, on_wait: Callable[[], None] | None = None) -> Iterator[None]:
-    """Hold the lock of ``target`` (:func:`lock_name`) for the block: another adeptsim run that
-    asks for it waits (``on_wait`` is called once, when the lock is busy).  The lock file is
-    removed on release; a waiter that then holds a removed file's lock takes the new one."""
-    lock = lock_name(target)
-    with write_errors(lock):
-        lock.parent.mkdir(parents=True, exist_ok=True)
+def lock_file(path: str | Path, *, wait: bool = True, on_wait: Callable[[], None] | None = None) -> Iterator[int]:
+    """Hold an exclusive ``fcntl.flock`` on the file ``path`` (created) for the block; yields
+    its descriptor.  Busy: wait for it (``on_wait`` called once) or, with ``wait`` False, raise
+    ``BlockingIOError`` at once.  The file is removed on release, before the unlock; a run that
+    then holds the lock of a removed file takes the new one."""
+    path = Path(path)
     waited = False
     while True:
-        with write_errors(lock):
-            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
         try:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
+                if not wait:
+                    raise
                 if on_wait is not None and not waited:
                     on_wait()
                 waited = True
                 fcntl.flock(fd, fcntl.LOCK_EX)
             try:
-                same = os.fstat(fd).st_ino == os.stat(lock).st_ino
+                same = os.fstat(fd).st_ino == os.stat(path).st_ino
             except FileNotFoundError:
                 same = False
-            if same:
-                break
         except BaseException:
             os.close(fd)
             raise
+        if same:
+            break
         os.close(fd)  # the holder before us removed that file: lock the current one
     try:
-        yield
+        yield fd
     finally:
-        _unlink_quietly(lock)  # before the unlock: a waiter then sees a removed file and retries
+        try:
+            path.unlink()  # before the unlock: a waiter then sees a removed file and retries
+        except OSError:  # gone already, or its folder no longer writable: the unlock still frees it
+            pass
         os.close(fd)
+
+
+@contextmanager
+def locked(target: str | Path, on_wait: Callable[[], None] | None = None) -> Iterator[None]:
+    """Hold the lock of ``target`` (:func:`lock_name`) for the block: another adeptsim run that
+    asks for it waits (``on_wait`` is called once, when the lock is busy)."""
+    lock = lock_name(target)
+    with ExitStack() as held:
+        with write_errors(lock):
+            lock.parent.mkdir(parents=True, exist_ok=True)
+            held.enter_context(lock_file(lock, on_wait=on_wait))
+        yield

@@ -27,11 +27,11 @@ import os
 import re
 import signal
 import threading
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Iterator
 
-from ..atomic import WriteError, locked
+from ..atomic import WriteError, lock_file, locked
 from ..errors import ArtifactError, os_reason
 
 #: Name of the lock file in an output folder.
@@ -49,39 +49,19 @@ def _holder(path: Path) -> str:
 @contextmanager
 def folder_lock(folder: Path, what: str, hint: str = "") -> Iterator[Path]:
     """Hold the exclusive lock of ``folder`` (which must exist) for the block; raise
-    :class:`ArtifactError` at once if another run holds it.  The lock file is removed at the
-    end (a run that finds the file it locked unlinked takes the new one)."""
-    import fcntl
-
+    :class:`ArtifactError` at once if another run holds it (:func:`adeptsim.atomic.lock_file`
+    on :data:`LOCK_NAME` in the folder, which records this process's id and is removed at
+    the end)."""
     path = Path(folder) / LOCK_NAME
-    while True:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    with ExitStack() as held:
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fd = held.enter_context(lock_file(path, wait=False))
         except BlockingIOError:
-            os.close(fd)
             raise ArtifactError(f"{folder}: another adeptsim {what} is writing this folder{_holder(path)}; "
                                 f"wait for it to finish or give another --out{hint}") from None
-        except BaseException:
-            os.close(fd)
-            raise
-        try:
-            same = os.fstat(fd).st_ino == os.stat(path).st_ino
-        except FileNotFoundError:  # the run before removed it after we opened it
-            same = False
-        if same:
-            break
-        os.close(fd)
-    try:
         os.ftruncate(fd, 0)
         os.write(fd, str(os.getpid()).encode())
         yield path
-    finally:
-        try:
-            os.unlink(path)
-        except OSError:
-            pass
-        os.close(fd)
 
 
 @contextmanager
