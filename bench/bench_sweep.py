@@ -2,8 +2,8 @@
 
 Speed: a sweep of payload x cycle time x motion law on set 2 (10 x 10 x 2 = 200 simulate
 cases) evaluated from an empty output root each time, in each round in this order:
-  1. in-process, case after case, through adeptsim.study.evaluate (write=True and, as a
-     sweep's case, link_views=True), in a new Python process: the reference.  A worker is a
+  1. in-process, case after case, through adeptsim.study.evaluate (write=True, as a
+     sweep's case), in a new Python process: the reference.  A worker is a
      new process too, and a new process pays the kernel's first touch of every page its heap
      grows to (about 1 s of system time over these 200 cases); a process that has run the
      cases before has that heap already, so the reference is timed in a fresh one, from
@@ -190,7 +190,7 @@ def reference_loop(sweep_path: Path, out_root: Path, part: str = "0/1") -> None:
     ref = {}
     for c in cases:
         r = evaluate(sweep.base_data, overrides=list(c.overrides), stage=sweep.stage, write=True,
-                     out_root=out_root, link_views=True)
+                     out_root=out_root)
         ref[c.index] = r["max_deflection_m"]
     print(json.dumps({"wall": time.perf_counter() - t0, "cpu": time.process_time() - c0, "max_deflection_m": ref}))
 

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import h5py
 import numpy as np
-import pytest
 
 from adeptsim import pipeline, store
 from adeptsim.artifacts import read_artifact
@@ -23,16 +22,15 @@ def _views(root: Path, stage: str) -> list[Path]:
     return sorted(p for p in root.glob(f"*/{stage}.h5") if not p.parent.name.startswith("."))
 
 
-@pytest.mark.parametrize("link", [True, False])
-def test_cases_that_share_an_artefact_link_it(workdir, link):
+def test_cases_that_share_an_artefact_link_it(workdir):
     """Two payloads: ik reads no payload (Table of docs/artifacts.md), so both cases have one
     ik artefact.  Both case folders show the stored file itself (one inode, no bytes copied)
-    for ik and its upstream, with or without ``link_views`` (kept for earlier callers); each
+    for ik and its upstream; each
     folder's ``case.yaml`` gives the view read there its own case (same identity and datasets)."""
     clear_cache()
     root = workdir / "outputs"
-    a = evaluate(SET2, overrides=["payload=0.5"], stage="ik", write=True, out_root=root, link_views=link)
-    b = evaluate(SET2, overrides=["payload=1.5"], stage="ik", write=True, out_root=root, link_views=link)
+    a = evaluate(SET2, overrides=["payload=0.5"], stage="ik", write=True, out_root=root)
+    b = evaluate(SET2, overrides=["payload=1.5"], stage="ik", write=True, out_root=root)
     assert a["artifact"] != b["artifact"]
     assert {k: v for k, v in a.items() if k != "artifact"} == {k: v for k, v in b.items() if k != "artifact"}
     case_a, _ = resolve_case(SET2, ["payload=0.5"])
@@ -72,7 +70,7 @@ def test_linked_views_survive_removing_the_store(workdir):
 
     clear_cache()
     root = workdir / "outputs"
-    res = [evaluate(SET2, overrides=[f"payload={m}"], stage="ik", write=True, out_root=root, link_views=True)
+    res = [evaluate(SET2, overrides=[f"payload={m}"], stage="ik", write=True, out_root=root)
            for m in (0.5, 1.5)]
     shutil.rmtree(root / ".store")
     for r in res:

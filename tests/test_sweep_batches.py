@@ -107,7 +107,7 @@ def test_a_case_whose_artefact_is_fresh_is_not_evaluated_again_without_a_row(wor
                              "grid": {"profile.cycle_time": [0.35, 0.45]}})
     out_root = (workdir / "outputs").resolve()
     done = {c.index: evaluate(sweep.base_data, overrides=list(c.overrides), stage="ik", write=True,
-                              out_root=out_root, link_views=True) for c in sweep.cases}
+                              out_root=out_root) for c in sweep.cases}
 
     def never(*a, **k):
         raise AssertionError("a case with a fresh artefact was evaluated again")

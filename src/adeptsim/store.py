@@ -57,8 +57,6 @@ class Context:
     explicit: dict[str, Path] = field(default_factory=dict)
     log: Callable[[str], None] | None = None
     cache: Any = None  # mapping identity -> Artifact (e.g. an LRU); None: no memory cache
-    #: kept for callers of earlier versions: every view is a hard link to the store now
-    link_views: bool = False
     #: the views this run shows in ``folder`` (view -> stored file), installed at its end
     views: dict[Path, Path] = field(default_factory=dict)
     #: the stored files this run wrote (a damaged view shown again is "recomputed")
@@ -367,18 +365,17 @@ def _all_upstream(stage: str, options: dict) -> set[str]:
 def run_stage(stage: str, case: Case, *, root: Path = Path("outputs"), folder: Path | None = None,
               output: Path | None = None, options: dict | None = None, explicit: dict[str, Path] | None = None,
               log: Callable[[str], None] | None = None, cache: Any = None, reuse: bool = True,
-              link_views: bool = False, read_back: bool = True, **run_options: Any) -> Artifact:
+              read_back: bool = True, **run_options: Any) -> Artifact:
     """Run ``stage`` for ``case`` as the CLI does: upstream from the store (computed when
     missing), the stage itself reused when its identity is stored (``reuse``), shown in the case
     folder (``folder``, default ``<root>/<name>``) or written to ``output`` only; the case
     folder changes only if the whole run succeeds (:func:`_install`).  Returns the artefact at
     the path shown, with this case (``case_yaml``, ``case_hash``); ``read_back=False`` (a
-    caller that wants the JSON and the path only): as obtained, its datasets not read again.
-    ``link_views``: accepted for earlier callers (every view is a hard link now)."""
+    caller that wants the JSON and the path only): as obtained, its datasets not read again."""
     options = dict(options or {})
     folder = Path(folder) if folder is not None else Path(root) / case.name
     ctx = Context(root=Path(root), folder=folder, explicit={k: Path(v) for k, v in (explicit or {}).items() if v},
-                  log=log, cache=cache, link_views=link_views)
+                  log=log, cache=cache)
     ident = identity(stage, case, options)
     for u in sorted(_all_upstream(stage, options) & set(ctx.explicit)):
         check_artifact(ctx.explicit[u], u, case)  # an explicit upstream is always checked

@@ -130,7 +130,7 @@ def resolve_case(case: Any, overrides: list[str] | None = None):
     raise InputError("case", f"a spec.Case, a YAML path or a dict of case data, got {type(case).__name__}")
 
 
-def _evaluate(case: Any, overrides, stage: str, options, write: bool, out_root, link_views: bool = False) -> dict:
+def _evaluate(case: Any, overrides, stage: str, options, write: bool, out_root) -> dict:
     from .. import pipeline, store  # the stages and h5py: imported when a case runs (a light import)
     from ..stages.registry import stage_options
 
@@ -145,7 +145,7 @@ def _evaluate(case: Any, overrides, stage: str, options, write: bool, out_root, 
     folder = pipeline.case_folder(c, root, base)
     try:
         art = store.run_stage(st, c, root=root, folder=folder, options=opts, cache=_CACHE,
-                              link_views=link_views, read_back=False)
+                              read_back=False)
     except OSError as exc:  # a folder that cannot be written, a full disk: a typed error
         from .runguard import WriteFailed
 
@@ -154,8 +154,7 @@ def _evaluate(case: Any, overrides, stage: str, options, write: bool, out_root, 
 
 
 def evaluate(case: Any, *, overrides: list[str] | None = None, stage: str = "simulate",
-             options: dict | None = None, write: bool = False, out_root: str | Path = "outputs",
-             link_views: bool = False) -> dict:
+             options: dict | None = None, write: bool = False, out_root: str | Path = "outputs") -> dict:
     """Run ``stage`` for ``case`` in this process and return its ``--json`` dict.
 
     Parameters
@@ -169,14 +168,12 @@ def evaluate(case: Any, *, overrides: list[str] | None = None, stage: str = "sim
         "payload", "load": [fx, fy], "grid", "along", "n_modes"}``; ik ``{"workspace"}``
         (the ``workspace`` stage, ``{"grid"}``).
     write : also write the artefacts (case folder under ``out_root`` and the store); the dict
-        then has the key ``"artifact"`` (the path shown in the case folder).
-    link_views : with ``write``, the case folder's files are hard links to the store even
-        where the stored artefact was made for another case with the same inputs (a sweep:
-        no bytes copied per case); by default such a view is a copy stamped with this case.
+        then has the key ``"artifact"`` (the path shown in the case folder, a hard link to the
+        stored file: cases with the same inputs to a stage share its bytes).
 
     Raises :class:`adeptsim.errors.AdeptError` (e.g. :class:`~adeptsim.errors.InputError` with
     ``.field``) on bad input; never prints or exits."""
-    return _evaluate(case, overrides, stage, options, write, out_root, link_views)
+    return _evaluate(case, overrides, stage, options, write, out_root)
 
 
 def evaluate_many(cases: Iterable[Any], *, stage: str = "simulate", options: dict | None = None,

@@ -69,7 +69,7 @@ def evaluate_case(case_data: dict, overrides: list[str], stage: str, options: di
                   evaluator: Callable | None = None) -> dict:
     """One case on a worker: the metrics, the artefact path and its input hash, or the error.
 
-    The case folder's files are hard links to the store (``link_views``): a case that shares
+    The case folder's files are hard links to the store: a case that shares
     an upstream artefact (or its own: an ``ik`` sweep over the payload) with another case
     copies no bytes; the table records which case each row is.  ``evaluator`` replaces :func:`adeptsim.study.evaluate.evaluate` (same signature), for tests."""
     t0 = time.perf_counter()
@@ -77,7 +77,7 @@ def evaluate_case(case_data: dict, overrides: list[str], stage: str, options: di
         if evaluator is None:
             from .evaluate import evaluate as evaluator
         res = dict(evaluator(case_data, overrides=list(overrides), stage=stage, options=options or None,
-                             write=True, out_root=out_root, link_views=True))
+                             write=True, out_root=out_root))
         art = res.pop("artifact", None)
         ih = artifact_identity(art, stage, options) if art else None
         return {"status": "ok", "error": "", "artifact": art, "identity": ih, "metrics": res,
