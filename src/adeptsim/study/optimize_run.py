@@ -426,15 +426,12 @@ def write_outputs(case, res: Results, refs: list[dict], summary: dict, out_dir: 
     result = StageResult(datasets=ds, summary=summ, json=summary,
                          attrs={"study": name, "storage": url, "objectives": list(res.objectives),
                                 "constraint_names": list(res.constraint_names), "identity": problem_identity(case)})
-    out_dir = Path(out_dir)
-    with writing(out_dir / "optimize.h5"):
-        write_artifact(out_dir / "optimize.h5", stage="optimize", case_yaml=case.to_yaml(),
-                       case_hash=case.full_hash(), identity=problem_identity(case), upstream={}, result=result)
-    with writing(out_dir / "pareto.csv"):
-        write_text_atomic(out_dir / "pareto.csv", pareto_csv(res))
+    out_dir = Path(out_dir)  # each write atomic, a refused one "cannot write FILE: reason" (WriteError)
+    write_artifact(out_dir / "optimize.h5", stage="optimize", case_yaml=case.to_yaml(),
+                   case_hash=case.full_hash(), identity=problem_identity(case), upstream={}, result=result)
+    write_text_atomic(out_dir / "pareto.csv", pareto_csv(res))
     if res.best is not None:
-        with writing(out_dir / "best.yaml"):
-            write_text_atomic(out_dir / "best.yaml", best_case_yaml(case, res.best))
+        write_text_atomic(out_dir / "best.yaml", best_case_yaml(case, res.best))
     elif (out_dir / "best.yaml").exists():  # ours (guard_outputs): no feasible design any more
         (out_dir / "best.yaml").unlink()
 

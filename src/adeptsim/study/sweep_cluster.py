@@ -103,8 +103,8 @@ def _close_quietly(*things) -> None:
 def remove_worker_tmp(out_root: Path, pids: list[int], since: float | None = None) -> None:
     """Remove the temporary artefact files of stopped local workers (an interrupted write).
     ``since`` (a time, for a local cluster, which has stopped): also those written since then
-    by a process that is gone (a worker that died, e.g. in HDF5 after a failed write on a full
-    disk, and the one Dask started in its place); a live process's are left alone."""
+    by a process that is gone (a worker that died, killed or crashed, and the one Dask started
+    in its place); a live process's are left alone."""
     import re
 
     root = Path(out_root)
