@@ -28,26 +28,6 @@ def _ratios(text: str | None):
             raise InputError("--ratios", f"{text!r} is not a comma-separated list of numbers such as 0.8,1,1.2") from None
 
 
-def _modes(modes: list[int] | None, case_file, sets) -> list[int] | None:
-    """``--mode`` values checked against the case's robot: 1 (the lowest) up to its number of
-    elastic modes, at most four (one shaper each, convolved)."""
-    if not modes:
-        return None
-    from ..errors import InputError
-    from ..model import build_mechanism
-    from ..spec import load_case
-
-    with user_errors(case_file, sets):
-        n = int(build_mechanism(load_case(case_file, sets).robot.to_core()).n_e)
-        bad = [m for m in modes if not 1 <= m <= n]
-        if bad:
-            raise InputError("--mode", f"mode {bad[0]} does not exist: the elastic model of this robot has {n} "
-                             f"modes; allowed: 1 (the lowest) to {n}")
-        if len(set(modes)) > 4 or len(set(modes)) != len(modes):
-            raise InputError("--mode", f"modes {modes}: give one to four different modes")
-    return list(modes)
-
-
 @app.command("shape")
 def shape_cmd(
     case: CaseArg,
@@ -63,5 +43,5 @@ def shape_cmd(
     from .progress import ProgressBar
 
     with ProgressBar("shape") as bar:
-        run_stage_cli("shape", case, set_, output, as_json, shapers=shaper, ratios=_ratios(ratios), modes=_modes(mode, case, set_),
+        run_stage_cli("shape", case, set_, output, as_json, shapers=shaper, ratios=_ratios(ratios), modes=mode or None,
                       space=space, progress=bar)

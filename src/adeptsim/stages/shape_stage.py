@@ -165,6 +165,21 @@ def shape_key(case: Case, o: dict) -> dict:
             "reference": REFERENCE}
 
 
+def check_modes(case: Case, modes: list[int]) -> None:
+    """``modes`` checked against the case's robot: 1 (the lowest) up to its number of elastic
+    modes, one to four different ones (one shaper each, convolved)."""
+    from ..errors import InputError
+    from ..model import build_mechanism
+
+    n = int(build_mechanism(case.robot.to_core()).n_e)
+    bad = [m for m in modes if not 1 <= m <= n]
+    if bad:
+        raise InputError("--mode", f"mode {bad[0]} does not exist: the elastic model of this robot has {n} "
+                         f"modes; allowed: 1 (the lowest) to {n}")
+    if len(set(modes)) > 4 or len(set(modes)) != len(modes):
+        raise InputError("--mode", f"modes {modes}: give one to four different modes")
+
+
 @register("shape", sections=SECTIONS, key=shape_key)
 def run_shape(case: Case, upstream: dict, *, shapers=None, ratios=None, modes=None, space=None,
               progress=None, log=None) -> StageResult:
@@ -179,6 +194,7 @@ def run_shape(case: Case, upstream: dict, *, shapers=None, ratios=None, modes=No
         raise InputError("--ratios", f"ratios = {k['ratios']}; each f / f_design must lie in [0.1, 10]")
     if k["space"] not in ("path", "task"):
         raise InputError("--space", f"space = {k['space']!r}; allowed: path, task")
+    check_modes(case, k["modes"])
     out = sensitivity_curves(case, k["shapers"], k["ratios"], modes=k["modes"], space=k["space"], progress=progress)
     ds = {"sensitivity/ratios": Quantity(np.array(out["ratios"]), "1", "f / f_design (Young's modulus x r^2)")}
     for s, v in out["shapers"].items():
