@@ -9,7 +9,7 @@ from matplotlib.figure import Figure
 
 from ..artifacts import Artifact
 from . import style as S
-from .artifact_figures import _SIDES, _describe, _length_unit, _mark_tf, _plain_log_ticks, figure_for
+from .artifact_figures import _SIDES, _describe, _length_unit, _mark_tf, figure_for
 
 
 # ----------------------------------------------------------------------------- simulate
@@ -54,7 +54,7 @@ def _draw_settling(ax, art: Artifact, tf: float) -> None:
     ax.set_xlim(tf, max(float(t[-1]), tf + 1e-9) if t.size else tf + 1e-9)
     ax.set_xlabel("time t [s] (the settle window, from $t_f$)")
     ax.legend(loc="lower left", fontsize=7, ncols=2, framealpha=0.9)
-    _plain_log_ticks(ax)
+    S.plain_log_ticks(ax)
     ax.set_ylabel(f"|X − X$_{{static}}$| [{unit}] (log)")
     ax.set_title(f"(c) settling, judged about the static equilibrium: {stxt}{otxt}", loc="left")
 
@@ -175,7 +175,7 @@ def _draw_shape(art: Artifact) -> Figure:
     for ax in (ax_t, ax_m):
         ax.axhline(1.0, color="0.4", lw=0.8)
         ax.axvline(1.0, color="0.6", lw=0.8, ls=":")
-        _plain_log_ticks(ax)
+        S.plain_log_ticks(ax)
     ax_t.set_ylabel("shaped residual at r / unshaped at r = 1 [–]")
     ax_t.set_title("(a) residual vibration of the shaped law, over that of its unshaped base law at the design "
                    f"frequencies, r = 1 ({', '.join(refs)}; full elastic simulation)", loc="left", wrap=True)
@@ -208,7 +208,7 @@ def _draw_fecheck(art: Artifact) -> Figure:
         ax.bar(k - 0.2, Ff[i], 0.4, label="finite elements", color="C0")
         ax.bar(k + 0.2, Fa[i], 0.4, label="assumed modes", color="C1")
         ax.set_yscale("log")
-        _plain_log_ticks(ax)
+        S.plain_log_ticks(ax)
         ax.set_xticks(k)
         ax.set_xlabel("mode number")
         ax.set_title(f"X = ({P[i][0]:.3g}, {P[i][1]:.3g}) m")

@@ -36,15 +36,6 @@ ARTIFACT_FIGURES: dict[str, DrawFn] = {}
 _SIDES = ("left", "right")
 
 
-def _plain_log_ticks(ax) -> None:
-    """Tick labels of a log axis as plain numbers (200, 500, 1000), not powers of ten."""
-    from matplotlib.ticker import FuncFormatter
-
-    fmt = FuncFormatter(lambda v, _: f"{v:g}")
-    ax.yaxis.set_major_formatter(fmt)
-    ax.yaxis.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}" if f"{v:g}"[0] in "25" else ""))
-
-
 def figure_for(stage: str) -> Callable[[DrawFn], DrawFn]:
     """Register ``draw(artifact) -> Figure`` as the figure of ``stage``'s artefacts."""
 
@@ -277,7 +268,7 @@ def _draw_modal_points(art: Artifact) -> Figure:
         bars = ax.bar(xs + (k - (nk - 1) / 2) * width, F[:, k], width, label=f"$f_{k + 1}$", color=f"C{k}")
         ax.bar_label(bars, fmt="%.4g", fontsize=7, padding=1)
     ax.set_yscale("log")
-    _plain_log_ticks(ax)
+    S.plain_log_ticks(ax)
     ax.set_xticks(xs, labels)
     ax.set_xlabel("end-effector point")
     ax.set_ylabel("natural frequency [Hz] (log scale)")

@@ -150,7 +150,6 @@ def draw_residual(case, res, refs, designs=()):
     None, why)``, the best design first (path None: it could not be simulated, ``why`` says
     why; label None: it has no counterpart, ``why``)."""
     from . import style as S
-    from .artifact_figures import _plain_log_ticks
 
     fig = _figure(7.0, 4.0)
     ax = fig.add_subplot()
@@ -180,7 +179,7 @@ def draw_residual(case, res, refs, designs=()):
                label=f"settle band |X − X$_{{static}}$| ≤ {scale * band:.3g} {unit}")
     ax.axhline(scale * band, color="tab:purple", lw=0.8, ls=":")
     ax.set_ylim(scale * floor, scale * top * 3.0)
-    _plain_log_ticks(ax)
+    S.plain_log_ticks(ax)
     ax.axvline(0.0, color="0.5", lw=0.8)
     ax.set_xlabel("time after the design's t_f (end of its motion) [ms]")
     ax.set_ylabel(f"|X − X$_{{static}}$| [{unit}] (log)")

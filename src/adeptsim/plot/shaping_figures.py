@@ -37,7 +37,7 @@ def draw_sensitivity(sens: dict, out: Path) -> Path:
     one undamped mode (shaped / unshaped at the same r, ZV: |cos(pi r / 2)|) for its shape."""
     from ..profile import get_shaper, sensitivity
 
-    from .artifact_figures import _plain_log_ticks
+    from . import style as S
 
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
@@ -54,7 +54,7 @@ def draw_sensitivity(sens: dict, out: Path) -> Path:
     ax.axhline(5, color="0.5", lw=0.8, ls="--", label="5 % (EI tolerance)")
     ax.axhline(100, color="0.3", lw=0.8, label="100 %: the unshaped base law at r = 1")
     ax.set_yscale("log")
-    _plain_log_ticks(ax)
+    S.plain_log_ticks(ax)
     ax.set_xlabel("frequency ratio r = f / f_design [-]")
     ax.set_ylabel("shaped residual at r / unshaped at r = 1 [%]")
     top = max([100.0] + [float(np.max(y)) for y in values if y.size])

@@ -96,6 +96,14 @@ def length_unit(max_m: float) -> tuple[float, str]:
     return (1e6, "µm") if max_m < 2e-3 else (1e3, "mm")
 
 
+def plain_log_ticks(ax) -> None:
+    """Tick labels of a log y axis as plain numbers (200, 500, 1000), not powers of ten."""
+    from matplotlib.ticker import FuncFormatter
+
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.yaxis.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}" if f"{v:g}"[0] in "25" else ""))
+
+
 def log_floor(ax, values: Sequence[np.ndarray], decades: float = 4.0) -> None:
     """Log y axis from ``decades`` below the largest of ``values`` to 2.5 times it."""
     top = max(float(np.max(v)) for v in values if v.size)
